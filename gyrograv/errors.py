@@ -28,7 +28,9 @@ Units: radians, seconds, rad/s, 1/s.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from functools import lru_cache
+from types import MappingProxyType
 
 import mpmath
 import numpy as np
@@ -49,6 +51,8 @@ __all__ = [
     "projected_error_states",
     "compensate",
     "fit_compensated",
+    "ErrorStateMap",
+    "error_state_map",
     "one_source_check",
 ]
 
@@ -198,6 +202,75 @@ def compensate(psi, terms: dict):
     return psi - total
 
 
+@dataclass(frozen=True, eq=False)
+class ErrorStateMap:
+    """The first-order state errors of every source as a function of (A, beta), for one (n, dt, omega, ...).
+
+    The perturbations are linear in (Ac, As) for damping and frequency mismatch, A^2 times
+    linear in (Ac, As) for nonisochronism, A^3 times linear in (cos 3 beta, sin 3 beta) for the
+    nonlinearity, and free of (A, beta) for the disturbance (table above). So three closed-form
+    evaluations (A = 1 and beta = 0, pi/2, pi/6) give the errors at every (A, beta): a batch of
+    m records costs O(m) after them. Built by :func:`error_state_map`; equal to
+    :func:`error_states` to rounding (tested).
+    """
+
+    n: int
+    dt: float
+    omega: float
+    at_beta_0: MappingProxyType
+    at_beta_90: MappingProxyType
+    at_beta_30: MappingProxyType
+
+    def __call__(self, A, beta) -> dict:
+        """Errors [Delta R, Delta Ac, Delta As] of each source: arrays of shape (3,) or (m, 3)."""
+        A = np.asarray(A, dtype=float)
+        beta = np.asarray(beta, dtype=float)
+        if not (np.all(np.isfinite(A)) and np.all(np.isfinite(beta))) or np.any(A < 0):
+            raise ValueError("A must be finite and >= 0 and beta finite")
+        A, beta = np.broadcast_arrays(A, beta)
+        Ac, As = (A * np.cos(beta))[..., None], (A * np.sin(beta))[..., None]
+        c3, s3 = np.cos(3 * beta)[..., None], np.sin(3 * beta)[..., None]
+        A = A[..., None]
+        z, q, s = self.at_beta_0, self.at_beta_90, self.at_beta_30
+        linear = {name: Ac * z[name] + As * q[name] for name in ("damping", "nonisochronism", "frequency_mismatch")}
+        return {
+            "nonlinearity": A**3 * (c3 * z["nonlinearity"] + s3 * s["nonlinearity"]),
+            "damping": linear["damping"],
+            "nonisochronism": A**2 * linear["nonisochronism"],
+            "frequency_mismatch": linear["frequency_mismatch"],
+            "disturbance": np.broadcast_to(z["disturbance"], Ac.shape[:-1] + (3,)).copy(),
+        }
+
+
+def error_state_map(n: int, dt: float, omega: float, *, xi: float = 0.0, d_omega: float = 0.0,
+                    D: float = 0.0, tau: float = math.inf) -> ErrorStateMap:
+    """The map (A, beta) -> first-order state errors of every source (see :class:`ErrorStateMap`).
+
+    Validates as :func:`error_states`. The last 64 maps are memoised; they are immutable
+    (read-only arrays in read-only mappings), so the memo changes only the cost of a repeat.
+    """
+    n, dt, _, p = _parameters(n, dt, omega, 0.0, 0.0, xi, d_omega, D, tau)
+    return _error_state_map(n, dt, float(omega), p["xi"], p["d_omega"], p["D"], p["tau"])
+
+
+@lru_cache(maxsize=64)
+def _error_state_map(n, dt, omega, xi, d_omega, D, tau) -> ErrorStateMap:
+    at = {}
+    for key, b in (("at_beta_0", 0.0), ("at_beta_90", math.pi / 2), ("at_beta_30", math.pi / 6)):
+        at[key] = error_states(n, dt, omega, A=1.0, beta=b, xi=xi, d_omega=d_omega, D=D, tau=tau)
+    # cos(pi/2) and cos(3 pi/6) are 6e-17, not 0, in double precision: remove that part exactly
+    for key, b, name in (("at_beta_90", math.pi / 2, ("damping", "nonisochronism", "frequency_mismatch")),
+                         ("at_beta_30", math.pi / 6, ("nonlinearity",))):
+        for nm in name:
+            leak = math.cos(b) if key == "at_beta_90" else math.cos(3 * b)
+            norm = math.sin(b) if key == "at_beta_90" else math.sin(3 * b)
+            at[key][nm] = (at[key][nm] - leak * at["at_beta_0"][nm]) / norm
+    for states in at.values():
+        for array in states.values():
+            array.flags.writeable = False
+    return ErrorStateMap(n=n, dt=dt, omega=omega, **{key: MappingProxyType(states) for key, states in at.items()})
+
+
 def fit_compensated(psi, dt: float, omega: float, *, xi: float = 0.0, d_omega: float = 0.0,
                     D: float = 0.0, tau: float = math.inf, sources=SOURCES, iterations: int = 2):
     """LSQ with the paper's compensation psi_tilde = psi - sum_j Delta R_j, as an instrument must run it.
@@ -208,26 +281,34 @@ def fit_compensated(psi, dt: float, omega: float, *, xi: float = 0.0, d_omega: f
     (A, beta); the last (A, beta) give the terms that are subtracted. xi, d_omega, D and tau are
     what the instrument is told; ``sources`` selects which terms are subtracted.
 
-    Returns (estimate of the compensated record, the terms subtracted).
+    ``psi`` may be one record (n,) or a batch (m, n): the closed forms are evaluated three
+    times per call (:func:`error_state_map`), whatever m is.
+
+    Returns (estimate of the compensated record(s), the terms subtracted: floats for one
+    record, arrays of shape (m,) for a batch).
     """
     psi = v.record(psi)
-    if psi.ndim != 1:
-        raise ValueError("fit_compensated takes one record of shape (n,)")
     unknown = set(sources) - set(SOURCES)
     if unknown:
         raise ValueError(f"unknown error sources {sorted(unknown)}; allowed: {list(SOURCES)}")
     if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 1:
         raise ValueError(f"iterations must be an integer >= 1, got {iterations!r}")
     raw = fit_lsq(psi, dt, omega)
-    amplitude, phase = raw.amplitude, raw.phase
+    states_at = error_state_map(psi.shape[-1], dt, omega, xi=xi, d_omega=d_omega, D=D, tau=tau)
+    amplitude, phase = np.asarray(raw.amplitude), np.asarray(raw.phase)
     for _ in range(iterations):
-        states = error_states(psi.size, dt, omega, A=amplitude, beta=phase, xi=xi, d_omega=d_omega, D=D, tau=tau)
+        states = states_at(amplitude, phase)
         total = sum(states[name] for name in sources)
-        amplitude, phase = amplitude_phase(raw.Ac - total[1], raw.As - total[2])
-        amplitude, phase = float(amplitude), float(phase)
-    terms = error_terms(psi.size, dt, omega, A=amplitude, beta=phase, xi=xi, d_omega=d_omega, D=D, tau=tau)
-    terms = {name: terms[name] for name in sources}
-    return fit_lsq(compensate(psi, terms), dt, omega), terms
+        amplitude, phase = amplitude_phase(raw.Ac - total[..., 1], raw.As - total[..., 2])
+    states = states_at(amplitude, phase)
+    terms = {name: states[name][..., 0] for name in sources}
+    if psi.ndim == 1:
+        terms = {name: float(value) for name, value in terms.items()}
+        return fit_lsq(compensate(psi, terms), dt, omega), terms
+    total = sum(terms.values()) if terms else np.zeros(psi.shape[0])
+    if not np.all(np.isfinite(total)):
+        raise ValueError("the error terms must be finite")
+    return fit_lsq(psi - np.asarray(total)[:, None], dt, omega), terms
 
 
 def one_source_check(source: str, size: float, *, scenario, observation_periods: float) -> tuple[float, float]:

@@ -22,12 +22,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import solve_triangular
 from scipy.optimize import least_squares
 
 from . import _validation as v
 from .crlb import signal_jacobian
 
-__all__ = ["JointEstimate", "fit_joint"]
+__all__ = ["JointEstimate", "fit_joint", "fit_joint_batch"]
 
 
 @dataclass(frozen=True)
@@ -53,22 +54,84 @@ class JointEstimate:
     message: str
 
 
-def _basis(t, omega, xi, tau):
-    decay = np.exp(-xi * t)
-    cols = [np.ones_like(t), decay * np.sin(omega * t), decay * np.cos(omega * t)]
-    if tau is not None:
-        cols.append(np.exp(-t / tau))
-    return np.column_stack(cols)
+class _Projection:
+    """The variable-projection residual r(z) = P_perp(theta(z)) psi and its exact Jacobian.
+
+    theta = (omega, xi[, 1/tau]) is scaled to z = T (omega - omega_start, xi[, 1/tau]), T the
+    record length, so that every z is of order one. The Jacobian is Golub & Pereyra's:
+    dr/dz_k = -(P_perp dPhi_k c + Phi^+T dPhi_k^T r) / T, with Phi = Q R (thin QR), so one
+    evaluation costs a QR factorisation of the n x p basis, not p + 1 of them as finite
+    differences would. The last evaluation is kept, since least_squares asks for r and J at
+    the same z.
+    """
+
+    def __init__(self, psi, t, omega_start, damping, disturbance):
+        self.psi, self.t, self.T = psi, t, t[-1]
+        self.omega_start, self.damping, self.disturbance = omega_start, damping, disturbance
+        self._z = None
+
+    def theta(self, z):
+        omega = self.omega_start + z[0] / self.T
+        xi = z[1] / self.T if self.damping else 0.0
+        tau = self.T / z[-1] if self.disturbance else None
+        return omega, xi, tau
+
+    def _evaluate(self, z):
+        if self._z is not None and np.array_equal(z, self._z):
+            return
+        omega, xi, tau = self.theta(z)
+        t, psi = self.t, self.psi
+        decay = np.exp(-xi * t)
+        s, c = decay * np.sin(omega * t), decay * np.cos(omega * t)
+        cols = [np.ones_like(t), s, c]
+        if self.disturbance:
+            e = np.exp(-t / tau)
+            cols.append(e)
+        Phi = np.column_stack(cols)
+        q, r = np.linalg.qr(Phi)
+        qpsi = q.T @ psi
+        coef = solve_triangular(r, qpsi, check_finite=False)
+        res = psi - q @ qpsi
+        # dPhi/dtheta_k c for each nonlinear parameter: only the columns that depend on it
+        Ac, As = coef[1], coef[2]
+        derivs = [t * (Ac * c - As * s)]                          # d/d omega
+        rows = [np.array([0.0, np.dot(t * c, res), -np.dot(t * s, res)] + ([0.0] if self.disturbance else []))]
+        if self.damping:
+            derivs.append(-t * (Ac * s + As * c))                 # d/d xi
+            rows.append(np.array([0.0, -np.dot(t * s, res), -np.dot(t * c, res)] + ([0.0] if self.disturbance else [])))
+        if self.disturbance:
+            derivs.append(-t * coef[3] * e)                       # d/d (1/tau)
+            rows.append(np.array([0.0, 0.0, 0.0, -np.dot(t * e, res)]))
+        jac = np.empty((t.size, len(derivs)))
+        for k, (a, g) in enumerate(zip(derivs, rows)):
+            jac[:, k] = -(a - q @ (q.T @ a)) - q @ solve_triangular(r, g, trans="T", check_finite=False)
+        self._z, self.res, self.coef, self.jac = np.array(z, dtype=float), res, coef, jac / self.T
+
+    def residual(self, z):
+        self._evaluate(z)
+        return self.res
+
+    def jacobian(self, z):
+        self._evaluate(z)
+        return self.jac
 
 
-def _projected_residual(psi, t, omega, xi, tau):
-    Phi = _basis(t, omega, xi, tau)
-    coef, *_ = np.linalg.lstsq(Phi, psi, rcond=None)
-    return psi - Phi @ coef, coef
+def _scan_omega(psi, t, omega_guess, omega_search, disturbance, tau0):
+    """Coarse scan of omega (xi = 0) in steps of a tenth of the record's frequency resolution."""
+    T = t[-1]
+    step = 0.1 * 2 * np.pi / T
+    grid = np.arange(omega_guess * (1 - omega_search), omega_guess * (1 + omega_search) + step, step)
+    grid = grid[grid > 0]
+    cost = []
+    for w in grid:
+        p = _Projection(psi, t, float(w), False, disturbance)
+        cost.append(float(np.sum(p.residual(np.array([0.0] + ([T / tau0] if disturbance else []))) ** 2)))
+    return float(grid[int(np.argmin(cost))])
 
 
 def fit_joint(psi, dt: float, omega_guess: float, *, damping: bool = True, disturbance: bool = False,
-              tau_guess: float | None = None, omega_search: float = 0.05, raise_on_failure: bool = True) -> JointEstimate:
+              tau_guess: float | None = None, omega_search: float = 0.05, raise_on_failure: bool = True,
+              start: "JointEstimate | None" = None) -> JointEstimate:
     """Estimate R, A, beta, omega and xi (optionally D, tau) of one record by variable projection.
 
     Parameters
@@ -87,6 +150,10 @@ def fit_joint(psi, dt: float, omega_guess: float, *, damping: bool = True, distu
     raise_on_failure : bool
         Raise ``ValueError`` when the fit does not converge (default); otherwise return the
         estimate with ``converged=False``.
+    start : JointEstimate, optional
+        Start the search at this estimate's omega, xi (and tau) instead of scanning omega: a
+        warm start for records of the same motion (see :func:`fit_joint_batch`). It must be a
+        converged fit of the same model.
     """
     psi = v.record(psi)
     if psi.ndim != 1:
@@ -103,34 +170,33 @@ def fit_joint(psi, dt: float, omega_guess: float, *, damping: bool = True, distu
     T = t[-1]
     tau0 = T / 3 if tau_guess is None else v.positive_finite(tau_guess, "tau_guess")
 
-    # Coarse scan of omega (xi = 0): steps of a tenth of the record's frequency resolution 2 pi / T.
-    step = 0.1 * 2 * np.pi / max(T, dt)
-    grid = np.arange(omega_guess * (1 - omega_search), omega_guess * (1 + omega_search) + step, step)
-    grid = grid[grid > 0]
-    cost = [np.sum(_projected_residual(psi, t, w, 0.0, tau0 if disturbance else None)[0] ** 2) for w in grid]
-    omega0 = float(grid[int(np.argmin(cost))])
-
-    # Nonlinear parameters, scaled to order one: omega in units of 1/T, xi and 1/tau in 1/T.
-    def unpack(z):
-        omega = omega0 + z[0] / T
-        xi = z[1] / T if damping else 0.0
-        tau = (T / z[-1]) if disturbance else None
-        return omega, xi, tau
-
-    z0 = [0.0] + ([0.0] if damping else []) + ([T / tau0] if disturbance else [])
-    lower = [-np.inf] + ([0.0] if damping else []) + ([1e-3] if disturbance else [])
+    if start is None:
+        omega0, xi0 = _scan_omega(psi, t, omega_guess, omega_search, disturbance, tau0), 0.0
+    else:
+        if not isinstance(start, JointEstimate) or not start.converged:
+            raise ValueError("start must be a converged JointEstimate")
+        if disturbance and not math.isfinite(start.tau):
+            raise ValueError("start has no disturbance time constant; fit it with disturbance=True")
+        omega0, xi0 = start.omega, (start.xi if damping else 0.0)
+        tau0 = start.tau if disturbance else tau0
+    # Bounds: xi >= 0; T/tau in [1e-2, 1e3]. Over a record a hundred times shorter than tau the
+    # disturbance is a straight line to 1 %, whose level R cannot be told from: such a fit is flagged
+    # as unidentifiable (it runs to the bound, or stalls within 2 % of it on the flat cost) rather
+    # than reported with a meaningless D and R.
+    # xi starts just inside its bound: the trust-region reflective solver crawls from a start on it
+    z0 = [0.0] + ([max(xi0 * T, 1e-3)] if damping else []) + ([T / tau0] if disturbance else [])
+    lower = [-np.inf] + ([0.0] if damping else []) + ([1e-2] if disturbance else [])
     upper = [np.inf] + ([np.inf] if damping else []) + ([1e3] if disturbance else [])
+    z0 = np.clip(z0, lower, upper)
+    vp = _Projection(psi, t, omega0, damping, disturbance)
 
-    def residual(z):
-        omega, xi, tau = unpack(z)
-        return _projected_residual(psi, t, omega, xi, tau)[0]
-
-    fit = least_squares(residual, z0, bounds=(lower, upper), xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=200 * len(z0))
-    omega, xi, tau = unpack(fit.x)
-    res, coef = _projected_residual(psi, t, omega, xi, tau)
+    fit = least_squares(vp.residual, z0, jac=vp.jacobian, bounds=(lower, upper),
+                        xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=200 * len(z0))
+    omega, xi, tau = vp.theta(fit.x)
+    res, coef = vp.residual(fit.x), vp.coef
     converged = bool(fit.success) and fit.status > 0 and bool(np.isfinite(res).all())
     problem = "" if converged else f"the solver stopped without converging ({fit.message})"
-    if converged and disturbance and (fit.active_mask[-1] != 0 or fit.x[-1] <= 1.001 * lower[-1] or fit.x[-1] >= 0.999 * upper[-1]):
+    if converged and disturbance and (fit.active_mask[-1] != 0 or fit.x[-1] <= 1.02 * lower[-1] or fit.x[-1] >= 0.98 * upper[-1]):
         converged = False
         problem = ("the disturbance's time constant ran to its bound: D and tau are not identifiable from "
                    "this record (it is too short, or there is no disturbance); fit without disturbance=True")
@@ -167,3 +233,43 @@ def fit_joint(psi, dt: float, omega_guess: float, *, damping: bool = True, distu
                          tau=float(tau) if disturbance else math.inf, covariance=covariance, names=tuple(names),
                          standard_errors=se, residual_rms=float(np.sqrt(np.mean(res**2))), converged=converged,
                          message=str(message))
+
+
+def fit_joint_batch(records, dt: float, omega_guess: float, **options) -> list:
+    """:func:`fit_joint` for a batch of records of the same motion, warm-started: for Monte Carlo sweeps.
+
+    The mean of the records (noise averaged away) is fitted first, with the omega scan; every
+    record then starts from that solution and skips the scan, which typically saves most of the
+    solver's iterations. A record whose warm-started fit does not converge is fitted again
+    from scratch, so the warm start changes the cost, never which minimum is reported where
+    both converge (tested against :func:`fit_joint` record by record). Records of different
+    motions (other instruments, other days) gain nothing and should be fitted one by one.
+
+    Parameters
+    ----------
+    records : array_like, shape (m, n)
+        m records of n samples at step dt, radians.
+    dt, omega_guess, **options
+        As :func:`fit_joint` (``start`` is chosen here and may not be passed).
+
+    Returns
+    -------
+    list of JointEstimate, one per record, in order.
+    """
+    batch = v.record(records, "records")
+    if batch.ndim != 2:
+        raise ValueError(f"records must have shape (m, n), got {batch.shape}")
+    if "start" in options:
+        raise ValueError("fit_joint_batch chooses the start itself; call fit_joint to pass one")
+    raise_on_failure = options.pop("raise_on_failure", True)
+    shared = fit_joint(batch.mean(axis=0), dt, omega_guess, raise_on_failure=False, **options)
+    start = shared if shared.converged else None
+    out = []
+    for record in batch:
+        fit = fit_joint(record, dt, omega_guess, raise_on_failure=False, start=start, **options)
+        if not fit.converged and start is not None:
+            fit = fit_joint(record, dt, omega_guess, raise_on_failure=False, **options)
+        if not fit.converged and raise_on_failure:
+            raise ValueError(f"the joint fit failed: {fit.message}")
+        out.append(fit)
+    return out

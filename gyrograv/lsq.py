@@ -26,6 +26,7 @@ condition is implied by the first (see :func:`is_solvable`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy.linalg import solve_triangular
@@ -34,6 +35,8 @@ from . import _validation as v
 
 __all__ = [
     "LSQEstimate",
+    "LSQOperator",
+    "lsq_operator",
     "is_solvable",
     "fit_lsq",
     "design_matrix",
@@ -192,12 +195,103 @@ def _estimate(x: np.ndarray, single: bool) -> LSQEstimate:
     return LSQEstimate(*fields)
 
 
+@dataclass(frozen=True, eq=False)
+class LSQOperator:
+    """The least-squares estimator of model (4) for fixed n and gamma, as a linear map.
+
+    For given n, dt and omega the estimate is x = W psi with W = (H^T H)^-1 H^T, a fixed 3 x n
+    matrix (computed once, by QR, never forming H^T H). Applying it to a batch of m records
+    is one matrix product: every sample is read once, which is the floor for any estimator.
+    :func:`fit_lsq` builds (and memoises) one of these; build one yourself with
+    :func:`lsq_operator` for a Monte Carlo sweep.
+
+    Attributes
+    ----------
+    n : int
+        Samples per record.
+    dt, omega : float
+        Sampling step (s) and the frequency the estimator assumes (rad/s).
+    gamma : float
+        omega * dt.
+    weights : ndarray, shape (4, n), read-only
+        Rows 0-2 are W (the estimates of R, Ac, As are ``weights[:3] @ psi``); row 3 is all
+        ones: the same product then also sums each record, which is how :meth:`apply` checks
+        the data without a second pass (a NaN or infinity anywhere makes that sum non-finite).
+    condition : float
+        2-norm condition number of the design matrix H.
+    """
+
+    n: int
+    dt: float
+    omega: float
+    gamma: float
+    weights: np.ndarray
+    condition: float
+
+    def apply(self, psi) -> LSQEstimate:
+        """The estimate for one record (n,) or a batch (m, n) of records sampled at dt.
+
+        Raises ``ValueError`` for a record of another length, non-finite samples (located
+        only when the one-pass check fails) and overflow of the estimate.
+        """
+        try:
+            arr = np.asarray(psi, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"psi must be an array of real numbers: {exc}") from None
+        if arr.ndim not in (1, 2) or arr.shape[-1] != self.n or arr.size == 0:
+            raise ValueError(
+                f"psi must have shape ({self.n},) or (m, {self.n}) for this estimator, "
+                f"got an array with shape {arr.shape}"
+            )
+        single = arr.ndim == 1
+        with np.errstate(over="ignore", invalid="ignore"):
+            x = np.atleast_2d(arr) @ self.weights.T  # (m, 4): one pass over the samples
+        if not np.all(np.isfinite(x)):
+            v.record(arr)  # non-finite samples: raises with the index of the first one
+            raise ValueError(
+                "the estimate overflowed to a non-finite value; the samples are too large "
+                "for double precision"
+            )
+        return _estimate(x[:, :3], single)
+
+
+@lru_cache(maxsize=32)
+def _operator(n: int, dt: float, omega: float) -> LSQOperator:
+    gamma = _check_gamma(n, dt, omega)
+    H = design_matrix(n, gamma)
+    q, r = np.linalg.qr(H)
+    sv = np.linalg.svd(r, compute_uv=False)
+    condition = float(sv[0] / sv[-1]) if sv[-1] > 0 else np.inf
+    require_conditioning(condition, n, gamma)
+    weights = np.empty((4, n))
+    weights[:3] = solve_triangular(r, q.T, check_finite=False)
+    weights[3] = 1.0
+    weights.flags.writeable = False
+    return LSQOperator(n=n, dt=dt, omega=omega, gamma=gamma, weights=weights, condition=condition)
+
+
+def lsq_operator(n: int, dt: float, omega: float) -> LSQOperator:
+    """The LSQ estimator of model (4) for n samples at step dt and frequency omega, as a linear map.
+
+    Validates exactly as :func:`fit_lsq` (n >= 3, dt > 0, omega > 0, omega*dt not a multiple
+    of pi, condition number <= MAX_CONDITION). The last 32 operators are memoised: they are
+    immutable (their weights are read-only), so the memo changes no result, only the cost of
+    a repeated call.
+    """
+    n = v.sample_count(n, "n")
+    dt = v.positive_finite(dt, "dt")
+    omega = v.positive_finite(omega, "omega")
+    return _operator(n, dt, omega)
+
+
 def fit_lsq(psi, dt: float, omega: float) -> LSQEstimate:
     """Least-squares estimate of model (4) (the minimiser of functional (5)).
 
-    Solved by a QR factorisation of the design matrix (Householder, LAPACK),
-    which is backward stable and never squares the condition number as the
-    normal equations (6) do.
+    The estimate is the linear map of :func:`lsq_operator` (built by a Householder QR
+    factorisation of the design matrix, which is backward stable and never squares the
+    condition number as the normal equations (6) do) applied to the samples: a batch of m
+    records costs one matrix product, one pass over the data, and the checks of the data ride
+    on that same pass.
 
     Parameters
     ----------
@@ -223,18 +317,13 @@ def fit_lsq(psi, dt: float, omega: float) -> LSQEstimate:
         (condition number > MAX_CONDITION) that no double-precision answer
         is meaningful.
     """
-    psi = v.record(psi)
-    single = psi.ndim == 1
-    batch = np.atleast_2d(psi)
-    n = batch.shape[1]
-    gamma = _check_gamma(n, dt, omega)
-    H = design_matrix(n, gamma)
-    q, r = np.linalg.qr(H)
-    sv = np.linalg.svd(r, compute_uv=False)
-    require_conditioning(sv[0] / sv[-1] if sv[-1] > 0 else np.inf, n, gamma)
-    with np.errstate(over="ignore", invalid="ignore"):  # overflow is caught by _estimate
-        x = solve_triangular(r, q.T @ batch.T, check_finite=False).T
-    return _estimate(x, single)
+    try:
+        arr = np.asarray(psi, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"psi must be an array of real numbers: {exc}") from None
+    if arr.ndim not in (1, 2) or arr.size == 0 or arr.shape[-1] < v.MIN_SAMPLES:
+        v.record(arr)  # raises the shape message
+    return lsq_operator(arr.shape[-1], dt, omega).apply(arr)
 
 
 def require_conditioning(condition: float, n: int, gamma: float) -> None:

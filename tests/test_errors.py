@@ -130,8 +130,39 @@ def test_fit_compensated_runs_and_validates():
         E.fit_compensated(psi, 1.0, s.omega0, sources=("wind",))
     with pytest.raises(ValueError, match="iterations"):
         E.fit_compensated(psi, 1.0, s.omega0, iterations=0)
-    with pytest.raises(ValueError, match="one record"):
-        E.fit_compensated(np.vstack([psi, psi]), 1.0, s.omega0)
+    with pytest.raises(ValueError, match="NaN or infinite"):
+        E.fit_compensated(np.where(np.arange(psi.size) == 7, np.nan, psi), 1.0, s.omega0)
+
+
+def test_fit_compensated_batch_equals_record_by_record():
+    s = NOMINAL
+    t, clean, om = s.record(2.5)
+    records = clean + np.random.default_rng(3).normal(0.0, s.noise_sd, size=(6, t.size))
+    told = dict(xi=1.1 * s.damping, sources=("nonlinearity", "damping", "nonisochronism"))
+    batch, terms = E.fit_compensated(records, 1.0, om, **told)
+    for i, r in enumerate(records):
+        one, one_terms = E.fit_compensated(r, 1.0, om, **told)
+        assert batch.R[i] == pytest.approx(one.R, rel=1e-14, abs=1e-20)
+        assert all(terms[k][i] == pytest.approx(one_terms[k], rel=1e-13) for k in told["sources"])
+
+
+def test_error_state_map_equals_the_closed_forms():
+    # the map uses three closed-form evaluations and the (A, beta) structure of the perturbations;
+    # error_states evaluates the closed forms at each (A, beta) directly: they must agree to rounding
+    rng = np.random.default_rng(11)
+    told = dict(xi=3e-5, d_omega=-2e-6, D=1e-4, tau=170.0)
+    for n, A, beta in zip(rng.integers(200, 3000, 6), rng.uniform(0.0, 0.1, 6), rng.uniform(-4.0, 7.0, 6)):
+        state_map = E.error_state_map(int(n), 1.0, W0, **told)
+        direct = E.error_states(int(n), 1.0, W0, A=A, beta=beta, **told)
+        mapped = state_map(A, beta)
+        for k in E.SOURCES:
+            assert mapped[k] == pytest.approx(direct[k], rel=1e-12, abs=1e-14 * np.max(np.abs(direct[k])) + 1e-300)
+    many = state_map(np.full(4, A), np.linspace(0, 3, 4))
+    assert many["damping"].shape == (4, 3)
+    with pytest.raises(ValueError, match="A must be finite"):
+        state_map(-1.0, 0.0)
+    with pytest.raises(ValueError):
+        state_map.at_beta_0["damping"][0] = 1.0  # the memoised map is immutable
 
 
 @pytest.mark.parametrize(

@@ -5,7 +5,7 @@ import pytest
 
 from gyrograv import classical as C
 from gyrograv import crlb
-from gyrograv.joint import fit_joint
+from gyrograv.joint import fit_joint, fit_joint_batch
 from gyrograv.scenario import ARCSEC, NOMINAL as S
 
 
@@ -96,3 +96,55 @@ def test_joint_with_disturbance_attains_its_bound():
     # the nonlinear pendulum's O(A^3) terms are unmodelled but far below the noise (chapter 2);
     # 3 Monte Carlo standard errors of the ratio: 3 sqrt(2/100) = 0.42
     assert np.mean(errors**2) / bound == pytest.approx(1.0, abs=0.42)
+
+
+def test_projection_jacobian_matches_finite_differences():
+    """The analytic variable-projection Jacobian (Golub & Pereyra) against central differences."""
+    from gyrograv.joint import _Projection
+
+    t, psi, om = S.record(2.0)
+    psi = psi + np.random.default_rng(4).normal(0, S.noise_sd, t.size)
+    for damping, disturbance in [(False, False), (True, False), (True, True)]:
+        vp = _Projection(psi, t, om, damping, disturbance)
+        z = np.array([0.3] + ([0.02] if damping else []) + ([2.0] if disturbance else []))
+        jac = vp.jacobian(z).copy()
+        for k in range(z.size):
+            h = 1e-6 * max(1.0, abs(z[k]))
+            up, down = z.copy(), z.copy()
+            up[k] += h
+            down[k] -= h
+            numeric = (vp.residual(up) - vp.residual(down)) / (2 * h)
+            assert np.max(np.abs(jac[:, k] - numeric)) < 1e-6 * np.max(np.abs(numeric))
+
+
+def test_warm_started_batch_finds_the_same_minimum_as_cold_fits():
+    t, clean, om = S.record(2.5)
+    records = clean + np.random.default_rng(6).normal(0, S.noise_sd, size=(8, t.size))
+    for disturbance in (False, True):
+        batch = fit_joint_batch(records, 1.0, om, disturbance=disturbance)
+        for r, warm in zip(records, batch):
+            cold = fit_joint(r, 1.0, om, disturbance=disturbance)
+            # the two searches stop at the same minimum to a thousandth of its standard error
+            assert abs(warm.R - cold.R) < 1e-3 * cold.standard_errors["R"]
+            assert abs(warm.omega - cold.omega) < 1e-3 * cold.standard_errors["omega"]
+
+
+def test_batch_and_start_validation():
+    t, psi, om = S.record(2.0)
+    with pytest.raises(ValueError, match="shape \\(m, n\\)"):
+        fit_joint_batch(psi, 1.0, om)
+    with pytest.raises(ValueError, match="chooses the start"):
+        fit_joint_batch(np.vstack([psi, psi]), 1.0, om, start=None)
+    with pytest.raises(ValueError, match="converged JointEstimate"):
+        fit_joint(psi, 1.0, om, start={"omega": om})
+    no_disturbance = fit_joint(psi, 1.0, om)
+    with pytest.raises(ValueError, match="no disturbance time constant"):
+        fit_joint(psi, 1.0, om, disturbance=True, start=no_disturbance)
+
+
+def test_a_disturbance_longer_than_a_hundred_records_is_flagged_not_reported():
+    """tau >> T makes D e^{-t/tau} a straight line whose level R cannot be told from: flagged."""
+    t, psi, om = S.record(2.0, sources=("damping",))
+    ramp = psi + 1e-4 * np.exp(-t / (1e4 * t[-1]))
+    j = fit_joint(ramp, 1.0, om, disturbance=True, raise_on_failure=False)
+    assert not j.converged and "not identifiable" in j.message

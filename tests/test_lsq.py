@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import gyrograv as g
-from gyrograv.lsq import MAX_CONDITION, amplitude_phase, design_matrix, regressors
+from gyrograv.lsq import MAX_CONDITION, amplitude_phase, design_matrix, lsq_operator, regressors
 
 
 def model4(n, dt, omega, R, Ac, As):
@@ -187,3 +187,47 @@ def test_regressors_are_accurate_for_long_records():
             arg = mpmath.mpf(gamma) * k
             assert abs(s[k] - float(mpmath.sin(arg))) <= 4 * np.spacing(1.0)
             assert abs(c[k] - float(mpmath.cos(arg))) <= 4 * np.spacing(1.0)
+
+
+# --- the batched linear map ------------------------------------------------------------------
+
+
+def test_every_non_finite_sample_is_caught_by_the_one_pass_check():
+    """The check rides on the product (the row of ones sums each record): a NaN, +inf or -inf at any
+    position of any record, including +inf and -inf together, must make fit_lsq raise."""
+    rng = np.random.default_rng(8)
+    n, m = 64, 5
+    base = rng.normal(0, 1e-3, size=(m, n))
+    for bad in (np.nan, np.inf, -np.inf):
+        for i, j in [(0, 0), (m - 1, n - 1), (2, 17)]:
+            psi = base.copy()
+            psi[i, j] = bad
+            with pytest.raises(ValueError, match=f"NaN or infinite sample.*first at index \\({i}, {j}\\)"):
+                g.fit_lsq(psi, 1.0, 0.3)
+    psi = base.copy()
+    psi[1, 3], psi[1, 40] = np.inf, -np.inf
+    with pytest.raises(ValueError, match="NaN or infinite"):
+        g.fit_lsq(psi, 1.0, 0.3)
+
+
+def test_operator_is_the_least_squares_map():
+    op = lsq_operator(500, 2.0, 0.011)
+    H = design_matrix(500, 0.022)
+    np.testing.assert_allclose(op.weights[:3] @ H, np.eye(3), atol=1e-13)  # W H = I
+    np.testing.assert_allclose(op.weights[:3], np.linalg.pinv(H), rtol=0, atol=1e-13 * np.abs(op.weights).max())
+    assert op.condition == pytest.approx(np.linalg.cond(H), rel=1e-10)
+    with pytest.raises(ValueError):
+        op.weights[0, 0] = 1.0  # read-only: a memoised operator cannot be corrupted by a caller
+    with pytest.raises(ValueError, match=r"shape \(500,\) or \(m, 500\)"):
+        op.apply(np.zeros(499))
+    assert lsq_operator(500, 2.0, 0.011) is op  # memoised
+
+
+def test_operator_accepts_non_contiguous_and_integer_batches():
+    rng = np.random.default_rng(9)
+    psi = rng.normal(size=(300, 8)).T  # (8, 300), Fortran-ordered
+    est = g.fit_lsq(psi, 1.0, 0.05)
+    for j in range(8):
+        assert est.R[j] == pytest.approx(g.fit_lsq(np.ascontiguousarray(psi[j]), 1.0, 0.05).R, rel=1e-12, abs=1e-15)
+    ints = g.fit_lsq(np.arange(30), 1.0, 0.4)
+    assert ints.R == pytest.approx(g.fit_lsq(np.arange(30.0), 1.0, 0.4).R)
