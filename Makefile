@@ -1,7 +1,9 @@
 # gyrograv: the two commands of the README, and the environment they share.
 #   make book   set up .venv if needed, execute every notebook, write the HTML book
-#   make test   set up .venv if needed, unit + property tests, nbval on every notebook,
-#               and the book build with warnings as errors
+#   make test   set up .venv if needed, unit + property tests, then nbval on every notebook and
+#               the book build with warnings as errors side by side (two cores), then every built
+#               page opened in headless Chromium (installed by .ci/ensure-chromium if missing)
+#   make bench  the benchmark suite (tests/benchmarks): measured cost ratios, no assertions
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV   := .venv
 BIN    := $(VENV)/bin
@@ -9,7 +11,7 @@ STAMP  := $(VENV)/.installed
 JB     := $(BIN)/jupyter-book build . --config book/_config.yml --toc book/_toc.yml --path-output book -W -n --keep-going
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
-.PHONY: book test venv unit nbval clean
+.PHONY: book test venv unit nbval browser chromium bench clean
 
 $(STAMP): environment.txt pyproject.toml
 	@$(PYTHON) -c 'import sys; v = sys.version_info[:2]; sys.exit(0 if v == (3, 11) else "gyrograv pins its environment for Python 3.11, found %d.%d (set PYTHON=...)" % v)'
@@ -25,13 +27,26 @@ book: $(STAMP)
 	$(JB)
 	@echo "The book is at file://$(CURDIR)/book/_build/html/index.html"
 
-unit: $(STAMP)
+chromium:
+	.ci/ensure-chromium
+
+unit: $(STAMP) chromium
 	$(BIN)/python -m pytest tests
 
 nbval: $(STAMP)
 	$(BIN)/python -m pytest --nbval notebooks --nbval-sanitize-with tests/nbval_sanitize.cfg -W default
 
-test: unit nbval book
+browser: $(STAMP) chromium
+	$(BIN)/python tests/browser_check.py book/_build/html
+
+bench: $(STAMP)
+	$(BIN)/python tests/benchmarks/run.py
+
+# nbval and the book build each execute every notebook; on two cores they run side by side
+# (--output-sync keeps each one's log in one piece).
+test: unit
+	$(MAKE) --no-print-directory -j2 --output-sync=target nbval book
+	$(MAKE) --no-print-directory browser
 
 clean:
 	rm -rf book/_build .pytest_cache

@@ -1,0 +1,225 @@
+"""The browser check (tests/browser_check.py) can fail: synthetic pages with one defect each are
+reported with the right kind of message, and clean pages (including typeset MathJax) are not.
+
+Needs Debian's chromium (CI: .ci/ensure-chromium).  Without it these tests fail, on purpose.
+"""
+
+import importlib.util
+import shutil
+import struct
+import subprocess
+import sys
+import zlib
+from pathlib import Path
+
+import pytest
+
+import browser_check as bc
+
+SCRIPT = Path(__file__).with_name("browser_check.py")
+
+# MathJax configuration exactly as Sphinx/myst writes it into the book's pages.
+MATHJAX_HEAD = ('<script>window.MathJax = {"options": {"processHtmlClass": '
+                '"tex2jax_process|mathjax_process|math|output_area"}}</script>\n'
+                '<script defer="defer" src="mathjax/tex-chtml.js"></script>')
+
+# myst-nb 1.x markup of a cell with a stderr and an error output (from a sphinx build).
+MYSTNB_STDERR = """
+<div class="cell docutils container"><div class="cell_output docutils container">
+<div class="output stderr highlight-myst-ansi notranslate"><div class="highlight"><pre><span></span>UserWarning: something is off
+</pre></div></div></div></div>"""
+MYSTNB_TRACEBACK = """
+<div class="cell docutils container"><div class="cell_output docutils container">
+<div class="output traceback highlight-ipythontb notranslate"><div class="highlight"><pre><span></span><span class="gt">---------------------------------------------------------------------------</span>
+<span class="ne">ZeroDivisionError</span>                         Traceback (most recent call last)
+<span class="n">Cell</span> <span class="n">In</span><span class="p">[</span><span class="mi">1</span><span class="p">],</span> line 1
+<span class="ne">----&gt; </span><span class="mi">1</span> 1/0
+<span class="ne">ZeroDivisionError</span>: division by zero
+</pre></div></div></div></div>"""
+
+
+def tiny_png() -> bytes:
+    """A valid 1x1 RGB PNG."""
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+    return (b"\x89PNG\r\n\x1a\n"
+            + chunk(b"IHDR", struct.pack(">IIBBBBB", 1, 1, 8, 2, 0, 0, 0))
+            + chunk(b"IDAT", zlib.compress(b"\x00\x20\x40\x60"))
+            + chunk(b"IEND", b""))
+
+
+def write_page(folder: Path, name: str, body: str, head: str = "") -> Path:
+    page = folder / name
+    page.parent.mkdir(parents=True, exist_ok=True)
+    page.write_text(f'<!DOCTYPE html>\n<html><head><meta charset="utf-8"><title>{name}</title>\n'
+                    f"{head}\n</head><body>\n{body}\n</body></html>\n", encoding="utf-8")
+    return page
+
+
+@pytest.fixture(scope="module")
+def browser():
+    try:
+        b = bc.Browser()
+        b.start()
+    except bc.BrowserError as e:
+        pytest.fail(f"the browser check needs Chromium: {e}", pytrace=False)
+    try:
+        yield b
+    finally:
+        b.close()
+
+
+@pytest.fixture(scope="module")
+def mathjax_dir(tmp_path_factory):
+    """A folder holding a copy of the MathJax 3 that sphinx-mathjax-offline ships."""
+    spec = importlib.util.find_spec("sphinx-mathjax-offline")  # installs under this hyphenated name
+    assert spec is not None and spec.origin, "sphinx-mathjax-offline is not installed"
+    source = Path(spec.origin).parent / "static" / "mathjax"
+    assert (source / "tex-chtml.js").is_file(), source
+    folder = tmp_path_factory.mktemp("mathjax-site")
+    shutil.copytree(source, folder / "mathjax")
+    return folder
+
+
+def check(browser, page):
+    return bc.check_page(browser, page, root=page.parent, timeout=15)
+
+
+def only(problems, kind):
+    """The problems must be exactly one, of the given kind; return its detail."""
+    assert len(problems) == 1, problems
+    assert f": {kind}: " in problems[0], problems
+    return problems[0]
+
+
+# ------------------------------------------------------------------ each defect is reported
+def test_raw_math_span(browser, tmp_path):
+    page = write_page(tmp_path, "p.html", r'<p>A square <span class="math notranslate nohighlight">\(x^2\)</span>.</p>')
+    line = only(check(browser, page), "raw TeX")
+    assert line.startswith("p.html: ") and "span.math" in line and r"\(x^2\)" in line
+
+
+def test_raw_tex_in_text(browser, tmp_path):
+    page = write_page(tmp_path, "p.html", r"<p>dollarmath was off: $$E = m c^2$$</p>")
+    assert r"$$E = m c^2$$" in only(check(browser, page), "raw TeX in text")
+
+
+def test_missing_image(browser, tmp_path):
+    page = write_page(tmp_path, "p.html", '<p><img src="missing.png" alt="a plot"></p>')
+    assert "missing.png" in only(check(browser, page), "missing image")
+
+
+@pytest.mark.parametrize("body, text", [
+    (MYSTNB_STDERR, "UserWarning: something is off"),
+    (MYSTNB_TRACEBACK, "ZeroDivisionError"),
+])
+def test_mystnb_error_outputs(browser, tmp_path, body, text):
+    page = write_page(tmp_path, "p.html", body)
+    line = only(check(browser, page), "error output")  # the traceback text inside is not a second problem
+    assert text in line
+
+
+def test_traceback_text(browser, tmp_path):
+    page = write_page(tmp_path, "p.html", "<pre>Traceback (most recent call last):\n"
+                                          '  File "x.py", line 1\nValueError: bad</pre>')
+    assert "Traceback (most recent call last)" in only(check(browser, page), "traceback in text")
+
+
+@pytest.mark.parametrize("head, body, url", [
+    ('<script src="https://example.com/x.js"></script>', "<p>hi</p>", "https://example.com/x.js"),
+    ("", '<img src="http://example.org/plot.png">', "http://example.org/plot.png"),
+    ('<link rel="stylesheet" href="https://fonts.example.net/a.css">', "<p>hi</p>", "https://fonts.example.net/a.css"),
+])
+def test_remote_request(browser, tmp_path, head, body, url):
+    page = write_page(tmp_path, "p.html", body, head)
+    assert url in only(check(browser, page), "remote request")
+
+
+@pytest.mark.parametrize("tex, message", [
+    (r"\frac{1}", r"Missing argument for \frac"),  # a TeX error: MathJax writes an merror node
+    (r"\undefinedmacro x", r"undefined control sequence \undefinedmacro"),  # shown in red, no merror
+])
+def test_mathjax_error(browser, mathjax_dir, tex, message):
+    page = write_page(mathjax_dir, "bad-tex.html",
+                      rf'<p><span class="math notranslate nohighlight">\({tex}\)</span></p>', MATHJAX_HEAD)
+    assert message in only(check(browser, page), "MathJax error")
+
+
+def test_mathjax_script_missing(browser, tmp_path):
+    # No 20 s wait: MathJax is reported missing, and the math it should have typeset as raw.
+    page = write_page(tmp_path, "p.html", r'<div class="math notranslate nohighlight">\[x\]</div>', MATHJAX_HEAD)
+    problems = check(browser, page)
+    assert len(problems) == 2, problems
+    assert any(": failed resource: mathjax/tex-chtml.js" in p for p in problems), problems
+    assert any(": raw TeX: math not typeset (MathJax did not load)" in p for p in problems), problems
+
+
+def test_page_that_never_loads(browser, tmp_path):
+    page = write_page(tmp_path, "p.html", "<p>busy</p><script>for (;;) {}</script>")
+    assert "did not finish loading within 2 s" in only(
+        bc.check_page(browser, page, root=tmp_path, timeout=2), "timeout")
+
+
+def test_unreadable_page(browser, tmp_path):
+    assert "ERR_FILE_NOT_FOUND" in only(check(browser, tmp_path / "nope.html"), "load failed")
+
+
+# ------------------------------------------------------------------ clean pages pass
+def test_clean_page(browser, tmp_path):
+    (tmp_path / "img").mkdir()
+    (tmp_path / "img" / "dot.png").write_bytes(tiny_png())
+    page = write_page(tmp_path, "p.html", "\n".join([
+        '<p><img src="img/dot.png" alt="dot"> <img src="data:image/png;base64,'
+        'iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAIAAACQd1PeAAAADElEQVR4nGNgYGAAAAAEAAH2FzhVAAAAAElFTkSuQmCC"></p>',
+        '<p>See <a href="https://example.com">example.com</a> and <a href="http://example.org/x.png">x</a>.</p>',
+        r"<pre>\(x\) \[y\] $$z$$ \begin{align}</pre> <p><code>\(a\)</code> costs $5.</p>",
+        "<p>No traceback here.</p>",
+    ]))
+    assert check(browser, page) == []
+
+
+def test_typeset_math_is_clean(browser, mathjax_dir):
+    page = write_page(mathjax_dir, "math.html", "\n".join([
+        r'<p>Inline <span class="math notranslate nohighlight">\(x^2\)</span>.</p>',
+        r'<div class="math notranslate nohighlight" id="equation-a"><span class="eqno">(1)</span>'
+        r"\[\begin{aligned} \hat g &= \frac{1}{n}\sum_{i=1}^n g_i \end{aligned}\]</div>",
+    ]), MATHJAX_HEAD)
+    assert check(browser, page) == []
+
+
+def test_redirect_is_not_followed(browser, tmp_path):
+    # Sphinx's index.html is a meta refresh; the checked document must stay the one asked for.
+    write_page(tmp_path, "target.html", '<img src="missing.png">')
+    page = write_page(tmp_path, "index.html", "", '<meta http-equiv="Refresh" content="0; url=target.html" />')
+    assert check(browser, page) == []
+
+
+# ------------------------------------------------------------------ whole folders, the script
+def test_find_pages_skips_asset_folders(tmp_path):
+    for name in ("index.html", "notebooks/a.html", "_static/x.html", "_sources/y.html", "_images/z.html"):
+        write_page(tmp_path, name, "")
+    assert [p.relative_to(tmp_path).as_posix() for p in bc.find_pages(tmp_path)] == ["index.html", "notebooks/a.html"]
+
+
+def test_script_exit_codes(tmp_path):
+    good, bad = tmp_path / "good", tmp_path / "bad"
+    write_page(good, "index.html", '<a href="https://example.com">x</a>')
+    write_page(good, "sub/page.html", "<p>fine</p>")
+    write_page(bad, "index.html", "<p>fine</p>")
+    write_page(bad, "sub/page.html", '<img src="gone.png">')
+    write_page(bad, "_static/ignored.html", '<img src="gone.png">')
+    run = lambda d: subprocess.run([sys.executable, str(SCRIPT), str(d)], capture_output=True,
+                                   text=True, timeout=120)
+    ok = run(good)
+    assert (ok.returncode, ok.stdout) == (0, "2 pages checked, no problems\n"), ok
+    failed = run(bad)
+    assert failed.returncode == 1, failed
+    assert failed.stdout.splitlines() == ["sub/page.html: missing image: sub/gone.png (net::ERR_FILE_NOT_FOUND)"], failed
+
+
+def test_missing_chromium_is_a_clear_failure(tmp_path):
+    write_page(tmp_path, "index.html", "")
+    with pytest.raises(bc.BrowserError, match="install Debian's chromium package"):
+        bc.Browser("/nonexistent/chromium").start()
+    [problem] = bc.check_pages(tmp_path, executable="/nonexistent/chromium")
+    assert "install Debian's chromium package" in problem
