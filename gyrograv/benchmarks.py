@@ -1,54 +1,254 @@
-"""Cost benchmarks: ``python -m gyrograv.benchmarks`` prints measured times and ratios.
+"""Cost measurements: what each estimator costs per record, against the floor and the obvious alternatives.
 
-Speed goals live here, not in timed tests: the numbers depend on the machine and on what else
-it is doing, so nothing asserts on them. Notebook 4 shows the same measurement.
+Speed goals live here and in ``tests/benchmarks`` (``make bench``), never in timed tests: the
+numbers depend on the machine and on what else it is doing, so nothing asserts on them.
+Chapter 6 of the book runs a small version of the same measurements while it is built.
+
+Every function returns plain data (lists of dicts, seconds per record) so that the table and
+the figures are made from what was measured. The reference points:
+
+- **floor**: ``psi.sum(axis=1)``, reading every sample once. No estimator that uses every
+  sample can be cheaper than that, so the batched LSQ is judged by its ratio to it;
+- **lstsq loop**: a Python loop over :func:`numpy.linalg.lstsq` with the design matrix built
+  once (the obvious way to fit many records);
+- **curve_fit**: :func:`scipy.optimize.curve_fit` per record on the same model (the obvious
+  way to fit a nonlinear model);
+- **filterpy**: the per-record filterpy loop, against the vectorised Kalman filter.
+
+Alongside each cost it records how far the fast path's answers are from the reference's, so
+that a speed-up is never bought with a different result.
 """
 
 from __future__ import annotations
 
 import time
+import tracemalloc
 
 import numpy as np
 
-__all__ = ["kalman_costs", "main"]
+__all__ = [
+    "best_time",
+    "lsq_costs",
+    "lsq_batch_scaling",
+    "kalman_costs",
+    "joint_costs",
+    "lsq_extra_memory",
+    "format_table",
+]
+
+_OMEGA = 2 * np.pi / 420.0  # the nominal scenario's precession frequency, dt = 1 s
+_DT = 1.0
 
 
-def _per_record(f, records) -> float:
-    start = time.perf_counter()
-    f(records)
-    return (time.perf_counter() - start) / len(records)
+def best_time(f, *, repeat: int = 5, min_seconds: float = 0.02) -> float:
+    """Seconds per call of ``f()``: the best of ``repeat`` timings, each looping until >= min_seconds.
 
-
-def kalman_costs(records: int = 200, periods: float = 3.0, seed: int = 5) -> dict:
-    """Seconds per record of LSQ, the static filter and the UKF, vectorised numpy against filterpy.
-
-    The filterpy loops run on a tenth (static) and a fortieth (UKF) of the records: they are
-    slow, and their cost per record does not depend on the batch.
+    The best (not the mean) is the usual estimate of a cost on a machine doing other things:
+    interference only ever adds time.
     """
-    from . import fit_kalman, fit_lsq
+    loops = 1
+    while True:
+        start = time.perf_counter()
+        for _ in range(loops):
+            f()
+        elapsed = time.perf_counter() - start
+        if elapsed >= min_seconds or loops >= 1 << 20:
+            break
+        loops *= 2
+    best = elapsed / loops
+    for _ in range(repeat - 1):
+        start = time.perf_counter()
+        for _ in range(loops):
+            f()
+        best = min(best, (time.perf_counter() - start) / loops)
+    return best
+
+
+def _records(m: int, n: int, seed: int) -> np.ndarray:
+    """m records of model (4) plus noise (the estimators' cost does not depend on the values)."""
+    from .lsq import regressors
+
+    s, c = regressors(n, _OMEGA * _DT)
+    clean = 1e-4 + 0.02 * s + 0.01 * c
+    return clean + np.random.default_rng(seed).normal(0.0, 1e-5, size=(m, n))
+
+
+def lsq_costs(n_values=(100, 300, 1000, 3000, 10000), *, records: int = 1000, loop_records: int = 100,
+              curve_fit_records: int = 20, seed: int = 0) -> list:
+    """Seconds per record of the batched LSQ, the floor, the lstsq loop and curve_fit, for each n.
+
+    The batch holds ``records`` records; the loops run on the first ``loop_records`` and
+    ``curve_fit_records`` of them (their cost per record does not depend on the batch). Each row
+    also holds the largest difference in R between the batched LSQ and the loops' answers,
+    relative to the largest |R|.
+    """
+    from scipy.optimize import curve_fit
+
+    from .lsq import design_matrix, fit_lsq
+
+    rows = []
+    for n in n_values:
+        psi = _records(records, n, seed)
+        H = design_matrix(n, _OMEGA * _DT)
+        t = np.arange(n) * _DT
+        fit_lsq(psi[:1], _DT, _OMEGA)  # build the cached operator once: its cost is per (n, omega), not per record
+
+        def model(t, R, Ac, As):
+            return R + Ac * np.sin(_OMEGA * t) + As * np.cos(_OMEGA * t)
+
+        loop = psi[:loop_records]
+        few = psi[:curve_fit_records]
+        batch_R = fit_lsq(psi, _DT, _OMEGA).R
+        lstsq_R = np.array([np.linalg.lstsq(H, r, rcond=None)[0][0] for r in loop])
+        cf_R = np.array([curve_fit(model, t, r, p0=(0.0, 0.01, 0.01))[0][0] for r in few])
+        scale = np.max(np.abs(batch_R))
+        rows.append({
+            "n": n,
+            "floor": best_time(lambda: psi.sum(axis=1)) / records,
+            "LSQ batch": best_time(lambda: fit_lsq(psi, _DT, _OMEGA)) / records,
+            "lstsq loop": best_time(lambda: [np.linalg.lstsq(H, r, rcond=None) for r in loop], repeat=3) / len(loop),
+            "curve_fit": best_time(lambda: [curve_fit(model, t, r, p0=(0.0, 0.01, 0.01)) for r in few], repeat=2) / len(few),
+            "lstsq difference": float(np.max(np.abs(batch_R[:loop_records] - lstsq_R)) / scale),
+            "curve_fit difference": float(np.max(np.abs(batch_R[:curve_fit_records] - cf_R)) / scale),
+        })
+    return rows
+
+
+def lsq_batch_scaling(m_values=(1, 10, 100, 1000, 10000), *, n: int = 1000, seed: int = 0) -> list:
+    """Seconds per batch of the batched LSQ and of the floor as the number of records m grows."""
+    from .lsq import fit_lsq
+
+    rows = []
+    for m in m_values:
+        psi = _records(m, n, seed)
+        fit_lsq(psi, _DT, _OMEGA)
+        rows.append({"m": m, "n": n, "floor": best_time(lambda: psi.sum(axis=1)),
+                     "LSQ batch": best_time(lambda: fit_lsq(psi, _DT, _OMEGA))})
+    return rows
+
+
+def lsq_extra_memory(m: int = 2000, n: int = 2000, seed: int = 0) -> dict:
+    """Bytes that fit_lsq allocates beyond its input, for a float64 batch of m x n (tracemalloc peak).
+
+    The data are read in place, never copied: the extra memory is the (m, 4) product and the
+    (m,)-sized fields of the result, a few dozen bytes per record whatever n is.
+    """
+    from .lsq import fit_lsq
+
+    psi = _records(m, n, seed)
+    fit_lsq(psi, _DT, _OMEGA)  # the cached operator is not counted: it is per (n, omega)
+    tracemalloc.start()
+    try:
+        fit_lsq(psi, _DT, _OMEGA)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    return {"m": m, "n": n, "data bytes": psi.nbytes, "extra bytes": peak, "extra bytes per record": peak / m}
+
+
+def kalman_costs(n_values=(420, 1260, 2520), *, records: int = 200, filterpy_records: int = 10,
+                 ukf: bool = True, ukf_filterpy_records: int = 3, seed: int = 5) -> list:
+    """Seconds per record of the vectorised Kalman filters against filterpy's per-record loop, for each n.
+
+    The static filter (the paper's) and, with ``ukf``, the unscented one. Each row also holds
+    the largest difference of the two engines' state histories relative to the largest |state|:
+    the same filter in two implementations, so it must be at rounding level (the UKF's is larger,
+    see chapter 4).
+    """
+    from .kalman import fit_kalman
+
+    sd = 1e-5
+    rows = []
+    for n in n_values:
+        psi = _records(records, n, seed)
+        few, fewer = psi[:filterpy_records], psi[:ukf_filterpy_records]
+        fast = fit_kalman(few, _DT, _OMEGA, noise_sd=sd).history
+        slow = np.stack([fit_kalman(r, _DT, _OMEGA, noise_sd=sd, engine="filterpy").history for r in few])
+        row = {
+            "n": n,
+            "floor": best_time(lambda: psi.sum(axis=1)) / records,
+            "KF vectorised": best_time(lambda: fit_kalman(psi, _DT, _OMEGA, noise_sd=sd), repeat=3) / records,
+            "KF filterpy loop": best_time(lambda: [fit_kalman(r, _DT, _OMEGA, noise_sd=sd, engine="filterpy") for r in few],
+                                          repeat=2, min_seconds=0.0) / len(few),
+            "KF difference": float(np.max(np.abs(fast - slow)) / np.max(np.abs(slow))),
+        }
+        if ukf:
+            options = dict(noise_sd=sd, variant="ukf")
+            fast = fit_kalman(fewer, _DT, _OMEGA, **options).state
+            slow = np.stack([fit_kalman(r, _DT, _OMEGA, engine="filterpy", **options).state for r in fewer])
+            row.update({
+                "UKF vectorised": best_time(lambda: fit_kalman(psi, _DT, _OMEGA, **options), repeat=2, min_seconds=0.0) / records,
+                "UKF filterpy loop": best_time(lambda: [fit_kalman(r, _DT, _OMEGA, engine="filterpy", **options) for r in fewer],
+                                               repeat=1, min_seconds=0.0) / len(fewer),
+                "UKF R difference": float(np.max(np.abs(fast[:, 0] - slow[:, 0])) / np.max(np.abs(slow[:, 0]))),
+            })
+        rows.append(row)
+    return rows
+
+
+def joint_costs(periods=(1.5, 3.0, 6.0), *, records: int = 30, seed: int = 3) -> list:
+    """Seconds per record of the joint estimator (omega, xi): cold, warm-started batch, and curve_fit.
+
+    Records are the nominal scenario (every error source, 2'' noise). curve_fit fits the same
+    five-parameter model psi = R + e^{-xi t}(Ac sin omega t + As cos omega t) from the LSQ state
+    and the told frequency; the row holds the largest |R| difference of each route from the
+    cold fits and how many curve_fit runs ended elsewhere (more than 1e-3 of a standard error
+    away).
+    """
+    from scipy.optimize import curve_fit
+
+    from .joint import fit_joint, fit_joint_batch
+    from .lsq import fit_lsq
     from .scenario import NOMINAL as sc
 
-    t, clean, om = sc.record(periods)
-    recs = clean + np.random.default_rng(seed).normal(0.0, sc.noise_sd, size=(records, t.size))
-    dt, sd = sc.sampling_step, sc.noise_sd
-    few, fewer = recs[: max(1, records // 10)], recs[: max(1, records // 40)]
-    return {
-        "LSQ (batch)": _per_record(lambda r: fit_lsq(r, dt, om), recs),
-        "KF static, numpy": _per_record(lambda r: fit_kalman(r, dt, om, noise_sd=sd), recs),
-        "KF static, filterpy": _per_record(lambda r: fit_kalman(r, dt, om, noise_sd=sd, engine="filterpy"), few),
-        "UKF, numpy": _per_record(lambda r: fit_kalman(r, dt, om, noise_sd=sd, variant="ukf"), recs),
-        "UKF, filterpy": _per_record(lambda r: fit_kalman(r, dt, om, noise_sd=sd, variant="ukf", engine="filterpy"), fewer),
-    }
+    rows = []
+    for P in periods:
+        t, clean, omega = sc.record(P)
+        psi = clean + np.random.default_rng(seed).normal(0.0, sc.noise_sd, size=(records, t.size))
+        dt = sc.sampling_step
+
+        def model(t, R, Ac, As, w, xi):
+            decay = np.exp(-xi * t)
+            return R + decay * (Ac * np.sin(w * t) + As * np.cos(w * t))
+
+        def by_curve_fit(r):
+            start = fit_lsq(r, dt, omega)
+            return curve_fit(model, t, r, p0=(start.R, start.Ac, start.As, omega, 0.0))[0]
+
+        def cold_fits():
+            return [fit_joint(r, dt, omega) for r in psi]
+
+        cold = cold_fits()
+        warm = fit_joint_batch(psi, dt, omega)
+        cf = [by_curve_fit(r) for r in psi]
+        se = np.array([f.standard_errors["R"] for f in cold])
+        cold_R = np.array([f.R for f in cold])
+        rows.append({
+            "periods": P,
+            "n": t.size,
+            "joint cold": best_time(cold_fits, repeat=2, min_seconds=0.0) / records,
+            "joint warm batch": best_time(lambda: fit_joint_batch(psi, dt, omega), repeat=2, min_seconds=0.0) / records,
+            "curve_fit": best_time(lambda: [by_curve_fit(r) for r in psi], repeat=2, min_seconds=0.0) / records,
+            "warm difference / se": float(np.max(np.abs(np.array([f.R for f in warm]) - cold_R) / se)),
+            "curve_fit elsewhere": int(np.sum(np.abs(np.array([p[0] for p in cf]) - cold_R) > 1e-3 * se)),
+        })
+    return rows
 
 
-def main() -> None:
-    cost = kalman_costs()
-    for name, seconds in cost.items():
-        print(f"{name:>20}: {seconds * 1e3:8.3f} ms per record")
-    print(f"vectorised / filterpy speed-up: static x{cost['KF static, filterpy'] / cost['KF static, numpy']:.0f}, "
-          f"UKF x{cost['UKF, filterpy'] / cost['UKF, numpy']:.0f}; LSQ is x{cost['KF static, numpy'] / cost['LSQ (batch)']:.0f} "
-          "cheaper than the vectorised static filter")
+def format_table(rows: list, key: str, costs: list, *, ratios: dict | None = None, others: list = ()) -> str:
+    """A plain-text table: ``key`` (n, m or periods), ``costs`` in microseconds, ``ratios`` and ``others`` as measured.
 
-
-if __name__ == "__main__":
-    main()
+    ``ratios`` maps a heading to (numerator cost, denominator cost); ``others`` are keys shown
+    as numbers (the differences between routes).
+    """
+    ratios = ratios or {}
+    head = [key] + list(costs) + list(ratios) + list(others)
+    width = max(14, *(len(h) for h in head))
+    lines = ["  ".join(f"{h:>{width}}" for h in head)]
+    for row in rows:
+        cells = [f"{row[key]:>{width}g}"]
+        cells += [f"{row[c] * 1e6:>{width - 3}.2f} us" for c in costs]
+        cells += [f"{row[a] / row[b]:>{width - 1}.1f}x" for a, b in ratios.values()]
+        cells += [f"{row[o]:>{width}.1e}" if isinstance(row[o], float) else f"{row[o]!s:>{width}}" for o in others]
+        lines.append("  ".join(cells))
+    return "\n".join(lines)

@@ -185,8 +185,8 @@ def fit_joint(psi, dt: float, omega_guess: float, *, damping: bool = True, distu
     # than reported with a meaningless D and R.
     # xi starts just inside its bound: the trust-region reflective solver crawls from a start on it
     z0 = [0.0] + ([max(xi0 * T, 1e-3)] if damping else []) + ([T / tau0] if disturbance else [])
-    lower = [-np.inf] + ([0.0] if damping else []) + ([1e-2] if disturbance else [])
-    upper = [np.inf] + ([np.inf] if damping else []) + ([1e3] if disturbance else [])
+    lower = [-np.inf] + ([0.0] if damping else []) + ([_TAU_LOWER] if disturbance else [])
+    upper = [np.inf] + ([np.inf] if damping else []) + ([_TAU_UPPER] if disturbance else [])
     z0 = np.clip(z0, lower, upper)
     vp = _Projection(psi, t, omega0, damping, disturbance)
 
@@ -196,15 +196,28 @@ def fit_joint(psi, dt: float, omega_guess: float, *, damping: bool = True, distu
     res, coef = vp.residual(fit.x), vp.coef
     converged = bool(fit.success) and fit.status > 0 and bool(np.isfinite(res).all())
     problem = "" if converged else f"the solver stopped without converging ({fit.message})"
-    if converged and disturbance and (fit.active_mask[-1] != 0 or fit.x[-1] <= 1.02 * lower[-1] or fit.x[-1] >= 0.98 * upper[-1]):
-        converged = False
-        problem = ("the disturbance's time constant ran to its bound: D and tau are not identifiable from "
-                   "this record (it is too short, or there is no disturbance); fit without disturbance=True")
+    if converged and disturbance and (fit.active_mask[-1] != 0 or _at_bound(fit.x[-1])):
+        converged, problem = False, _TAU_AT_BOUND
+    return _package(t, omega, xi, tau, coef, res, damping=damping, disturbance=disturbance, converged=converged,
+                    message=str(fit.message) if converged else problem, raise_on_failure=raise_on_failure)
+
+
+_TAU_LOWER, _TAU_UPPER = 1e-2, 1e3  # bounds of T / tau
+_TAU_AT_BOUND = ("the disturbance's time constant ran to its bound: D and tau are not identifiable from "
+                 "this record (it is too short, or there is no disturbance); fit without disturbance=True")
+
+
+def _at_bound(t_over_tau: float) -> bool:
+    return bool(t_over_tau <= 1.02 * _TAU_LOWER or t_over_tau >= 0.98 * _TAU_UPPER)
+
+
+def _package(t, omega, xi, tau, coef, res, *, damping, disturbance, converged, message, raise_on_failure):
+    """A JointEstimate from the solution: the covariance from the full model's Jacobian there."""
+    n = t.size
+    problem = message
     R, Ac, As = coef[:3]
     D = float(coef[3]) if disturbance else 0.0
     A, beta = math.hypot(Ac, As), math.atan2(As, Ac)
-
-    # Covariance from the full model's Jacobian at the solution.
     case = "frequency_damping_disturbance" if disturbance else ("frequency_and_damping" if damping else "frequency")
     J = signal_jacobian(t, R=R, A=A, beta=beta, omega=omega, xi=xi, D=D, tau=tau if disturbance else math.inf, case=case)
     if disturbance and not damping:  # the damping column is fixed at xi = 0: drop it
@@ -225,32 +238,114 @@ def fit_joint(psi, dt: float, omega_guess: float, *, damping: bool = True, distu
     else:
         Js = J / scale
         covariance = sigma2 * np.linalg.inv(Js.T @ Js) / np.outer(scale, scale)
-    message = str(fit.message) if converged else problem
     if not converged and raise_on_failure:
         raise ValueError(f"the joint fit failed: {problem}")
     se = dict(zip(names, np.sqrt(np.diag(covariance))))
     return JointEstimate(R=float(R), A=A, beta=beta, omega=float(omega), xi=float(xi), D=D,
                          tau=float(tau) if disturbance else math.inf, covariance=covariance, names=tuple(names),
                          standard_errors=se, residual_rms=float(np.sqrt(np.mean(res**2))), converged=converged,
-                         message=str(message))
+                         message=str(problem))
 
 
-def fit_joint_batch(records, dt: float, omega_guess: float, **options) -> list:
-    """:func:`fit_joint` for a batch of records of the same motion, warm-started: for Monte Carlo sweeps.
+def _batch_projection(psi, t, omega_start, damping, disturbance, Z):
+    """:class:`_Projection` for m records at once: residuals (m, n), linear parameters (m, p), Jacobians (m, n, q)."""
+    T = t[-1]
+    omega = omega_start + Z[:, 0] / T
+    xi = Z[:, 1] / T if damping else np.zeros(len(Z))
+    decay = np.exp(-xi[:, None] * t)
+    wt = omega[:, None] * t
+    s, c = decay * np.sin(wt), decay * np.cos(wt)
+    cols = [np.broadcast_to(1.0, s.shape), s, c]
+    if disturbance:
+        e = np.exp(-(Z[:, -1] / T)[:, None] * t)
+        cols.append(e)
+    q, r = np.linalg.qr(np.stack(cols, axis=-1))                     # (m, n, p), (m, p, p)
+    qT = np.swapaxes(q, 1, 2)
+    qpsi = (qT @ psi[..., None])[..., 0]
+    coef = np.linalg.solve(r, qpsi[..., None])[..., 0]
+    res = psi - (q @ qpsi[..., None])[..., 0]
+    Ac, As = coef[:, 1:2], coef[:, 2:3]
+    zero = np.zeros(len(Z))
 
-    The mean of the records (noise averaged away) is fitted first, with the omega scan; every
-    record then starts from that solution and skips the scan, which typically saves most of the
-    solver's iterations. A record whose warm-started fit does not converge is fitted again
-    from scratch, so the warm start changes the cost, never which minimum is reported where
-    both converge (tested against :func:`fit_joint` record by record). Records of different
-    motions (other instruments, other days) gain nothing and should be fitted one by one.
+    def dots(u):
+        return np.einsum("mn,mn->m", u, res)
+
+    extra = [zero] if disturbance else []
+    derivs = [t * (Ac * c - As * s)]
+    rows = [np.stack([zero, dots(t * c), -dots(t * s)] + extra, axis=-1)]
+    if damping:
+        derivs.append(-t * (Ac * s + As * c))
+        rows.append(np.stack([zero, -dots(t * s), -dots(t * c)] + extra, axis=-1))
+    if disturbance:
+        derivs.append(-t * coef[:, 3:4] * e)
+        rows.append(np.stack([zero, zero, zero, -dots(t * e)], axis=-1))
+    rT = np.swapaxes(r, 1, 2)
+    jac = np.empty(res.shape + (len(derivs),))
+    for k, (a, g) in enumerate(zip(derivs, rows)):
+        qa = qT @ a[..., None]
+        w = np.linalg.solve(rT, g[..., None])
+        jac[..., k] = -(a - (q @ qa)[..., 0]) - (q @ w)[..., 0]
+    return res, coef, jac / T
+
+
+def _batch_levenberg_marquardt(psi, t, omega_start, damping, disturbance, z0, lower, upper, max_iterations=100):
+    """Projected Levenberg-Marquardt on every record at once; returns (Z, res, coef, converged)."""
+    m = len(psi)
+    Z = np.tile(z0, (m, 1))
+    res, coef, jac = _batch_projection(psi, t, omega_start, damping, disturbance, Z)
+    cost = np.einsum("mn,mn->m", res, res)
+    lam = np.full(m, 1e-3)
+    done = np.zeros(m, bool)
+    for _ in range(max_iterations):
+        idx = np.flatnonzero(~done)
+        if idx.size == 0:
+            break
+        J = jac[idx]
+        JT = np.swapaxes(J, 1, 2)
+        g = (JT @ res[idx][..., None])[..., 0]
+        A = JT @ J
+        diag = np.einsum("mqq->mq", A)
+        step = -np.linalg.solve(A + lam[idx, None, None] * (diag[:, :, None] * np.eye(len(z0))), g[..., None])[..., 0]
+        Znew = np.clip(Z[idx] + step, lower, upper)
+        r_new, c_new, j_new = _batch_projection(psi[idx], t, omega_start, damping, disturbance, Znew)
+        cost_new = np.einsum("mn,mn->m", r_new, r_new)
+        better = cost_new < cost[idx]
+        moved = np.max(np.abs(Znew - Z[idx]) / (1e-12 + np.abs(Z[idx])), axis=1)
+        # the cost at the minimum is known to ~n eps of itself: a decrease below 1e-12 of it moves the
+        # parameters by ~1e-6 sqrt(n) of their standard errors, far below anything that matters
+        predicted = -(2 * np.einsum("mq,mq->m", g, step) + np.einsum("mq,mqr,mr->m", step, A, step))
+        small = (cost[idx] - cost_new <= 1e-12 * cost[idx]) | (moved <= 1e-12) | (predicted <= 1e-12 * cost[idx])
+        good = idx[better]
+        Z[good], res[good], coef[good], jac[good], cost[good] = Znew[better], r_new[better], c_new[better], j_new[better], cost_new[better]
+        lam[good] = np.maximum(lam[good] / 10, 1e-9)
+        lam[idx[~better]] *= 10
+        done[idx[small & (better | (predicted <= 1e-12 * cost[idx]))]] = True
+        done[idx[~better & (lam[idx] > 1e12)]] = True       # no step improves the cost: at the minimum
+    return Z, res, coef, done
+
+
+def fit_joint_batch(records, dt: float, omega_guess: float, *, damping: bool = True, disturbance: bool = False,
+                    tau_guess: float | None = None, omega_search: float = 0.05, raise_on_failure: bool = True,
+                    chunk: int = 64) -> list:
+    """:func:`fit_joint` for a batch of records of the same motion, all at once: for Monte Carlo sweeps.
+
+    The mean of the records (noise averaged away) is fitted first by :func:`fit_joint`, with
+    the omega scan; from that solution every record is then refined by one Levenberg-Marquardt
+    iteration run on all records together (numpy over the batch, ``chunk`` records at a time to
+    bound memory: about 8 (p + q + 2) n ``chunk`` bytes). Bounds and flags are those of
+    :func:`fit_joint`; a record that does not converge within 100 iterations is fitted again
+    by :func:`fit_joint` from scratch. Where both converge, the two find the same minimum to a
+    small fraction of its standard error (tested record by record). Records of different
+    motions (other instruments, other days) should be fitted one by one.
 
     Parameters
     ----------
     records : array_like, shape (m, n)
         m records of n samples at step dt, radians.
-    dt, omega_guess, **options
-        As :func:`fit_joint` (``start`` is chosen here and may not be passed).
+    dt, omega_guess, damping, disturbance, tau_guess, omega_search, raise_on_failure
+        As :func:`fit_joint`.
+    chunk : int
+        Records refined together.
 
     Returns
     -------
@@ -259,17 +354,33 @@ def fit_joint_batch(records, dt: float, omega_guess: float, **options) -> list:
     batch = v.record(records, "records")
     if batch.ndim != 2:
         raise ValueError(f"records must have shape (m, n), got {batch.shape}")
-    if "start" in options:
-        raise ValueError("fit_joint_batch chooses the start itself; call fit_joint to pass one")
-    raise_on_failure = options.pop("raise_on_failure", True)
-    shared = fit_joint(batch.mean(axis=0), dt, omega_guess, raise_on_failure=False, **options)
-    start = shared if shared.converged else None
+    if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
+        raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
+    dt = v.positive_finite(dt, "dt")
+    model = dict(damping=damping, disturbance=disturbance, tau_guess=tau_guess, omega_search=omega_search)
+    shared = fit_joint(batch.mean(axis=0), dt, omega_guess, raise_on_failure=False, **model)
+    if not shared.converged:  # no common start: every record from scratch
+        return [fit_joint(r, dt, omega_guess, raise_on_failure=raise_on_failure, **model) for r in batch]
+    t = np.arange(batch.shape[1]) * dt
+    T = t[-1]
+    z0 = np.array([0.0] + ([max(shared.xi * T, 1e-3)] if damping else []) + ([T / shared.tau] if disturbance else []))
+    lower = np.array([-np.inf] + ([0.0] if damping else []) + ([_TAU_LOWER] if disturbance else []))
+    upper = np.array([np.inf] + ([np.inf] if damping else []) + ([_TAU_UPPER] if disturbance else []))
+    z0 = np.clip(z0, lower, upper)
     out = []
-    for record in batch:
-        fit = fit_joint(record, dt, omega_guess, raise_on_failure=False, start=start, **options)
-        if not fit.converged and start is not None:
-            fit = fit_joint(record, dt, omega_guess, raise_on_failure=False, **options)
-        if not fit.converged and raise_on_failure:
-            raise ValueError(f"the joint fit failed: {fit.message}")
-        out.append(fit)
+    for first in range(0, len(batch), chunk):
+        psi = batch[first:first + chunk]
+        Z, res, coef, done = _batch_levenberg_marquardt(psi, t, shared.omega, damping, disturbance, z0, lower, upper)
+        for i in range(len(psi)):
+            if not done[i]:
+                out.append(fit_joint(psi[i], dt, omega_guess, raise_on_failure=raise_on_failure, **model))
+                continue
+            z = Z[i]
+            omega = shared.omega + z[0] / T
+            xi = z[1] / T if damping else 0.0
+            tau = T / z[-1] if disturbance else None
+            converged = not (disturbance and _at_bound(z[-1]))
+            out.append(_package(t, omega, xi, tau, coef[i], res[i], damping=damping, disturbance=disturbance,
+                                converged=converged, message="converged (batched Levenberg-Marquardt)" if converged else _TAU_AT_BOUND,
+                                raise_on_failure=raise_on_failure))
     return out

@@ -117,24 +117,28 @@ def test_projection_jacobian_matches_finite_differences():
             assert np.max(np.abs(jac[:, k] - numeric)) < 1e-6 * np.max(np.abs(numeric))
 
 
-def test_warm_started_batch_finds_the_same_minimum_as_cold_fits():
+def test_batched_fit_finds_the_same_minimum_as_cold_fits():
+    """fit_joint_batch (one Levenberg-Marquardt over the whole batch, warm-started) against fit_joint
+    (scipy's trust-region solver, per record, from the omega scan): two solvers, one minimum."""
     t, clean, om = S.record(2.5)
-    records = clean + np.random.default_rng(6).normal(0, S.noise_sd, size=(8, t.size))
+    records = clean + np.random.default_rng(6).normal(0, S.noise_sd, size=(10, t.size))
     for disturbance in (False, True):
-        batch = fit_joint_batch(records, 1.0, om, disturbance=disturbance)
+        batch = fit_joint_batch(records, 1.0, om, disturbance=disturbance, chunk=4)  # several chunks
+        assert all("batched" in f.message for f in batch)  # none fell back to fit_joint
         for r, warm in zip(records, batch):
             cold = fit_joint(r, 1.0, om, disturbance=disturbance)
             # the two searches stop at the same minimum to a thousandth of its standard error
             assert abs(warm.R - cold.R) < 1e-3 * cold.standard_errors["R"]
             assert abs(warm.omega - cold.omega) < 1e-3 * cold.standard_errors["omega"]
+            np.testing.assert_allclose(warm.covariance, cold.covariance, rtol=1e-3)
 
 
 def test_batch_and_start_validation():
     t, psi, om = S.record(2.0)
     with pytest.raises(ValueError, match="shape \\(m, n\\)"):
         fit_joint_batch(psi, 1.0, om)
-    with pytest.raises(ValueError, match="chooses the start"):
-        fit_joint_batch(np.vstack([psi, psi]), 1.0, om, start=None)
+    with pytest.raises(ValueError, match="chunk must be"):
+        fit_joint_batch(np.vstack([psi, psi]), 1.0, om, chunk=0)
     with pytest.raises(ValueError, match="converged JointEstimate"):
         fit_joint(psi, 1.0, om, start={"omega": om})
     no_disturbance = fit_joint(psi, 1.0, om)
@@ -148,3 +152,15 @@ def test_a_disturbance_longer_than_a_hundred_records_is_flagged_not_reported():
     ramp = psi + 1e-4 * np.exp(-t / (1e4 * t[-1]))
     j = fit_joint(ramp, 1.0, om, disturbance=True, raise_on_failure=False)
     assert not j.converged and "not identifiable" in j.message
+
+
+def test_batched_fit_flags_the_same_records_as_cold_fits():
+    """One period cannot identify D and tau in most records: the batch must flag exactly those."""
+    t, clean, om = S.record(1.0)
+    records = clean + np.random.default_rng(2011).normal(0, S.noise_sd, size=(12, t.size))
+    batch = fit_joint_batch(records, 1.0, om, disturbance=True, raise_on_failure=False)
+    cold = [fit_joint(r, 1.0, om, disturbance=True, raise_on_failure=False) for r in records]
+    assert [f.converged for f in batch] == [f.converged for f in cold]
+    assert 0 < sum(f.converged for f in cold) < len(cold)  # the case is mixed, so the comparison means something
+    with pytest.raises(ValueError, match="joint fit failed"):
+        fit_joint_batch(records, 1.0, om, disturbance=True)
