@@ -7,4 +7,5 @@ chapters:
   - file: notebooks/03-error-terms
   - file: notebooks/04-lsq-vs-kalman
   - file: notebooks/05-joint-estimator
+  - file: notebooks/06-cost
   - file: book/references

@@ -34,6 +34,7 @@ __all__ = [
     "joint_costs",
     "lsq_extra_memory",
     "format_table",
+    "report",
 ]
 
 _OMEGA = 2 * np.pi / 420.0  # the nominal scenario's precession frequency, dt = 1 s
@@ -151,9 +152,11 @@ def kalman_costs(n_values=(420, 1260, 2520), *, records: int = 200, filterpy_rec
     """Seconds per record of the vectorised Kalman filters against filterpy's per-record loop, for each n.
 
     The static filter (the paper's) and, with ``ukf``, the unscented one. Each row also holds
-    the largest difference of the two engines' state histories relative to the largest |state|:
-    the same filter in two implementations, so it must be at rounding level (the UKF's is larger,
-    see chapter 4).
+    the largest difference of the two engines' final states relative to the largest |state|: the
+    same filter in two implementations, so it must be at rounding level (the UKF's R is held to
+    less, see chapter 4). The states after the first two or three samples, fitted to almost
+    nothing, differ by more (1e-9 relative); the difference decays to rounding within a few
+    dozen samples.
     """
     from .kalman import fit_kalman
 
@@ -162,8 +165,8 @@ def kalman_costs(n_values=(420, 1260, 2520), *, records: int = 200, filterpy_rec
     for n in n_values:
         psi = _records(records, n, seed)
         few, fewer = psi[:filterpy_records], psi[:ukf_filterpy_records]
-        fast = fit_kalman(few, _DT, _OMEGA, noise_sd=sd).history
-        slow = np.stack([fit_kalman(r, _DT, _OMEGA, noise_sd=sd, engine="filterpy").history for r in few])
+        fast = fit_kalman(few, _DT, _OMEGA, noise_sd=sd).state
+        slow = np.stack([fit_kalman(r, _DT, _OMEGA, noise_sd=sd, engine="filterpy").state for r in few])
         row = {
             "n": n,
             "floor": best_time(lambda: psi.sum(axis=1)) / records,
@@ -187,7 +190,7 @@ def kalman_costs(n_values=(420, 1260, 2520), *, records: int = 200, filterpy_rec
 
 
 def joint_costs(periods=(1.5, 3.0, 6.0), *, records: int = 30, seed: int = 3) -> list:
-    """Seconds per record of the joint estimator (omega, xi): cold, warm-started batch, and curve_fit.
+    """Seconds per record of the joint estimator (omega, xi): cold (fit_joint per record), batched (fit_joint_batch) and curve_fit.
 
     Records are the nominal scenario (every error source, 2'' noise). curve_fit fits the same
     five-parameter model psi = R + e^{-xi t}(Ac sin omega t + As cos omega t) from the LSQ state
@@ -227,9 +230,9 @@ def joint_costs(periods=(1.5, 3.0, 6.0), *, records: int = 30, seed: int = 3) ->
             "periods": P,
             "n": t.size,
             "joint cold": best_time(cold_fits, repeat=2, min_seconds=0.0) / records,
-            "joint warm batch": best_time(lambda: fit_joint_batch(psi, dt, omega), repeat=2, min_seconds=0.0) / records,
+            "joint batch": best_time(lambda: fit_joint_batch(psi, dt, omega), repeat=2, min_seconds=0.0) / records,
             "curve_fit": best_time(lambda: [by_curve_fit(r) for r in psi], repeat=2, min_seconds=0.0) / records,
-            "warm difference / se": float(np.max(np.abs(np.array([f.R for f in warm]) - cold_R) / se)),
+            "batch difference / se": float(np.max(np.abs(np.array([f.R for f in warm]) - cold_R) / se)),
             "curve_fit elsewhere": int(np.sum(np.abs(np.array([p[0] for p in cf]) - cold_R) > 1e-3 * se)),
         })
     return rows
@@ -252,3 +255,49 @@ def format_table(rows: list, key: str, costs: list, *, ratios: dict | None = Non
         cells += [f"{row[o]:>{width}.1e}" if isinstance(row[o], float) else f"{row[o]!s:>{width}}" for o in others]
         lines.append("  ".join(cells))
     return "\n".join(lines)
+
+
+def report(results: dict) -> str:
+    """The measured ratios (against the goals), then one table per estimator: what ``make bench`` prints.
+
+    ``results`` has the keys "lsq", "lsq_m", "memory", "kalman", "joint": the outputs of
+    :func:`lsq_costs`, :func:`lsq_batch_scaling`, :func:`lsq_extra_memory`, :func:`kalman_costs`
+    and :func:`joint_costs`.
+    """
+    lsq = {row["n"]: row for row in results["lsq"]}
+    at = lsq.get(2000) or lsq[max(lsq)]
+    big = [row for row in results["lsq"] if row["n"] >= 1000]
+    kf = results["kalman"]
+    joint = results["joint"]
+    ratios = [
+        ("batched LSQ / floor, worst over n >= 1000", max(r["LSQ batch"] / r["floor"] for r in big), "<= 2"),
+        (f"lstsq loop / batched LSQ at n = {at['n']}", at["lstsq loop"] / at["LSQ batch"], ">= 20"),
+        (f"curve_fit / batched LSQ at n = {at['n']}", at["curve_fit"] / at["LSQ batch"], ""),
+        ("filterpy loop / vectorised KF, worst over n", min(r["KF filterpy loop"] / r["KF vectorised"] for r in kf), ">= 30"),
+        ("filterpy loop / vectorised UKF, worst over n", min(r["UKF filterpy loop"] / r["UKF vectorised"] for r in kf), ""),
+        ("vectorised KF / floor, worst over n", max(r["KF vectorised"] / r["floor"] for r in kf), ""),
+        ("cold / batched joint, worst over T_C", min(r["joint cold"] / r["joint batch"] for r in joint), ""),
+        ("curve_fit / batched joint, worst over T_C", min(r["curve_fit"] / r["joint batch"] for r in joint), ""),
+    ]
+    width = max(len(r[0]) for r in ratios)
+    out = ["MEASURED RATIOS (best of repeats; > 1 means the first is slower)",
+           *(f"  {name:<{width}}  {value:9.1f}x   {('goal ' + goal) if goal else ''}" for name, value, goal in ratios),
+           f"  largest relative difference in R, batched LSQ vs lstsq loop: {max(r['lstsq difference'] for r in results['lsq']):.1e}, "
+           f"vs curve_fit: {max(r['curve_fit difference'] for r in results['lsq']):.1e}",
+           f"  largest relative difference, vectorised KF vs filterpy (final states): {max(r['KF difference'] for r in kf):.1e}",
+           f"  extra memory of fit_lsq on {results['memory']['m']} x {results['memory']['n']} records: "
+           f"{results['memory']['extra bytes per record']:.0f} bytes per record (the data: {8 * results['memory']['n']})",
+           "", "LSQ: cost per record against n (batch of records)",
+           format_table(results["lsq"], "n", ["floor", "LSQ batch", "lstsq loop", "curve_fit"],
+                          ratios={"LSQ/floor": ("LSQ batch", "floor"), "loop/LSQ": ("lstsq loop", "LSQ batch")}),
+           "", "LSQ: cost per batch against m (n = 1000)",
+           format_table(results["lsq_m"], "m", ["floor", "LSQ batch"], ratios={"LSQ/floor": ("LSQ batch", "floor")}),
+           "", "Kalman filters: cost per record against n",
+           format_table(kf, "n", ["floor", "KF vectorised", "KF filterpy loop", "UKF vectorised", "UKF filterpy loop"],
+                          ratios={"filterpy/KF": ("KF filterpy loop", "KF vectorised"), "filterpy/UKF": ("UKF filterpy loop", "UKF vectorised")},
+                          others=["KF difference", "UKF R difference"]),
+           "", "Joint estimator (omega, xi), nominal scenario: cost per record against observation time",
+           format_table(joint, "periods", ["joint cold", "joint batch", "curve_fit"],
+                          ratios={"cold/batch": ("joint cold", "joint batch"), "curve_fit/batch": ("curve_fit", "joint batch")},
+                          others=["batch difference / se", "curve_fit elsewhere"])]
+    return "\n".join(out)

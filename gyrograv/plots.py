@@ -177,3 +177,28 @@ def estimator_comparison(periods, rms: dict, bounds: dict, *, title: str):
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7, ncols=2)
     return fig
+
+
+def cost_scaling(by_n: dict, by_m: dict, *, n_floor, floor_per_record, m_values, floor_per_batch, title: str):
+    """Measured cost on log-log axes: per record against n (left), per batch against m (right), the floor dashed.
+
+    ``by_n`` maps an estimator to (n values, seconds per record); ``by_m`` to seconds per batch
+    at ``m_values``. The floor is reading every sample once (``psi.sum(axis=1)``).
+    """
+    import matplotlib.pyplot as plt
+
+    fig, (left, right) = plt.subplots(1, 2, figsize=(9.0, 4.8), gridspec_kw={"width_ratios": (1.0, 0.6)})
+    for name, (n, seconds) in by_n.items():
+        left.loglog(n, np.asarray(seconds) * 1e6, "o-", ms=3, label=name)
+    left.loglog(n_floor, np.asarray(floor_per_record) * 1e6, "k--", label="floor: read every sample once")
+    left.set_xlabel("samples per record n")
+    left.set_ylabel("cost per record [µs]")
+    left.legend(fontsize=7, ncol=2, loc="upper left", bbox_to_anchor=(0.0, -0.2))
+    for name, seconds in by_m.items():
+        right.loglog(m_values, np.asarray(seconds) * 1e6, "o-", ms=3, label=name)
+    right.loglog(m_values, np.asarray(floor_per_batch) * 1e6, "k--", label="floor")
+    right.set_xlabel("records per batch m")
+    right.set_ylabel("cost per batch [µs]")
+    right.legend(fontsize=7)
+    fig.suptitle(title, fontsize=10)
+    return fig

@@ -9,7 +9,7 @@ writes every measurement. The goals it reports on (issue "Performance"):
 - batched LSQ within 2x of the floor for n >= 1000, and >= 20x a loop over numpy.linalg.lstsq
   at n = 2000;
 - the vectorised Kalman filter >= 30x filterpy's per-record loop, with identical results;
-- the joint estimator's cost per record, cold and warm-started, against scipy's curve_fit.
+- the joint estimator's cost per record, per record and batched, against scipy's curve_fit.
 
 Not collected by pytest (no test_ prefix); tests/test_benchmarks.py runs the same code at toy
 sizes so that it cannot rot.
@@ -40,46 +40,6 @@ def suite(quick: bool) -> dict:
     }
 
 
-def report(results: dict) -> str:
-    lsq = {row["n"]: row for row in results["lsq"]}
-    at = lsq.get(2000) or lsq[max(lsq)]
-    big = [row for row in results["lsq"] if row["n"] >= 1000]
-    kf = results["kalman"]
-    joint = results["joint"]
-    ratios = [
-        ("batched LSQ / floor, worst over n >= 1000", max(r["LSQ batch"] / r["floor"] for r in big), "<= 2"),
-        (f"lstsq loop / batched LSQ at n = {at['n']}", at["lstsq loop"] / at["LSQ batch"], ">= 20"),
-        (f"curve_fit / batched LSQ at n = {at['n']}", at["curve_fit"] / at["LSQ batch"], ""),
-        ("filterpy loop / vectorised KF, worst over n", min(r["KF filterpy loop"] / r["KF vectorised"] for r in kf), ">= 30"),
-        ("filterpy loop / vectorised UKF, worst over n", min(r["UKF filterpy loop"] / r["UKF vectorised"] for r in kf), ""),
-        ("vectorised KF / floor, worst over n", max(r["KF vectorised"] / r["floor"] for r in kf), ""),
-        ("cold / warm-started joint, worst over T_C", min(r["joint cold"] / r["joint warm batch"] for r in joint), ""),
-        ("curve_fit / warm-started joint, worst over T_C", min(r["curve_fit"] / r["joint warm batch"] for r in joint), ""),
-    ]
-    width = max(len(r[0]) for r in ratios)
-    out = ["MEASURED RATIOS (best of repeats; > 1 means the first is slower)",
-           *(f"  {name:<{width}}  {value:9.1f}x   {('goal ' + goal) if goal else ''}" for name, value, goal in ratios),
-           f"  largest relative difference in R, batched LSQ vs lstsq loop: {max(r['lstsq difference'] for r in results['lsq']):.1e}, "
-           f"vs curve_fit: {max(r['curve_fit difference'] for r in results['lsq']):.1e}",
-           f"  largest relative difference, vectorised KF vs filterpy (state histories): {max(r['KF difference'] for r in kf):.1e}",
-           f"  extra memory of fit_lsq on {results['memory']['m']} x {results['memory']['n']} records: "
-           f"{results['memory']['extra bytes per record']:.0f} bytes per record (the data: {8 * results['memory']['n']})",
-           "", "LSQ: cost per record against n (batch of records)",
-           B.format_table(results["lsq"], "n", ["floor", "LSQ batch", "lstsq loop", "curve_fit"],
-                          ratios={"LSQ/floor": ("LSQ batch", "floor"), "loop/LSQ": ("lstsq loop", "LSQ batch")}),
-           "", "LSQ: cost per batch against m (n = 1000)",
-           B.format_table(results["lsq_m"], "m", ["floor", "LSQ batch"], ratios={"LSQ/floor": ("LSQ batch", "floor")}),
-           "", "Kalman filters: cost per record against n",
-           B.format_table(kf, "n", ["floor", "KF vectorised", "KF filterpy loop", "UKF vectorised", "UKF filterpy loop"],
-                          ratios={"filterpy/KF": ("KF filterpy loop", "KF vectorised"), "filterpy/UKF": ("UKF filterpy loop", "UKF vectorised")},
-                          others=["KF difference", "UKF R difference"]),
-           "", "Joint estimator (omega, xi), nominal scenario: cost per record against observation time",
-           B.format_table(joint, "periods", ["joint cold", "joint warm batch", "curve_fit"],
-                          ratios={"cold/warm": ("joint cold", "joint warm batch"), "curve_fit/warm": ("curve_fit", "joint warm batch")},
-                          others=["warm difference / se", "curve_fit elsewhere"])]
-    return "\n".join(out)
-
-
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="smaller sizes (about a minute)")
@@ -88,7 +48,7 @@ def main(argv=None) -> int:
     start = time.perf_counter()
     results = suite(args.quick)
     print(f"gyrograv benchmarks on {platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}")
-    print(report(results))
+    print(B.report(results))
     print(f"\n(measured in {time.perf_counter() - start:.0f} s)")
     if args.json:
         with open(args.json, "w") as fh:

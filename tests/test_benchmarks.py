@@ -1,0 +1,50 @@
+"""The cost measurements run (at toy sizes, so that they cannot rot) and their fast routes give the
+reference routes' answers. No timing is asserted: times belong to the machine (see tests/benchmarks)."""
+
+import numpy as np
+import pytest
+
+from gyrograv import benchmarks as B
+
+
+def test_best_time_is_positive_and_counts_calls():
+    calls = []
+    seconds = B.best_time(lambda: calls.append(1), repeat=3, min_seconds=1e-4)
+    assert seconds > 0 and len(calls) >= 3
+
+
+def test_lsq_costs_fast_route_equals_the_loops():
+    rows = B.lsq_costs((50, 400), records=20, loop_records=5, curve_fit_records=2)
+    assert [r["n"] for r in rows] == [50, 400]
+    for r in rows:
+        assert all(r[k] > 0 for k in ("floor", "LSQ batch", "lstsq loop", "curve_fit"))
+        assert r["lstsq difference"] < 1e-10        # the same least-squares problem, two solvers
+        assert r["curve_fit difference"] < 1e-5      # curve_fit stops at its own tolerance (1.5e-8 relative cost)
+
+
+def test_lsq_batch_scaling_and_memory():
+    rows = B.lsq_batch_scaling((1, 8), n=64)
+    assert [r["m"] for r in rows] == [1, 8]
+    memory = B.lsq_extra_memory(m=200, n=500)
+    # the batch is read in place: the extra memory is per record, far below the record itself
+    assert memory["extra bytes per record"] < 0.1 * 8 * memory["n"]
+
+
+def test_kalman_costs_engines_agree():
+    (row,) = B.kalman_costs((300,), records=4, filterpy_records=2, ukf_filterpy_records=1)
+    assert row["KF difference"] < 1e-12
+    assert row["UKF R difference"] < 1e-6
+
+
+def test_joint_costs_batch_finds_the_cold_minimum():
+    (row,) = B.joint_costs((2.0,), records=3)
+    assert row["batch difference / se"] < 1e-3
+    assert row["curve_fit elsewhere"] == 0
+
+
+def test_format_table_shows_ratios():
+    rows = [{"n": 10, "a": 2e-6, "b": 1e-6, "d": 1e-12}]
+    text = B.format_table(rows, "n", ["a", "b"], ratios={"a/b": ("a", "b")}, others=["d"])
+    assert "2.00 us" in text and "2.0x" in text and "1.0e-12" in text
+    with pytest.raises(KeyError):
+        B.format_table(rows, "m", ["a"])
