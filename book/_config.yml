@@ -44,6 +44,7 @@ sphinx:
   config:
     nb_execution_show_tb: true
     nb_merge_streams: true
+    nb_render_markdown_format: myst   # Markdown outputs (the scorecard) may cross-reference sections
     suppress_warnings: ["mystnb.unknown_mime_type"]
     html_show_sourcelink: false
     bibtex_reference_style: author_year

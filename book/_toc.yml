@@ -1,11 +1,19 @@
 format: jb-book
 root: book/intro
-chapters:
-  - file: book/reconstruction
-  - file: notebooks/01-model-and-lsq
-  - file: notebooks/02-nonlinear-pendulum
-  - file: notebooks/03-error-terms
-  - file: notebooks/04-lsq-vs-kalman
-  - file: notebooks/05-joint-estimator
-  - file: notebooks/06-cost
-  - file: book/references
+parts:
+  - caption: The reproduction at a glance
+    chapters:
+      - file: notebooks/scorecard
+      - file: book/reconstruction
+  - caption: Chapters
+    numbered: true
+    chapters:
+      - file: notebooks/01-model-and-lsq
+      - file: notebooks/02-nonlinear-pendulum
+      - file: notebooks/03-error-terms
+      - file: notebooks/04-lsq-vs-kalman
+      - file: notebooks/05-joint-estimator
+      - file: notebooks/06-cost
+  - caption: Back matter
+    chapters:
+      - file: book/references

@@ -112,8 +112,14 @@ def loglog_residual(x, y, *, slope_reference: float, xlabel: str, ylabel: str, t
     return fig
 
 
-def lines(x, series: dict, *, xlabel: str, ylabel: str, title: str, logx: bool = False, logy: bool = False):
-    """Several curves against one x; log axes on request (absolute values on a log y axis)."""
+def lines(x, series: dict, *, xlabel: str, ylabel: str, title: str, logx: bool = False, logy: bool = False,
+          unit: str | None = None):
+    """Several curves against one x; log axes on request (absolute values on a log y axis).
+
+    ``unit``, if given, is appended to the y label after the absolute-value bars of a log
+    axis: ``ylabel="Delta R5", unit="arcsec"`` reads ``|Delta R5| [arcsec]``. Without it the
+    label is used as given (a unit written into ``ylabel`` ends up inside the bars).
+    """
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots()
@@ -125,6 +131,8 @@ def lines(x, series: dict, *, xlabel: str, ylabel: str, title: str, logx: bool =
     if logy:
         ax.set_yscale("log")
         ylabel = f"|{ylabel}|" if not ylabel.startswith("RMS") else ylabel
+    if unit is not None:
+        ylabel = f"{ylabel} [{unit}]"
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title)

@@ -1,0 +1,173 @@
+"""The reproduction scorecard: each claim of the paper, our verdict, the number behind it, where it is shown.
+
+The chapters decide the verdicts: right after the cell whose asserts hold a verdict, a chapter
+calls :func:`record` with the verdict that its asserts established and the evidence as a
+sentence formatted from the numbers it computed. Each call writes one small JSON file into the
+book's results folder (``book/results``, found from the working directory, or ``directory=``).
+The scorecard page (the book's second page, executed after every chapter) renders them with
+:func:`load` and :func:`table`; nothing in it is typed by hand except the paper's claims
+themselves, listed here in :data:`CLAIMS` with the section of the paper they come from.
+
+The files are committed with the book, so that ``git diff book/results`` shows a changed
+verdict or number; ``tests/test_scorecard.py`` checks that every claim has exactly one record
+and that the scorecard's stored output is what the records give.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+__all__ = ["Claim", "CLAIMS", "VERDICTS", "ADDITIONS", "record", "load", "results_directory", "table",
+           "additions_table"]
+
+VERDICTS = (
+    "confirmed",
+    "confirmed and sharpened",
+    "confirmed within limits",
+    "not confirmed",
+    "contradicted",
+    "cannot be tested",
+)
+"""What a verdict may say. *Within limits*: true where the chapter says, false beyond."""
+
+
+@dataclass(frozen=True)
+class Claim:
+    """A claim of the paper: an identifier, where in the paper it is, and what it says."""
+
+    id: str
+    where: str
+    says: str
+
+
+CLAIMS = (
+    Claim("solvability", "body, (7)", "the normal equations (6) are uniquely solvable when $\\alpha \\ne k\\pi$ and $\\alpha \\ne (1/2 + 2k)\\pi$"),
+    Claim("closed-form-sums", "body, (8)", "the sums of the normal matrix have the closed forms (8)"),
+    Claim("cofactor-solution", "body, after (8)", "$\\hat R = (k_1S_1 + k_2S_2 + k_3S_3)/K$ by Cramer's rule, with the printed $k_1, k_2, k_3$"),
+    Claim("error-formulas", "body, (11)-(13)", "first-order error terms of the five sources follow from (9), (10) and Cramer's rule"),
+    Claim("compensation", "body, after (13)", "subtracting the computed terms from the signal removes the five errors"),
+    Claim("confirmed-by-simulation", "conclusions", "digital simulation fully confirmed the analytically derived error formulas"),
+    Claim("optimal-ratio", "conclusions", "an optimal ratio between the observation time and the initial conditions exists"),
+    Claim("monotonic-disturbance", "conclusions", "the disturbance error decreases monotonically with observation time, faster for a smaller time constant"),
+    Claim("twofold-gain", "conclusions", "compensation improves accuracy and speed more than twofold"),
+    Claim("three-periods", "conclusions", "the observation time must be at least $3T_0$"),
+    Claim("lsq-kf-adequate", "conclusions", "comparative simulation confirmed that LSQ and the Kalman filter are adequate"),
+    Claim("ten-to-thirty-mgal", "introduction", "the five sources can cause unacceptably large errors, 10…30 mGal"),
+)
+
+ADDITIONS = (
+    "cramer-rao",
+    "joint-estimator",
+    "classical-baselines",
+    "nonlinear-pendulum",
+    "batched-cost",
+)
+"""What this book adds that the paper does not have (each recorded by the chapter that shows it)."""
+
+_IDS = {c.id for c in CLAIMS} | set(ADDITIONS)
+_LABEL = re.compile(r"^[A-Za-z0-9_-]+$")
+
+
+def results_directory(start=None) -> Path:
+    """``book/results`` of the repository that contains ``start`` (default: the working directory)."""
+    here = Path(start or os.getcwd()).resolve()
+    for folder in (here, *here.parents):
+        if (folder / "book" / "_config.yml").is_file():
+            return folder / "book" / "results"
+    raise ValueError(f"no book/_config.yml above {here}: pass directory= to say where the results go")
+
+
+def record(claim: str, verdict: str, evidence: str, *, chapter: str, section: str, directory=None) -> dict:
+    """Record a chapter's verdict on one claim (or one addition) of the scorecard.
+
+    Parameters
+    ----------
+    claim : str
+        An id of :data:`CLAIMS` or :data:`ADDITIONS`.
+    verdict : str
+        One of :data:`VERDICTS` (for an addition: ``"added"``).
+    evidence : str
+        One sentence with the number(s) behind the verdict, formatted from computed values.
+    chapter : str
+        The chapter's document name, e.g. ``"03-error-terms"``.
+    section : str
+        The label of the section that shows it: a MyST target ``(label)=`` above a heading of
+        the chapter. Labels are global to the book, so they carry the chapter's prefix
+        (``ch3-optimal-ratio``); the book build (``-n -W``) fails on one that does not exist.
+    directory : path, optional
+        Where to write; default :func:`results_directory`.
+
+    Returns the record. The file is replaced atomically, so readers never see half of it.
+    """
+    if claim not in _IDS:
+        raise ValueError(f"unknown claim {claim!r}; the scorecard knows {sorted(_IDS)}")
+    allowed = ("added",) if claim in ADDITIONS else VERDICTS
+    if verdict not in allowed:
+        raise ValueError(f"verdict must be one of {list(allowed)}, got {verdict!r}")
+    if not isinstance(evidence, str) or not evidence.strip():
+        raise ValueError("evidence must be a sentence with the number behind the verdict")
+    for name, value in (("chapter", chapter), ("section", section)):
+        if not isinstance(value, str) or not _LABEL.match(value):
+            raise ValueError(f"{name} must be a plain label (letters, digits, - and _), got {value!r}")
+    entry = {"claim": claim, "verdict": verdict, "evidence": evidence.strip(), "chapter": chapter, "section": section}
+    folder = Path(directory) if directory is not None else results_directory()
+    folder.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{claim}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(entry, fh, indent=1, sort_keys=True)
+            fh.write("\n")
+        os.replace(tmp, folder / f"{claim}.json")
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return entry
+
+
+def load(directory=None) -> dict:
+    """Every record in the results folder, by claim id; raises if a claim or addition has none."""
+    folder = Path(directory) if directory is not None else results_directory()
+    records = {}
+    for path in sorted(folder.glob("*.json")):
+        entry = json.loads(path.read_text())
+        if entry.get("claim") != path.stem or path.stem not in _IDS:
+            raise ValueError(f"{path} is not a record of a known claim")
+        records[path.stem] = entry
+    missing = sorted(_IDS - set(records))
+    if missing:
+        raise ValueError(f"no record yet for {missing}: execute the chapters that decide them first")
+    return records
+
+
+def _link(entry: dict) -> str:
+    """A MyST cross-reference to the section (the book renders Markdown outputs as MyST, so it resolves)."""
+    number = entry["chapter"].split("-")[0].lstrip("0") or entry["chapter"]
+    return f"{number}: {{ref}}`{entry['section']}`"
+
+
+def table(records: dict) -> str:
+    """The scorecard as a Markdown table: claim, where in the paper, verdict, number, where shown."""
+    lines = ["| the paper says | where | verdict | the number behind it | shown in |",
+             "|---|---|---|---|---|"]
+    for c in CLAIMS:
+        e = records[c.id]
+        lines.append(f"| {c.says} | {c.where} | **{e['verdict']}** | {e['evidence']} | {_link(e)} |")
+    return "\n".join(lines)
+
+
+def additions_table(records: dict) -> str:
+    """What the book adds, as a Markdown table: what, the number, where shown."""
+    lines = ["| added | the number behind it | shown in |", "|---|---|---|"]
+    names = {"cramer-rao": "the Cramér–Rao bound as the yardstick", "joint-estimator": "an estimator that needs no compensation",
+             "classical-baselines": "the classical turning-point and transit methods", "nonlinear-pendulum": "the nonlinear pendulum checked against its Lindstedt solution",
+             "batched-cost": "every estimator measured against the cost floor"}
+    for a in ADDITIONS:
+        e = records[a]
+        lines.append(f"| {names[a]} | {e['evidence']} | {_link(e)} |")
+    return "\n".join(lines)

@@ -1,0 +1,86 @@
+"""Tests for gyrograv.scorecard, and for the committed scorecard: every claim has one record, every
+record points at a section that exists, and the scorecard page shows exactly what the records say."""
+
+import json
+import pathlib
+
+import pytest
+
+from gyrograv import scorecard as S
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "book" / "results"
+
+
+def record_all(folder):
+    for c in S.CLAIMS:
+        S.record(c.id, "confirmed", f"evidence for {c.id}", chapter="01-model-and-lsq", section="ch1-x", directory=folder)
+    for a in S.ADDITIONS:
+        S.record(a, "added", f"number for {a}", chapter="06-cost", section="ch6-y", directory=folder)
+
+
+def test_record_load_and_table(tmp_path):
+    record_all(tmp_path)
+    records = S.load(tmp_path)
+    assert set(records) == {c.id for c in S.CLAIMS} | set(S.ADDITIONS)
+    text = S.table(records)
+    assert text.count("\n") == len(S.CLAIMS) + 1  # header, rule, one row per claim
+    for c in S.CLAIMS:
+        assert c.says in text and f"evidence for {c.id}" in text
+    assert "1: {ref}`ch1-x`" in text
+    assert "6: {ref}`ch6-y`" in S.additions_table(records)
+    assert not list(tmp_path.glob(".*.tmp"))  # atomic writes leave nothing behind
+
+
+def test_load_refuses_a_missing_or_foreign_record(tmp_path):
+    record_all(tmp_path)
+    (tmp_path / "solvability.json").unlink()
+    with pytest.raises(ValueError, match="no record yet for \\['solvability'\\]"):
+        S.load(tmp_path)
+    record_all(tmp_path)
+    (tmp_path / "stray.json").write_text(json.dumps({"claim": "stray"}))
+    with pytest.raises(ValueError, match="not a record of a known claim"):
+        S.load(tmp_path)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(claim="wind"), "unknown claim"),
+    (dict(verdict="probably"), "verdict must be one of"),
+    (dict(claim="joint-estimator", verdict="confirmed"), "verdict must be one of \\['added'\\]"),
+    (dict(evidence="  "), "evidence must be"),
+    (dict(section="ch1 x|y"), "section must be a plain label"),
+    (dict(chapter=""), "chapter must be a plain label"),
+])
+def test_record_validates(tmp_path, kwargs, message):
+    args = dict(claim="solvability", verdict="confirmed", evidence="n >= 3", chapter="01-model-and-lsq", section="ch1-x")
+    args.update(kwargs)
+    claim, verdict, evidence = args.pop("claim"), args.pop("verdict"), args.pop("evidence")
+    with pytest.raises(ValueError, match=message):
+        S.record(claim, verdict, evidence, directory=tmp_path, **args)
+
+
+def test_results_directory_is_found_from_inside_the_repository(tmp_path):
+    assert S.results_directory(ROOT / "notebooks") == RESULTS
+    with pytest.raises(ValueError, match="no book/_config.yml"):
+        S.results_directory(tmp_path)
+
+
+# --- the committed scorecard ---------------------------------------------------------------
+
+
+def test_every_claim_has_a_record_that_points_at_a_real_section():
+    records = S.load(RESULTS)
+    for claim, entry in records.items():
+        notebook = ROOT / "notebooks" / f"{entry['chapter']}.ipynb"
+        assert notebook.is_file(), f"{claim}: no chapter {entry['chapter']}"
+        markdown = "".join("".join(c["source"]) for c in json.loads(notebook.read_text())["cells"] if c["cell_type"] == "markdown")
+        assert f"({entry['section']})=" in markdown, f"{claim}: {entry['section']} is not a section target of {notebook.name}"
+        assert f'scorecard.record("{claim}"' in notebook.read_text().replace('\\"', '"'), f"{claim}: {notebook.name} does not record it"
+
+
+def test_the_scorecard_page_shows_what_the_records_say():
+    cells = json.loads((ROOT / "notebooks" / "scorecard.ipynb").read_text())["cells"]
+    shown = ["".join(o["data"]["text/markdown"]) for c in cells if c["cell_type"] == "code"
+             for o in c["outputs"] if "text/markdown" in o.get("data", {})]
+    records = S.load(RESULTS)
+    assert shown == [S.table(records), S.additions_table(records)]
