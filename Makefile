@@ -1,8 +1,8 @@
 # gyrograv: the two commands of the README, and the environment they share.
 #   make book   set up .venv if needed, execute every notebook, write the HTML book
-#   make test   set up .venv if needed, unit + property tests, then nbval on every notebook and
-#               the book build with warnings as errors side by side (two cores), then every built
-#               page opened in headless Chromium (installed by .ci/ensure-chromium if missing)
+#   make test   set up .venv if needed; unit + property tests, nbval on every notebook and the
+#               book build with warnings as errors, side by side; then every built page opened
+#               in headless Chromium (installed by .ci/ensure-chromium if missing)
 #   make bench  the benchmark suite (tests/benchmarks): measured cost ratios, no assertions
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV   := .venv
@@ -42,10 +42,12 @@ browser: $(STAMP) chromium
 bench: $(STAMP)
 	$(BIN)/python tests/benchmarks/run.py
 
-# nbval and the book build each execute every notebook; on two cores they run side by side
-# (--output-sync keeps each one's log in one piece).
-test: unit
-	$(MAKE) --no-print-directory -j2 --output-sync=target nbval book
+# The unit tests, nbval and the book build (which executes every notebook again) are
+# independent: they run side by side, each on one BLAS thread so that two cores are not
+# oversubscribed (--output-sync keeps each one's log in one piece); the browser check needs
+# the built book, so it runs after.
+test: $(STAMP) chromium
+	OPENBLAS_NUM_THREADS=1 $(MAKE) --no-print-directory -j3 --output-sync=target unit nbval book
 	$(MAKE) --no-print-directory browser
 
 clean:
