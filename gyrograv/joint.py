@@ -131,7 +131,7 @@ def _scan_omega(psi, t, omega_guess, omega_search, disturbance, tau0):
 
 def fit_joint(psi, dt: float, omega_guess: float, *, damping: bool = True, disturbance: bool = False,
               tau_guess: float | None = None, omega_search: float = 0.05, raise_on_failure: bool = True,
-              start: "JointEstimate | None" = None) -> JointEstimate:
+              start: "JointEstimate | None" = None, nonnegative_damping: bool = True) -> JointEstimate:
     """Estimate R, A, beta, omega and xi (optionally D, tau) of one record by variable projection.
 
     Parameters
@@ -150,6 +150,10 @@ def fit_joint(psi, dt: float, omega_guess: float, *, damping: bool = True, distu
     raise_on_failure : bool
         Raise ``ValueError`` when the fit does not converge (default); otherwise return the
         estimate with ``converged=False``.
+    nonnegative_damping : bool
+        Keep xi >= 0 (default: a physical pendulum is not undamped by friction). With False
+        the damping estimate may take either sign, as the unconstrained maximum-likelihood
+        estimator does (unbiased where the true damping is near zero; chapter 4).
     start : JointEstimate, optional
         Start the search at this estimate's omega, xi (and tau) instead of scanning omega: a
         warm start for records of the same motion (see :func:`fit_joint_batch`). It must be a
@@ -185,7 +189,7 @@ def fit_joint(psi, dt: float, omega_guess: float, *, damping: bool = True, distu
     # than reported with a meaningless D and R.
     # xi starts just inside its bound: the trust-region reflective solver crawls from a start on it
     z0 = [0.0] + ([max(xi0 * T, 1e-3)] if damping else []) + ([T / tau0] if disturbance else [])
-    lower = [-np.inf] + ([0.0] if damping else []) + ([_TAU_LOWER] if disturbance else [])
+    lower = [-np.inf] + ([0.0 if nonnegative_damping else -np.inf] if damping else []) + ([_TAU_LOWER] if disturbance else [])
     upper = [np.inf] + ([np.inf] if damping else []) + ([_TAU_UPPER] if disturbance else [])
     z0 = np.clip(z0, lower, upper)
     vp = _Projection(psi, t, omega0, damping, disturbance)
@@ -326,7 +330,7 @@ def _batch_levenberg_marquardt(psi, t, omega_start, damping, disturbance, z0, lo
 
 def fit_joint_batch(records, dt: float, omega_guess: float, *, damping: bool = True, disturbance: bool = False,
                     tau_guess: float | None = None, omega_search: float = 0.05, raise_on_failure: bool = True,
-                    chunk: int = 64) -> list:
+                    nonnegative_damping: bool = True, chunk: int = 64) -> list:
     """:func:`fit_joint` for a batch of records of the same motion, all at once: for Monte Carlo sweeps.
 
     The mean of the records (noise averaged away) is fitted first by :func:`fit_joint`, with
@@ -342,7 +346,7 @@ def fit_joint_batch(records, dt: float, omega_guess: float, *, damping: bool = T
     ----------
     records : array_like, shape (m, n)
         m records of n samples at step dt, radians.
-    dt, omega_guess, damping, disturbance, tau_guess, omega_search, raise_on_failure
+    dt, omega_guess, damping, disturbance, tau_guess, omega_search, raise_on_failure, nonnegative_damping
         As :func:`fit_joint`.
     chunk : int
         Records refined together.
@@ -357,14 +361,15 @@ def fit_joint_batch(records, dt: float, omega_guess: float, *, damping: bool = T
     if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
         raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
     dt = v.positive_finite(dt, "dt")
-    model = dict(damping=damping, disturbance=disturbance, tau_guess=tau_guess, omega_search=omega_search)
+    model = dict(damping=damping, disturbance=disturbance, tau_guess=tau_guess, omega_search=omega_search,
+                 nonnegative_damping=nonnegative_damping)
     shared = fit_joint(batch.mean(axis=0), dt, omega_guess, raise_on_failure=False, **model)
     if not shared.converged:  # no common start: every record from scratch
         return [fit_joint(r, dt, omega_guess, raise_on_failure=raise_on_failure, **model) for r in batch]
     t = np.arange(batch.shape[1]) * dt
     T = t[-1]
     z0 = np.array([0.0] + ([max(shared.xi * T, 1e-3)] if damping else []) + ([T / shared.tau] if disturbance else []))
-    lower = np.array([-np.inf] + ([0.0] if damping else []) + ([_TAU_LOWER] if disturbance else []))
+    lower = np.array([-np.inf] + ([0.0 if nonnegative_damping else -np.inf] if damping else []) + ([_TAU_LOWER] if disturbance else []))
     upper = np.array([np.inf] + ([np.inf] if damping else []) + ([_TAU_UPPER] if disturbance else []))
     z0 = np.clip(z0, lower, upper)
     out = []

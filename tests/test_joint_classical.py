@@ -164,3 +164,18 @@ def test_batched_fit_flags_the_same_records_as_cold_fits():
     assert 0 < sum(f.converged for f in cold) < len(cold)  # the case is mixed, so the comparison means something
     with pytest.raises(ValueError, match="joint fit failed"):
         fit_joint_batch(records, 1.0, om, disturbance=True)
+
+
+def test_unconstrained_batch_is_the_maximum_likelihood_estimate():
+    """fit_joint_batch with nonnegative_damping=False against crlb.ml_estimate (MINPACK on the full model,
+    no projection, started from LSQ): two routes to the same unconstrained ML estimate."""
+    t, clean, om = S.record(2.0, sources=())   # exact model: the true damping is 0, so about half the estimates are < 0
+    records = clean + np.random.default_rng(12).normal(0, S.noise_sd, size=(12, t.size))
+    batch = fit_joint_batch(records, 1.0, om, nonnegative_damping=False)
+    ml = np.array([crlb.ml_estimate(r, 1.0, om, xi_guess=0.0) for r in records])
+    assert np.any([f.xi < 0 for f in batch])  # the sign is free
+    for f, x in zip(batch, ml):
+        assert abs(f.R - x[0]) < 1e-3 * f.standard_errors["R"]
+        assert abs(f.xi - x[4]) < 1e-3 * f.standard_errors["xi"]
+    bounded = fit_joint_batch(records, 1.0, om)
+    assert all(f.xi >= 0 for f in bounded)
