@@ -47,6 +47,8 @@ sphinx:
     nb_render_markdown_format: myst   # Markdown outputs (the scorecard) may cross-reference sections
     suppress_warnings: ["mystnb.unknown_mime_type"]
     html_show_sourcelink: false
+    html_static_path: ["book/_static"]
+    html_css_files: ["gyrograv.css"]
     bibtex_reference_style: author_year
     numfig: true
     math_numfig: true

@@ -257,6 +257,15 @@ def format_table(rows: list, key: str, costs: list, *, ratios: dict | None = Non
     return "\n".join(lines)
 
 
+def _goal(value: float, goal: str) -> str:
+    """'goal <= 2: met' or 'goal <= 2: missed on this run' for a goal written as '<= x' or '>= x'."""
+    if not goal:
+        return ""
+    op, bound = goal.split()
+    met = value <= float(bound) if op == "<=" else value >= float(bound)
+    return f"goal {goal}: {'met' if met else 'missed on this run'}"
+
+
 def report(results: dict) -> str:
     """The measured ratios (against the goals), then one table per estimator: what ``make bench`` prints.
 
@@ -281,7 +290,7 @@ def report(results: dict) -> str:
     ]
     width = max(len(r[0]) for r in ratios)
     out = ["MEASURED RATIOS (best of repeats; > 1 means the first is slower)",
-           *(f"  {name:<{width}}  {value:9.1f}x   {('goal ' + goal) if goal else ''}" for name, value, goal in ratios),
+           *(f"  {name:<{width}}  {value:9.1f}x   {_goal(value, goal)}" for name, value, goal in ratios),
            f"  largest relative difference in R, batched LSQ vs lstsq loop: {max(r['lstsq difference'] for r in results['lsq']):.1e}, "
            f"vs curve_fit: {max(r['curve_fit difference'] for r in results['lsq']):.1e}",
            f"  largest relative difference, vectorised KF vs filterpy (final states): {max(r['KF difference'] for r in kf):.1e}",

@@ -104,7 +104,8 @@ def loglog_residual(x, y, *, slope_reference: float, xlabel: str, ylabel: str, t
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     fig, ax = plt.subplots()
     ax.loglog(x, y, "o-", label="measured")
-    ax.loglog(x, y[-1] * (x / x[-1]) ** slope_reference, "--", color="0.5", label=f"slope {slope_reference:g}")
+    # the reference line is drawn three times higher than the last point so that it does not hide the data
+    ax.loglog(x, 3 * y[-1] * (x / x[-1]) ** slope_reference, "--", color="0.5", label=f"slope {slope_reference:g} (offset x3)")
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
@@ -155,35 +156,52 @@ def map2d(x, y, z, *, xlabel: str, ylabel: str, label: str, title: str):
 
 
 def ratio_panels(sweeps: dict, checks: dict, *, xlabels: dict, title: str):
-    """analytic/simulated against the size of each perturbation, one panel per source."""
+    """analytic/simulated against the size of each perturbation, one panel per source (three to a row).
+
+    Each panel has its own y axis, so that a small deviation from 1 in one source is not flattened
+    by a large one in another.
+    """
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(sweeps), figsize=(11.0, 3.0), sharey=True)
-    for ax, (name, sizes) in zip(axes, sweeps.items()):
+    columns = min(3, len(sweeps))
+    rows = -(-len(sweeps) // columns)
+    fig, axes = plt.subplots(rows, columns, figsize=(9.0, 3.0 * rows), squeeze=False)
+    for ax, (name, sizes) in zip(axes.flat, sweeps.items()):
         analytic, simulated = np.asarray(checks[name]).T
-        ax.semilogx(sizes, analytic / simulated, "o-")
+        ratio = analytic / simulated
+        ax.semilogx(sizes, ratio, "o-")
         ax.axhline(1.0, color="0.5", lw=0.8)
+        # at least +/- 1 % around 1, so that rounding-level scatter of an exact term is not blown up
+        ax.set_ylim(min(ratio.min(), 0.99) - 0.002, max(ratio.max(), 1.01) + 0.002)
+        ax.ticklabel_format(axis="y", useOffset=False)
         ax.set_title(name.replace("_", " "), fontsize=9)
         ax.set_xlabel(xlabels[name], fontsize=8)
-    axes[0].set_ylabel("analytic / simulated")
+        ax.set_ylabel("analytic / simulated", fontsize=8)
+    for ax in list(axes.flat)[len(sweeps):]:
+        ax.set_visible(False)
     fig.suptitle(title, fontsize=9)
     return fig
 
 
 def estimator_comparison(periods, rms: dict, bounds: dict, *, title: str):
-    """RMS error of each estimator against observation time, with the Cramer-Rao bounds dashed."""
+    """RMS error of each estimator against observation time, with the Cramer-Rao bounds in black, one line style each.
+
+    The estimators are drawn with distinct markers as well as colours, so that curves that coincide
+    (LSQ and the static filter, say) can still be told apart; the legend sits outside the axes.
+    """
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7.0, 4.2))
-    for name, values in rms.items():
-        ax.semilogy(periods, values, "o-", label=name, ms=3)
-    for case, values in bounds.items():
-        ax.semilogy(periods, values, "--", lw=1.0, color="0.4" if case == "known_frequency" else "0.7",
-                    label=f"CRLB, {case.replace('_', ' ')}")
-    ax.set_xlabel("observation time T_C / T0")
+    fig, ax = plt.subplots(figsize=(8.0, 4.2))
+    markers = "osD^vP*X"
+    for k, (name, values) in enumerate(rms.items()):
+        ax.semilogy(periods, values, marker=markers[k % len(markers)], ms=4 if k else 6, mfc="none" if k == 0 else None,
+                    label=name)
+    for style, (case, values) in zip(("--", ":", "-.", (0, (5, 1, 1, 1))), bounds.items()):
+        ax.semilogy(periods, values, linestyle=style, lw=1.2, color="k", label=f"CRLB, {case.replace('_', ' ')}")
+    ax.set_xlabel("observation time $T_C/T_0$")
     ax.set_ylabel("RMS error of R [arcsec]")
     ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=7, ncols=2)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return fig
 
 

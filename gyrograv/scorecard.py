@@ -33,7 +33,8 @@ VERDICTS = (
     "contradicted",
     "cannot be tested",
 )
-"""What a verdict may say. *Within limits*: true where the chapter says, false beyond."""
+"""What a verdict may say. *Within limits*: true under the conditions the chapter states, or in
+part, and false beyond them (the evidence says which)."""
 
 
 @dataclass(frozen=True)
@@ -48,7 +49,8 @@ class Claim:
 CLAIMS = (
     Claim("solvability", "body, (7)", "the normal equations (6) are uniquely solvable when $\\alpha \\ne k\\pi$ and $\\alpha \\ne (1/2 + 2k)\\pi$"),
     Claim("closed-form-sums", "body, (8)", "the sums of the normal matrix have the closed forms (8)"),
-    Claim("cofactor-solution", "body, after (8)", "$\\hat R = (k_1S_1 + k_2S_2 + k_3S_3)/K$ by Cramer's rule, with the printed $k_1, k_2, k_3$"),
+    Claim("approximate-solution", "body, before (9)", "the approximate motion has the frequency $p = \\omega_0(1 - A_0^2/16)$ and a third harmonic $A_1 = A_0^3/192$, each decaying as the paper writes"),
+    Claim("cofactor-solution", "body, after (8)", "Cramer's rule gives $\\hat R$ in the closed form printed after (8), with the coefficients $k_1, k_2, k_3$ and $K$"),
     Claim("error-formulas", "body, (11)-(13)", "first-order error terms of the five sources follow from (9), (10) and Cramer's rule"),
     Claim("compensation", "body, after (13)", "subtracting the computed terms from the signal removes the five errors"),
     Claim("confirmed-by-simulation", "conclusions", "digital simulation fully confirmed the analytically derived error formulas"),
@@ -64,7 +66,6 @@ ADDITIONS = (
     "cramer-rao",
     "joint-estimator",
     "classical-baselines",
-    "nonlinear-pendulum",
     "batched-cost",
 )
 """What this book adds that the paper does not have (each recorded by the chapter that shows it)."""
@@ -146,9 +147,8 @@ def load(directory=None) -> dict:
 
 
 def _link(entry: dict) -> str:
-    """A MyST cross-reference to the section (the book renders Markdown outputs as MyST, so it resolves)."""
-    number = entry["chapter"].split("-")[0].lstrip("0") or entry["chapter"]
-    return f"{number}: {{ref}}`{entry['section']}`"
+    """A numbered MyST reference to the section, "§3.4" (Markdown outputs are rendered as MyST)."""
+    return f"{{numref}}`§%s <{entry['section']}>`"
 
 
 def table(records: dict) -> str:
@@ -165,7 +165,7 @@ def additions_table(records: dict) -> str:
     """What the book adds, as a Markdown table: what, the number, where shown."""
     lines = ["| added | the number behind it | shown in |", "|---|---|---|"]
     names = {"cramer-rao": "the Cramér–Rao bound as the yardstick", "joint-estimator": "an estimator that needs no compensation",
-             "classical-baselines": "the classical turning-point and transit methods", "nonlinear-pendulum": "the nonlinear pendulum checked against its Lindstedt solution",
+             "classical-baselines": "the classical turning-point and transit methods",
              "batched-cost": "every estimator measured against the cost floor"}
     for a in ADDITIONS:
         e = records[a]

@@ -263,8 +263,10 @@ def closed_form_determinant():
 
     det c = (1/4) (n - sin(n gamma)/sin(gamma)) (n (n + sin(n gamma)/sin(gamma))
     - 2 sin^2(n gamma/2)/sin^2(gamma/2)). The first factor is the centred
-    sum of sin^2 (times 2), the second twice the Gram determinant of
-    {1, centred cos}; both vanish only at gamma = k pi for n >= 3.
+    sum of sin^2 (halved: (n - D2)/4 with the 1/4 in front), the second twice
+    the Gram determinant of {1, centred cos}. For n >= 3 both are positive
+    where sin gamma != 0; at gamma = k pi the first vanishes for odd n and the
+    second for even n (at even multiples both), so det c = 0 exactly there.
     Returns (factored, True if identical to det of :func:`closed_form_normal_matrix`).
     """
     s = symbols()

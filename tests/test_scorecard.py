@@ -27,8 +27,8 @@ def test_record_load_and_table(tmp_path):
     assert text.count("\n") == len(S.CLAIMS) + 1  # header, rule, one row per claim
     for c in S.CLAIMS:
         assert c.says in text and f"evidence for {c.id}" in text
-    assert "1: {ref}`ch1-x`" in text
-    assert "6: {ref}`ch6-y`" in S.additions_table(records)
+    assert "{numref}`§%s <ch1-x>`" in text
+    assert "{numref}`§%s <ch6-y>`" in S.additions_table(records)
     assert not list(tmp_path.glob(".*.tmp"))  # atomic writes leave nothing behind
 
 
