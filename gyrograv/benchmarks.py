@@ -38,6 +38,7 @@ __all__ = [
 ]
 
 _OMEGA = 2 * np.pi / 420.0  # the nominal scenario's precession frequency, dt = 1 s
+_MAX_BATCH_SAMPLES = 8_000_000  # 64 MB of float64: far beyond the caches, well within memory
 _DT = 1.0
 
 
@@ -78,7 +79,8 @@ def lsq_costs(n_values=(100, 300, 1000, 3000, 10000), *, records: int = 1000, lo
               curve_fit_records: int = 20, seed: int = 0) -> list:
     """Seconds per record of the batched LSQ, the floor, the lstsq loop and curve_fit, for each n.
 
-    The batch holds ``records`` records; the loops run on the first ``loop_records`` and
+    The batch holds ``records`` records (fewer for long records: at most 64 MB of samples, which
+    is far beyond any cache, so the floor is the memory's); the loops run on the first ``loop_records`` and
     ``curve_fit_records`` of them (their cost per record does not depend on the batch). Each row
     also holds the largest difference in R between the batched LSQ and the loops' answers,
     relative to the largest |R|.
@@ -89,7 +91,8 @@ def lsq_costs(n_values=(100, 300, 1000, 3000, 10000), *, records: int = 1000, lo
 
     rows = []
     for n in n_values:
-        psi = _records(records, n, seed)
+        m = min(records, max(8, _MAX_BATCH_SAMPLES // n))  # at most ~64 MB of samples per batch
+        psi = _records(m, n, seed)
         H = design_matrix(n, _OMEGA * _DT)
         t = np.arange(n) * _DT
         fit_lsq(psi[:1], _DT, _OMEGA)  # build the cached operator once: its cost is per (n, omega), not per record
@@ -105,8 +108,9 @@ def lsq_costs(n_values=(100, 300, 1000, 3000, 10000), *, records: int = 1000, lo
         scale = np.max(np.abs(batch_R))
         rows.append({
             "n": n,
-            "floor": best_time(lambda: psi.sum(axis=1)) / records,
-            "LSQ batch": best_time(lambda: fit_lsq(psi, _DT, _OMEGA)) / records,
+            "records": m,
+            "floor": best_time(lambda: psi.sum(axis=1)) / m,
+            "LSQ batch": best_time(lambda: fit_lsq(psi, _DT, _OMEGA)) / m,
             "lstsq loop": best_time(lambda: [np.linalg.lstsq(H, r, rcond=None) for r in loop], repeat=3) / len(loop),
             "curve_fit": best_time(lambda: [curve_fit(model, t, r, p0=(0.0, 0.01, 0.01)) for r in few], repeat=2) / len(few),
             "lstsq difference": float(np.max(np.abs(batch_R[:loop_records] - lstsq_R)) / scale),
