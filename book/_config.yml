@@ -39,6 +39,8 @@ html:
   use_multitoc_numbering: false
 
 sphinx:
+  local_extensions:
+    gyrograv_bibstyle: _ext   # relative to this file
   extra_extensions:
     - sphinx-mathjax-offline   # the package installs under this hyphenated module name
   config:
@@ -50,6 +52,7 @@ sphinx:
     html_static_path: ["book/_static"]
     html_css_files: ["gyrograv.css"]
     bibtex_reference_style: author_year
+    bibtex_default_style: gyrograv       # author-year labels in the list too (book/_ext)
     numfig: true
     math_numfig: true
     math_eqref_format: "({number})"
