@@ -179,3 +179,16 @@ def test_unconstrained_batch_is_the_maximum_likelihood_estimate():
         assert abs(f.xi - x[4]) < 1e-3 * f.standard_errors["xi"]
     bounded = fit_joint_batch(records, 1.0, om)
     assert all(f.xi >= 0 for f in bounded)
+
+
+@pytest.mark.parametrize("off", [-0.045, -0.01, 0.03, 0.045])
+def test_joint_needs_the_frequency_only_to_within_its_scan(off):
+    """The omega scan covers +/- 5 % of the guess: told a frequency up to 4.5 % off, the fit still finds the
+    true (damped) frequency and R, one record and a batch alike."""
+    t, psi, _ = S.record(2.0, sources=("damping", "frequency_mismatch"))
+    j = fit_joint(psi, 1.0, S.omega0 * (1 + off))
+    assert j.omega == pytest.approx(np.sqrt(S.omega0**2 - S.damping**2), rel=1e-9)
+    assert j.R == pytest.approx(S.R, abs=1e-6 * ARCSEC)
+    records = psi + np.random.default_rng(0).normal(0, S.noise_sd, size=(6, t.size))
+    fits = fit_joint_batch(records, 1.0, S.omega0 * (1 + off))
+    assert all(abs(f.R - S.R) < 5 * f.standard_errors["R"] for f in fits)
