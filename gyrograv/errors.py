@@ -258,13 +258,12 @@ def _error_state_map(n, dt, omega, xi, d_omega, D, tau) -> ErrorStateMap:
     at = {}
     for key, b in (("at_beta_0", 0.0), ("at_beta_90", math.pi / 2), ("at_beta_30", math.pi / 6)):
         at[key] = error_states(n, dt, omega, A=1.0, beta=b, xi=xi, d_omega=d_omega, D=D, tau=tau)
-    # cos(pi/2) and cos(3 pi/6) are 6e-17, not 0, in double precision: remove that part exactly
-    for key, b, name in (("at_beta_90", math.pi / 2, ("damping", "nonisochronism", "frequency_mismatch")),
-                         ("at_beta_30", math.pi / 6, ("nonlinearity",))):
-        for nm in name:
-            leak = math.cos(b) if key == "at_beta_90" else math.cos(3 * b)
-            norm = math.sin(b) if key == "at_beta_90" else math.sin(3 * b)
-            at[key][nm] = (at[key][nm] - leak * at["at_beta_0"][nm]) / norm
+    # cos(pi/2) and cos(3 pi/6) are 6e-17, not 0, in double precision: remove that part exactly.
+    # The angle that multiplies (Ac, As) is beta for the linear terms and 3 beta for the nonlinearity.
+    for key, angle, names in (("at_beta_90", math.pi / 2, ("damping", "nonisochronism", "frequency_mismatch")),
+                              ("at_beta_30", 3 * (math.pi / 6), ("nonlinearity",))):
+        for name in names:
+            at[key][name] = (at[key][name] - math.cos(angle) * at["at_beta_0"][name]) / math.sin(angle)
     for states in at.values():
         for array in states.values():
             array.flags.writeable = False

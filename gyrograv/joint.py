@@ -22,7 +22,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import solve_triangular
 from scipy.optimize import least_squares
 
 from . import _validation as v
@@ -54,15 +53,37 @@ class JointEstimate:
     message: str
 
 
-class _Projection:
-    """The variable-projection residual r(z) = P_perp(theta(z)) psi and its exact Jacobian.
+def _theta(z, omega_start, T, damping, disturbance):
+    """(omega, xi, tau) from the scaled search variables z = T (omega - omega_start, xi[, 1/tau])."""
+    omega = omega_start + z[0] / T
+    xi = z[1] / T if damping else 0.0
+    tau = T / z[-1] if disturbance else None
+    return omega, xi, tau
 
-    theta = (omega, xi[, 1/tau]) is scaled to z = T (omega - omega_start, xi[, 1/tau]), T the
-    record length, so that every z is of order one. The Jacobian is Golub & Pereyra's:
-    dr/dz_k = -(P_perp dPhi_k c + Phi^+T dPhi_k^T r) / T, with Phi = Q R (thin QR), so one
-    evaluation costs a QR factorisation of the n x p basis, not p + 1 of them as finite
-    differences would. The last evaluation is kept, since least_squares asks for r and J at
-    the same z.
+
+def _search_box(T, damping, disturbance, nonnegative_damping, xi0, tau0):
+    """Start z0 and bounds (lower, upper) of the scaled search variables.
+
+    Bounds: xi >= 0 (unless ``nonnegative_damping`` is False); T/tau in [1e-2, 1e3]. Over a
+    record a hundred times shorter than tau the disturbance is a straight line to 1 %, whose
+    level R cannot be told from: such a fit is flagged as unidentifiable (it runs to the bound,
+    or stalls within 2 % of it on the flat cost) rather than reported with a meaningless D and
+    R. xi starts just inside its bound: the trust-region reflective solver crawls from a start
+    on it.
+    """
+    z0 = [0.0] + ([max(xi0 * T, 1e-3)] if damping else []) + ([T / tau0] if disturbance else [])
+    lower = [-np.inf] + ([0.0 if nonnegative_damping else -np.inf] if damping else []) + ([_TAU_LOWER] if disturbance else [])
+    upper = [np.inf] + ([np.inf] if damping else []) + ([_TAU_UPPER] if disturbance else [])
+    lower, upper = np.array(lower), np.array(upper)
+    return np.clip(z0, lower, upper), lower, upper
+
+
+class _Projection:
+    """The variable-projection residual r(z) = P_perp(theta(z)) psi of one record and its exact Jacobian.
+
+    theta = (omega, xi[, 1/tau]) is scaled to z (see :func:`_theta`) so that every z is of order
+    one. The evaluation is :func:`_batch_projection` on a batch of one; the last one is kept,
+    since least_squares asks for r and J at the same z.
     """
 
     def __init__(self, psi, t, omega_start, damping, disturbance):
@@ -71,41 +92,14 @@ class _Projection:
         self._z = None
 
     def theta(self, z):
-        omega = self.omega_start + z[0] / self.T
-        xi = z[1] / self.T if self.damping else 0.0
-        tau = self.T / z[-1] if self.disturbance else None
-        return omega, xi, tau
+        return _theta(z, self.omega_start, self.T, self.damping, self.disturbance)
 
     def _evaluate(self, z):
         if self._z is not None and np.array_equal(z, self._z):
             return
-        omega, xi, tau = self.theta(z)
-        t, psi = self.t, self.psi
-        decay = np.exp(-xi * t)
-        s, c = decay * np.sin(omega * t), decay * np.cos(omega * t)
-        cols = [np.ones_like(t), s, c]
-        if self.disturbance:
-            e = np.exp(-t / tau)
-            cols.append(e)
-        Phi = np.column_stack(cols)
-        q, r = np.linalg.qr(Phi)
-        qpsi = q.T @ psi
-        coef = solve_triangular(r, qpsi, check_finite=False)
-        res = psi - q @ qpsi
-        # dPhi/dtheta_k c for each nonlinear parameter: only the columns that depend on it
-        Ac, As = coef[1], coef[2]
-        derivs = [t * (Ac * c - As * s)]                          # d/d omega
-        rows = [np.array([0.0, np.dot(t * c, res), -np.dot(t * s, res)] + ([0.0] if self.disturbance else []))]
-        if self.damping:
-            derivs.append(-t * (Ac * s + As * c))                 # d/d xi
-            rows.append(np.array([0.0, -np.dot(t * s, res), -np.dot(t * c, res)] + ([0.0] if self.disturbance else [])))
-        if self.disturbance:
-            derivs.append(-t * coef[3] * e)                       # d/d (1/tau)
-            rows.append(np.array([0.0, 0.0, 0.0, -np.dot(t * e, res)]))
-        jac = np.empty((t.size, len(derivs)))
-        for k, (a, g) in enumerate(zip(derivs, rows)):
-            jac[:, k] = -(a - q @ (q.T @ a)) - q @ solve_triangular(r, g, trans="T", check_finite=False)
-        self._z, self.res, self.coef, self.jac = np.array(z, dtype=float), res, coef, jac / self.T
+        z = np.array(z, dtype=float)
+        res, coef, jac = _batch_projection(self.psi[None], self.t, self.omega_start, self.damping, self.disturbance, z[None])
+        self._z, self.res, self.coef, self.jac = z, res[0], coef[0], jac[0]
 
     def residual(self, z):
         self._evaluate(z)
@@ -122,11 +116,10 @@ def _scan_omega(psi, t, omega_guess, omega_search, disturbance, tau0):
     step = 0.1 * 2 * np.pi / T
     grid = np.arange(omega_guess * (1 - omega_search), omega_guess * (1 + omega_search) + step, step)
     grid = grid[grid > 0]
-    cost = []
-    for w in grid:
-        p = _Projection(psi, t, float(w), False, disturbance)
-        cost.append(float(np.sum(p.residual(np.array([0.0] + ([T / tau0] if disturbance else []))) ** 2)))
-    return float(grid[int(np.argmin(cost))])
+    Z = np.tile([0.0] + ([T / tau0] if disturbance else []), (grid.size, 1))
+    Z[:, 0] = (grid - grid[0]) * T                      # every grid frequency as one row of a batch
+    res, _, _ = _batch_projection(np.broadcast_to(psi, (grid.size, psi.size)), t, float(grid[0]), False, disturbance, Z)
+    return float(grid[int(np.argmin(np.einsum("mn,mn->m", res, res)))])
 
 
 def fit_joint(psi, dt: float, omega_guess: float, *, damping: bool = True, disturbance: bool = False,
@@ -183,15 +176,7 @@ def fit_joint(psi, dt: float, omega_guess: float, *, damping: bool = True, distu
             raise ValueError("start has no disturbance time constant; fit it with disturbance=True")
         omega0, xi0 = start.omega, (start.xi if damping else 0.0)
         tau0 = start.tau if disturbance else tau0
-    # Bounds: xi >= 0; T/tau in [1e-2, 1e3]. Over a record a hundred times shorter than tau the
-    # disturbance is a straight line to 1 %, whose level R cannot be told from: such a fit is flagged
-    # as unidentifiable (it runs to the bound, or stalls within 2 % of it on the flat cost) rather
-    # than reported with a meaningless D and R.
-    # xi starts just inside its bound: the trust-region reflective solver crawls from a start on it
-    z0 = [0.0] + ([max(xi0 * T, 1e-3)] if damping else []) + ([T / tau0] if disturbance else [])
-    lower = [-np.inf] + ([0.0 if nonnegative_damping else -np.inf] if damping else []) + ([_TAU_LOWER] if disturbance else [])
-    upper = [np.inf] + ([np.inf] if damping else []) + ([_TAU_UPPER] if disturbance else [])
-    z0 = np.clip(z0, lower, upper)
+    z0, lower, upper = _search_box(T, damping, disturbance, nonnegative_damping, xi0, tau0)
     vp = _Projection(psi, t, omega0, damping, disturbance)
 
     fit = least_squares(vp.residual, z0, jac=vp.jacobian, bounds=(lower, upper),
@@ -252,7 +237,12 @@ def _package(t, omega, xi, tau, coef, res, *, damping, disturbance, converged, m
 
 
 def _batch_projection(psi, t, omega_start, damping, disturbance, Z):
-    """:class:`_Projection` for m records at once: residuals (m, n), linear parameters (m, p), Jacobians (m, n, q)."""
+    """The projected residuals (m, n), linear parameters (m, p) and exact Jacobians (m, n, q) of m records.
+
+    Golub & Pereyra's Jacobian: dr/dz_k = -(P_perp dPhi_k c + Phi^+T dPhi_k^T r) / T with
+    Phi = Q R (thin QR), so one evaluation costs a QR factorisation of the n x p basis, not
+    p + 1 of them as finite differences would. Row i of Z holds record i's search variables.
+    """
     T = t[-1]
     omega = omega_start + Z[:, 0] / T
     xi = Z[:, 1] / T if damping else np.zeros(len(Z))
@@ -368,10 +358,7 @@ def fit_joint_batch(records, dt: float, omega_guess: float, *, damping: bool = T
         return [fit_joint(r, dt, omega_guess, raise_on_failure=raise_on_failure, **model) for r in batch]
     t = np.arange(batch.shape[1]) * dt
     T = t[-1]
-    z0 = np.array([0.0] + ([max(shared.xi * T, 1e-3)] if damping else []) + ([T / shared.tau] if disturbance else []))
-    lower = np.array([-np.inf] + ([0.0 if nonnegative_damping else -np.inf] if damping else []) + ([_TAU_LOWER] if disturbance else []))
-    upper = np.array([np.inf] + ([np.inf] if damping else []) + ([_TAU_UPPER] if disturbance else []))
-    z0 = np.clip(z0, lower, upper)
+    z0, lower, upper = _search_box(T, damping, disturbance, nonnegative_damping, shared.xi, shared.tau)
     out = []
     for first in range(0, len(batch), chunk):
         psi = batch[first:first + chunk]
@@ -380,11 +367,8 @@ def fit_joint_batch(records, dt: float, omega_guess: float, *, damping: bool = T
             if not done[i]:
                 out.append(fit_joint(psi[i], dt, omega_guess, raise_on_failure=raise_on_failure, **model))
                 continue
-            z = Z[i]
-            omega = shared.omega + z[0] / T
-            xi = z[1] / T if damping else 0.0
-            tau = T / z[-1] if disturbance else None
-            converged = not (disturbance and _at_bound(z[-1]))
+            omega, xi, tau = _theta(Z[i], shared.omega, T, damping, disturbance)
+            converged = not (disturbance and _at_bound(Z[i, -1]))
             out.append(_package(t, omega, xi, tau, coef[i], res[i], damping=damping, disturbance=disturbance,
                                 converged=converged, message="converged (batched Levenberg-Marquardt)" if converged else _TAU_AT_BOUND,
                                 raise_on_failure=raise_on_failure))

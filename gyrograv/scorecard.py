@@ -62,13 +62,13 @@ CLAIMS = (
     Claim("ten-to-thirty-mgal", "introduction", "the five sources can cause unacceptably large errors, 10…30 mGal"),
 )
 
-ADDITIONS = (
-    "cramer-rao",
-    "joint-estimator",
-    "classical-baselines",
-    "batched-cost",
-)
-"""What this book adds that the paper does not have (each recorded by the chapter that shows it)."""
+ADDITIONS = {
+    "cramer-rao": "the Cramér–Rao bound as the yardstick",
+    "joint-estimator": "an estimator that needs no compensation",
+    "classical-baselines": "the classical turning-point and transit methods",
+    "batched-cost": "every estimator measured against the cost floor",
+}
+"""What this book adds that the paper does not have, by id (each recorded by the chapter that shows it)."""
 
 _IDS = {c.id for c in CLAIMS} | set(ADDITIONS)
 _LABEL = re.compile(r"^[A-Za-z0-9_-]+$")
@@ -164,10 +164,7 @@ def table(records: dict) -> str:
 def additions_table(records: dict) -> str:
     """What the book adds, as a Markdown table: what, the number, where shown."""
     lines = ["| added | the number behind it | shown in |", "|---|---|---|"]
-    names = {"cramer-rao": "the Cramér–Rao bound as the yardstick", "joint-estimator": "an estimator that needs no compensation",
-             "classical-baselines": "the classical turning-point and transit methods",
-             "batched-cost": "every estimator measured against the cost floor"}
-    for a in ADDITIONS:
+    for a, what in ADDITIONS.items():
         e = records[a]
-        lines.append(f"| {names[a]} | {e['evidence']} | {_link(e)} |")
+        lines.append(f"| {what} | {e['evidence']} | {_link(e)} |")
     return "\n".join(lines)
