@@ -91,3 +91,63 @@ def _real_scalar(value, name: str) -> float:
     if not np.isfinite(x):
         raise ValueError(f"{name} must be finite, got {x!r}")
     return x
+
+
+UNIFORM_TOLERANCE = 1e-9
+"""Relative spread of the steps below which a time grid counts as uniform (see :func:`time_grid`);
+the rounding of the stamps themselves (8 units in the last place of the largest) is allowed on top."""
+
+
+def times(t, n: int, name: str = "t") -> np.ndarray:
+    """Return sample times ``t`` as a float array of shape ``(n,)``, strictly increasing.
+
+    Refuses, with the index of the first offending sample, non-finite times and times that
+    decrease or repeat (a logger that wrote a line twice, or a clock that jumped back): those
+    cannot be fitted. Gaps, jitter and any epoch are allowed.
+    """
+    try:
+        arr = np.asarray(t, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be an array of real times in seconds: {exc}") from None
+    if arr.ndim != 1 or arr.size != n:
+        raise ValueError(f"{name} must be one time per sample, shape ({n},), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        i = int(np.flatnonzero(~np.isfinite(arr))[0])
+        raise ValueError(f"{name}[{i}] is {float(arr[i])!r}; every time must be finite")
+    steps = np.diff(arr)
+    if steps.size and not np.all(steps > 0):
+        i = int(np.flatnonzero(~(steps > 0))[0])
+        what = "repeats" if steps[i] == 0 else "goes back from"
+        raise ValueError(
+            f"{name} must be strictly increasing: {name}[{i + 1}] = {float(arr[i + 1])!r} {what} "
+            f"{name}[{i}] = {float(arr[i])!r}; duplicated or decreasing time stamps cannot be fitted"
+        )
+    return arr
+
+
+def time_grid(n: int, dt=None, t=None) -> tuple[np.ndarray, float, float | None]:
+    """The sampling instants of a record given either a step ``dt`` or the stamps ``t``.
+
+    Returns ``(times, epoch, step)``: ``times`` start at 0 (the stamps less their first value,
+    the paper's t_1 = 0, so that a large epoch costs no precision in sin(omega t)), ``epoch`` is
+    the first stamp (0 for ``dt``), and ``step`` is the uniform step when there is one (``dt``
+    itself, or the mean step of stamps whose steps agree to :data:`UNIFORM_TOLERANCE`), else
+    ``None``. Exactly one of ``dt`` and ``t`` must be given.
+    """
+    if (dt is None) == (t is None):
+        raise ValueError("give either dt (a uniform sampling step, s) or t (the sample times, s), not both or neither")
+    if t is None:
+        dt = positive_finite(dt, "dt")
+        return np.arange(n, dtype=float) * dt, 0.0, dt
+    stamps = times(t, n)
+    epoch = float(stamps[0])
+    rel = stamps - epoch
+    if n < 2:
+        return rel, epoch, None
+    steps = np.diff(rel)
+    step = float(rel[-1] / (n - 1))
+    # the stamps' own rounding (a large epoch leaves fewer digits for the fraction) is not jitter
+    tolerance = UNIFORM_TOLERANCE * step + 8 * float(np.spacing(np.max(np.abs(stamps))))
+    if np.max(np.abs(steps - step)) <= tolerance:
+        return np.arange(n, dtype=float) * step, epoch, step
+    return rel, epoch, None
