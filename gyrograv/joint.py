@@ -27,7 +27,7 @@ from scipy.optimize import least_squares
 from . import _validation as v
 from .crlb import signal_jacobian
 
-__all__ = ["JointEstimate", "fit_joint", "fit_joint_batch"]
+__all__ = ["JointEstimate", "fit_joint", "fit_joint_batch", "joint_signal"]
 
 
 @dataclass(frozen=True)
@@ -51,6 +51,15 @@ class JointEstimate:
     residual_rms: float
     converged: bool
     message: str
+
+
+def joint_signal(t, *, R, Ac, As, omega, xi=0.0, D=0.0, tau=math.inf):
+    """The joint model R + e^{-xi t} (Ac sin(omega t) + As cos(omega t)) + D e^{-t/tau} at times t (s)."""
+    t = np.asarray(t, dtype=float)
+    out = R + np.exp(-xi * t) * (Ac * np.sin(omega * t) + As * np.cos(omega * t))
+    if D != 0.0 and math.isfinite(tau):
+        out = out + D * np.exp(-t / tau)
+    return out
 
 
 def _theta(z, omega_start, T, damping, disturbance):
@@ -86,9 +95,10 @@ class _Projection:
     since least_squares asks for r and J at the same z.
     """
 
-    def __init__(self, psi, t, omega_start, damping, disturbance):
+    def __init__(self, psi, t, omega_start, damping, disturbance, whiten=None):
         self.psi, self.t, self.T = psi, t, t[-1]
         self.omega_start, self.damping, self.disturbance = omega_start, damping, disturbance
+        self.whiten = whiten
         self._z = None
 
     def theta(self, z):
@@ -98,7 +108,8 @@ class _Projection:
         if self._z is not None and np.array_equal(z, self._z):
             return
         z = np.array(z, dtype=float)
-        res, coef, jac = _batch_projection(self.psi[None], self.t, self.omega_start, self.damping, self.disturbance, z[None])
+        res, coef, jac = _batch_projection(self.psi[None], self.t, self.omega_start, self.damping, self.disturbance, z[None],
+                                           whiten=self.whiten)
         self._z, self.res, self.coef, self.jac = z, res[0], coef[0], jac[0]
 
     def residual(self, z):
@@ -110,7 +121,7 @@ class _Projection:
         return self.jac
 
 
-def _scan_omega(psi, t, omega_guess, omega_search, disturbance, tau0):
+def _scan_omega(psi, t, omega_guess, omega_search, disturbance, tau0, whiten=None):
     """Coarse scan of omega (xi = 0) in steps of a tenth of the record's frequency resolution."""
     T = t[-1]
     step = 0.1 * 2 * np.pi / T
@@ -118,13 +129,15 @@ def _scan_omega(psi, t, omega_guess, omega_search, disturbance, tau0):
     grid = grid[grid > 0]
     Z = np.tile([0.0] + ([T / tau0] if disturbance else []), (grid.size, 1))
     Z[:, 0] = (grid - grid[0]) * T                      # every grid frequency as one row of a batch
-    res, _, _ = _batch_projection(np.broadcast_to(psi, (grid.size, psi.size)), t, float(grid[0]), False, disturbance, Z)
+    res, _, _ = _batch_projection(np.broadcast_to(psi, (grid.size, psi.size)), t, float(grid[0]), False, disturbance, Z,
+                                  whiten=whiten)
     return float(grid[int(np.argmin(np.einsum("mn,mn->m", res, res)))])
 
 
-def fit_joint(psi, dt: float, omega_guess: float, *, damping: bool = True, disturbance: bool = False,
-              tau_guess: float | None = None, omega_search: float = 0.05, raise_on_failure: bool = True,
-              start: "JointEstimate | None" = None, nonnegative_damping: bool = True) -> JointEstimate:
+def fit_joint(psi, dt: float | None = None, omega_guess: float | None = None, *, t=None, damping: bool = True,
+              disturbance: bool = False, tau_guess: float | None = None, omega_search: float = 0.05,
+              raise_on_failure: bool = True, start: "JointEstimate | None" = None, nonnegative_damping: bool = True,
+              whiten=None) -> JointEstimate:
     """Estimate R, A, beta, omega and xi (optionally D, tau) of one record by variable projection.
 
     Parameters
@@ -135,6 +148,9 @@ def fit_joint(psi, dt: float, omega_guess: float, *, damping: bool = True, distu
         Sampling step, s.
     omega_guess : float
         Rough frequency, rad/s; the scan covers omega_guess (1 +/- omega_search).
+    t : array_like, (n,), optional
+        Instead of ``dt``: the sample times as logged, s (strictly increasing; jitter, gaps and
+        any epoch allowed). The model is referred to the first sample, t - t[0].
     damping : bool
         Estimate xi (else xi = 0).
     disturbance : bool
@@ -151,24 +167,31 @@ def fit_joint(psi, dt: float, omega_guess: float, *, damping: bool = True, distu
         Start the search at this estimate's omega, xi (and tau) instead of scanning omega: a
         warm start for records of the same motion (see :func:`fit_joint_batch`). It must be a
         converged fit of the same model.
+    whiten : callable, optional
+        A linear map along the last axis of an array that turns the noise of this record into
+        white noise of one variance (e.g. :meth:`gyrograv.noise.NoiseModel.whitener`): the fit is
+        then generalised least squares, and the covariance and ``residual_rms`` are those of
+        that noise model (``residual_rms`` stays the RMS of the raw residuals).
     """
     psi = v.record(psi)
     if psi.ndim != 1:
         raise ValueError("fit_joint takes one record of shape (n,)")
     n = psi.size
-    dt = v.positive_finite(dt, "dt")
+    if omega_guess is None:
+        raise ValueError("omega_guess (a rough circular frequency, rad/s) is required")
     omega_guess = v.positive_finite(omega_guess, "omega_guess")
     omega_search = v.positive_finite(omega_search, "omega_search")
     n_linear = 3 + (1 if disturbance else 0)
     n_params = n_linear + 1 + (1 if damping else 0) + (1 if disturbance else 0)
     if n <= n_params:
         raise ValueError(f"psi has {n} samples; the joint model has {n_params} parameters and needs more")
-    t = np.arange(n) * dt
+    t, _, _ = v.time_grid(n, dt, t)
     T = t[-1]
     tau0 = T / 3 if tau_guess is None else v.positive_finite(tau_guess, "tau_guess")
+    target = psi if whiten is None else whiten(psi)
 
     if start is None:
-        omega0, xi0 = _scan_omega(psi, t, omega_guess, omega_search, disturbance, tau0), 0.0
+        omega0, xi0 = _scan_omega(target, t, omega_guess, omega_search, disturbance, tau0, whiten), 0.0
     else:
         if not isinstance(start, JointEstimate) or not start.converged:
             raise ValueError("start must be a converged JointEstimate")
@@ -177,7 +200,7 @@ def fit_joint(psi, dt: float, omega_guess: float, *, damping: bool = True, distu
         omega0, xi0 = start.omega, (start.xi if damping else 0.0)
         tau0 = start.tau if disturbance else tau0
     z0, lower, upper = _search_box(T, damping, disturbance, nonnegative_damping, xi0, tau0)
-    vp = _Projection(psi, t, omega0, damping, disturbance)
+    vp = _Projection(target, t, omega0, damping, disturbance, whiten)
 
     fit = least_squares(vp.residual, z0, jac=vp.jacobian, bounds=(lower, upper),
                         xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=200 * len(z0))
@@ -188,7 +211,8 @@ def fit_joint(psi, dt: float, omega_guess: float, *, damping: bool = True, distu
     if converged and disturbance and (fit.active_mask[-1] != 0 or _at_bound(fit.x[-1])):
         converged, problem = False, _TAU_AT_BOUND
     return _package(t, omega, xi, tau, coef, res, damping=damping, disturbance=disturbance, converged=converged,
-                    message=str(fit.message) if converged else problem, raise_on_failure=raise_on_failure)
+                    message=str(fit.message) if converged else problem, raise_on_failure=raise_on_failure,
+                    psi=psi, whiten=whiten)
 
 
 _TAU_LOWER, _TAU_UPPER = 1e-2, 1e3  # bounds of T / tau
@@ -200,8 +224,13 @@ def _at_bound(t_over_tau: float) -> bool:
     return bool(t_over_tau <= 1.02 * _TAU_LOWER or t_over_tau >= 0.98 * _TAU_UPPER)
 
 
-def _package(t, omega, xi, tau, coef, res, *, damping, disturbance, converged, message, raise_on_failure):
-    """A JointEstimate from the solution: the covariance from the full model's Jacobian there."""
+def _package(t, omega, xi, tau, coef, res, *, damping, disturbance, converged, message, raise_on_failure,
+             psi=None, whiten=None):
+    """A JointEstimate from the solution: the covariance from the full model's Jacobian there.
+
+    ``res`` are the (whitened, with ``whiten``) residuals of the fit; ``psi`` the raw record,
+    needed with ``whiten`` for the raw residual RMS.
+    """
     n = t.size
     problem = message
     R, Ac, As = coef[:3]
@@ -211,6 +240,10 @@ def _package(t, omega, xi, tau, coef, res, *, damping, disturbance, converged, m
     J = signal_jacobian(t, R=R, A=A, beta=beta, omega=omega, xi=xi, D=D, tau=tau if disturbance else math.inf, case=case)
     if disturbance and not damping:  # the damping column is fixed at xi = 0: drop it
         J = np.delete(J, 4, axis=1)
+    raw = res
+    if whiten is not None:
+        J = whiten(J.T).T
+        raw = psi - joint_signal(t, R=R, Ac=Ac, As=As, omega=omega, xi=xi, D=D, tau=tau if disturbance else math.inf)
     names = ["R", "Ac", "As", "omega"] + (["xi"] if damping else []) + (["D", "tau"] if disturbance else [])
     dof = n - len(names)
     sigma2 = float(res @ res) / dof
@@ -232,27 +265,34 @@ def _package(t, omega, xi, tau, coef, res, *, damping, disturbance, converged, m
     se = dict(zip(names, np.sqrt(np.diag(covariance))))
     return JointEstimate(R=float(R), A=A, beta=beta, omega=float(omega), xi=float(xi), D=D,
                          tau=float(tau) if disturbance else math.inf, covariance=covariance, names=tuple(names),
-                         standard_errors=se, residual_rms=float(np.sqrt(np.mean(res**2))), converged=converged,
+                         standard_errors=se, residual_rms=float(np.sqrt(np.mean(raw**2))), converged=converged,
                          message=str(problem))
 
 
-def _batch_projection(psi, t, omega_start, damping, disturbance, Z):
+def _batch_projection(psi, t, omega_start, damping, disturbance, Z, whiten=None):
     """The projected residuals (m, n), linear parameters (m, p) and exact Jacobians (m, n, q) of m records.
 
     Golub & Pereyra's Jacobian: dr/dz_k = -(P_perp dPhi_k c + Phi^+T dPhi_k^T r) / T with
     Phi = Q R (thin QR), so one evaluation costs a QR factorisation of the n x p basis, not
     p + 1 of them as finite differences would. Row i of Z holds record i's search variables.
+
+    ``whiten``, if given, is a linear map along the last axis that turns the noise into white
+    noise of one variance (generalised least squares): it is applied to the basis and its
+    derivatives, and ``psi`` must be passed already whitened; the residuals are then whitened.
     """
     T = t[-1]
+    W = (lambda x: x) if whiten is None else whiten
     omega = omega_start + Z[:, 0] / T
     xi = Z[:, 1] / T if damping else np.zeros(len(Z))
     decay = np.exp(-xi[:, None] * t)
     wt = omega[:, None] * t
     s, c = decay * np.sin(wt), decay * np.cos(wt)
-    cols = [np.broadcast_to(1.0, s.shape), s, c]
+    cols = [np.broadcast_to(1.0, s.shape) if whiten is None else W(np.ones_like(s)), W(s), W(c)]
     if disturbance:
         e = np.exp(-(Z[:, -1] / T)[:, None] * t)
-        cols.append(e)
+        cols.append(W(e))
+        te = W(t * e)
+    ts, tc = W(t * s), W(t * c)
     q, r = np.linalg.qr(np.stack(cols, axis=-1))                     # (m, n, p), (m, p, p)
     qT = np.swapaxes(q, 1, 2)
     qpsi = (qT @ psi[..., None])[..., 0]
@@ -265,14 +305,14 @@ def _batch_projection(psi, t, omega_start, damping, disturbance, Z):
         return np.einsum("mn,mn->m", u, res)
 
     extra = [zero] if disturbance else []
-    derivs = [t * (Ac * c - As * s)]
-    rows = [np.stack([zero, dots(t * c), -dots(t * s)] + extra, axis=-1)]
+    derivs = [Ac * tc - As * ts]
+    rows = [np.stack([zero, dots(tc), -dots(ts)] + extra, axis=-1)]
     if damping:
-        derivs.append(-t * (Ac * s + As * c))
-        rows.append(np.stack([zero, -dots(t * s), -dots(t * c)] + extra, axis=-1))
+        derivs.append(-(Ac * ts + As * tc))
+        rows.append(np.stack([zero, -dots(ts), -dots(tc)] + extra, axis=-1))
     if disturbance:
-        derivs.append(-t * coef[:, 3:4] * e)
-        rows.append(np.stack([zero, zero, zero, -dots(t * e)], axis=-1))
+        derivs.append(-coef[:, 3:4] * te)
+        rows.append(np.stack([zero, zero, zero, -dots(te)], axis=-1))
     rT = np.swapaxes(r, 1, 2)
     jac = np.empty(res.shape + (len(derivs),))
     for k, (a, g) in enumerate(zip(derivs, rows)):
@@ -318,7 +358,8 @@ def _batch_levenberg_marquardt(psi, t, omega_start, damping, disturbance, z0, lo
     return Z, res, coef, done
 
 
-def fit_joint_batch(records, dt: float, omega_guess: float, *, damping: bool = True, disturbance: bool = False,
+def fit_joint_batch(records, dt: float | None = None, omega_guess: float | None = None, *, t=None,
+                    damping: bool = True, disturbance: bool = False,
                     tau_guess: float | None = None, omega_search: float = 0.05, raise_on_failure: bool = True,
                     nonnegative_damping: bool = True, chunk: int = 64) -> list:
     """:func:`fit_joint` for a batch of records of the same motion, all at once: for Monte Carlo sweeps.
@@ -335,7 +376,7 @@ def fit_joint_batch(records, dt: float, omega_guess: float, *, damping: bool = T
     Parameters
     ----------
     records : array_like, shape (m, n)
-        m records of n samples at step dt, radians.
+        m records of n samples at step dt (or at the shared times ``t``), radians.
     dt, omega_guess, damping, disturbance, tau_guess, omega_search, raise_on_failure, nonnegative_damping
         As :func:`fit_joint`.
     chunk : int
@@ -350,13 +391,12 @@ def fit_joint_batch(records, dt: float, omega_guess: float, *, damping: bool = T
         raise ValueError(f"records must have shape (m, n), got {batch.shape}")
     if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
         raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
-    dt = v.positive_finite(dt, "dt")
+    t, _, _ = v.time_grid(batch.shape[1], dt, t)
     model = dict(damping=damping, disturbance=disturbance, tau_guess=tau_guess, omega_search=omega_search,
                  nonnegative_damping=nonnegative_damping)
-    shared = fit_joint(batch.mean(axis=0), dt, omega_guess, raise_on_failure=False, **model)
+    shared = fit_joint(batch.mean(axis=0), omega_guess=omega_guess, t=t, raise_on_failure=False, **model)
     if not shared.converged:  # no common start: every record from scratch
-        return [fit_joint(r, dt, omega_guess, raise_on_failure=raise_on_failure, **model) for r in batch]
-    t = np.arange(batch.shape[1]) * dt
+        return [fit_joint(r, omega_guess=omega_guess, t=t, raise_on_failure=raise_on_failure, **model) for r in batch]
     T = t[-1]
     z0, lower, upper = _search_box(T, damping, disturbance, nonnegative_damping, shared.xi, shared.tau)
     out = []
@@ -365,7 +405,7 @@ def fit_joint_batch(records, dt: float, omega_guess: float, *, damping: bool = T
         Z, res, coef, done = _batch_levenberg_marquardt(psi, t, shared.omega, damping, disturbance, z0, lower, upper)
         for i in range(len(psi)):
             if not done[i]:
-                out.append(fit_joint(psi[i], dt, omega_guess, raise_on_failure=raise_on_failure, **model))
+                out.append(fit_joint(psi[i], omega_guess=omega_guess, t=t, raise_on_failure=raise_on_failure, **model))
                 continue
             omega, xi, tau = _theta(Z[i], shared.omega, T, damping, disturbance)
             converged = not (disturbance and _at_bound(Z[i, -1]))

@@ -39,6 +39,7 @@ __all__ = [
     "lsq_operator",
     "is_solvable",
     "fit_lsq",
+    "stamped_operator",
     "design_matrix",
     "regressors",
     "amplitude_phase",
@@ -284,7 +285,7 @@ def lsq_operator(n: int, dt: float, omega: float) -> LSQOperator:
     return _operator(n, dt, omega)
 
 
-def fit_lsq(psi, dt: float, omega: float) -> LSQEstimate:
+def fit_lsq(psi, dt: float | None = None, omega: float | None = None, *, t=None) -> LSQEstimate:
     """Least-squares estimate of model (4) (the minimiser of functional (5)).
 
     The estimate is the linear map of :func:`lsq_operator` (built by a Householder QR
@@ -296,12 +297,16 @@ def fit_lsq(psi, dt: float, omega: float) -> LSQEstimate:
     Parameters
     ----------
     psi : array_like, shape (n,) or (m, n)
-        One record of n angle-sensor samples taken at t_i = (i-1) dt, or a
-        batch of m such records, radians.
+        One record of n angle-sensor samples, or a batch of m records on one time grid, radians.
     dt : float
-        Sampling step, seconds, > 0.
+        Sampling step, seconds, > 0: the samples are taken at t_i = (i-1) dt.
     omega : float
         Circular frequency the estimator assumes, rad/s, > 0.
+    t : array_like, shape (n,), optional
+        Instead of ``dt``: the sample times as logged, s (strictly increasing; jitter, gaps and
+        any epoch allowed). The model is referred to the first sample (t - t[0]), so Ac and As
+        are the oscillation's components at the first sample and an epoch does not change R.
+        Stamps with a uniform step take the same fast path as ``dt``.
 
     Returns
     -------
@@ -313,9 +318,9 @@ def fit_lsq(psi, dt: float, omega: float) -> LSQEstimate:
     ValueError
         Fewer than 3 samples, an empty record, NaN or infinite samples, a
         record that is not 1-D or 2-D, dt <= 0, omega <= 0, omega*dt a
-        multiple of pi, or a design matrix so ill-conditioned
-        (condition number > MAX_CONDITION) that no double-precision answer
-        is meaningful.
+        multiple of pi, decreasing or repeated times, or a design matrix so
+        ill-conditioned (condition number > MAX_CONDITION) that no
+        double-precision answer is meaningful.
     """
     try:
         arr = np.asarray(psi, dtype=float)
@@ -323,7 +328,36 @@ def fit_lsq(psi, dt: float, omega: float) -> LSQEstimate:
         raise ValueError(f"psi must be an array of real numbers: {exc}") from None
     if arr.ndim not in (1, 2) or arr.size == 0 or arr.shape[-1] < v.MIN_SAMPLES:
         v.record(arr)  # raises the shape message
-    return lsq_operator(arr.shape[-1], dt, omega).apply(arr)
+    if omega is None:
+        raise ValueError("omega (the circular frequency the estimator assumes, rad/s) is required")
+    times, _, step = v.time_grid(arr.shape[-1], dt, t)
+    if step is not None:
+        return lsq_operator(arr.shape[-1], step, omega).apply(arr)
+    return stamped_operator(times, omega).apply(arr)
+
+
+def stamped_operator(t, omega: float) -> LSQOperator:
+    """The LSQ estimator of model (4) on arbitrary sample times ``t`` (s, from 0), as a linear map.
+
+    The design matrix has columns 1, sin(omega t_i), cos(omega t_i); it is factorised by QR and
+    refused, as on a uniform grid, when its condition number exceeds MAX_CONDITION. The
+    operator's ``dt`` is the mean step and ``gamma`` is omega times it (for information only).
+    """
+    t = np.asarray(t, dtype=float)
+    omega = v.positive_finite(omega, "omega")
+    n = t.size
+    v.sample_count(n, "n")
+    H = np.column_stack([np.ones(n), np.sin(omega * t), np.cos(omega * t)])
+    q, r = np.linalg.qr(H)
+    sv = np.linalg.svd(r, compute_uv=False)
+    condition = float(sv[0] / sv[-1]) if sv[-1] > 0 else np.inf
+    dt = float((t[-1] - t[0]) / (n - 1))
+    require_conditioning(condition, n, omega * dt)
+    weights = np.empty((4, n))
+    weights[:3] = solve_triangular(r, q.T, check_finite=False)
+    weights[3] = 1.0
+    weights.flags.writeable = False
+    return LSQOperator(n=n, dt=dt, omega=omega, gamma=omega * dt, weights=weights, condition=condition)
 
 
 def require_conditioning(condition: float, n: int, gamma: float) -> None:

@@ -1,0 +1,527 @@
+"""Fit a real recording: time stamps as logged, spikes rejected, the noise model chosen, one result type.
+
+:func:`fit_recording` is the entry point for an engineer's file (the CLI calls it): it takes the
+samples and their logged times, checks for the mistakes real files carry, runs one of the
+estimators and returns a :class:`Fit`, the same result for every method, whose standard error
+is computed under a noise model chosen from the residuals and says which one.
+
+The pipeline for the recommended method, ``"joint"`` (module :mod:`gyrograv.joint`):
+
+1. **Checks** that catch real mistakes (each a ``ValueError`` with a hint): fewer than
+   :data:`MIN_SAMPLES_PER_PERIOD` samples per period (at two per period, omega dt = pi, the
+   samples cannot tell sin from cos, and near it a period aliases onto another; four per
+   period is the least at which a record still pins the phase of every swing, and it is far
+   coarser than any gyro logger); more than :data:`MAX_PERIODS` periods (a time column in
+   milliseconds read as seconds gives a thousand times the periods); a told period that the
+   record's own zero crossings contradict by more than :data:`PERIOD_MISMATCH` (half or twice
+   the true period, which the fit would otherwise lock onto); and a record too short for the
+   model asked for (the disturbance needs :data:`MIN_PERIODS_DISTURBANCE` periods).
+2. **Spikes** (:func:`gyrograv.spikes.find_spikes`) are removed: they become gaps in the
+   time stamps, which every estimator here takes, and the result counts them.
+3. **Disturbance.** With ``disturbance="auto"`` both models are fitted, without and with the
+   settling transient D e^{-t/tau}, and the transient is kept when it lowers the Bayesian
+   information criterion under the chosen noise model, n log(RSS_0 / RSS_1) > 2 log n (two
+   extra parameters), and its fit converged away from the bounds of tau.
+4. **Noise model** (:mod:`gyrograv.noise`): white, or AR(1) on the actual steps, chosen by
+   the BIC from the residuals; under AR(1) the fit is generalised least squares, refitted once
+   with the noise re-estimated from its own residuals (feasible GLS, two rounds).
+5. **Diagnostics and warnings**: the residual RMS, the lag-1 autocorrelation and a Ljung-Box
+   whiteness p-value of the (whitened) residuals; a warning when they are still correlated
+   after whitening (the standard error may then be too small), when the fit did not converge
+   or a parameter is not identifiable, and, for the linear methods, when the record shows the
+   model misfit that biases them.
+
+Units: radians and seconds; :meth:`Fit.summary` prints arcseconds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _validation as v
+from .noise import WHITE, NoiseModel, estimate_noise, whiteness
+
+__all__ = ["Fit", "fit_recording", "METHODS", "MIN_SAMPLES_PER_PERIOD", "MAX_PERIODS", "PERIOD_MISMATCH",
+           "MIN_PERIODS_DISTURBANCE", "WHITENESS_ALPHA"]
+
+ARCSEC = math.pi / 648000.0
+
+METHODS = ("joint", "lsq", "cofactor", "kalman", "turning-points", "transit")
+"""The estimators :func:`fit_recording` runs; ``"joint"`` is the recommended one and the default."""
+
+MIN_SAMPLES_PER_PERIOD = 4.0
+"""Fewest samples per period accepted (module docstring, step 1)."""
+
+MAX_PERIODS = 1000.0
+"""Most periods accepted in one record: more suggests a time column in ms read as s."""
+
+PERIOD_MISMATCH = 0.2
+"""Largest relative difference between the told period and the one the zero crossings give."""
+
+MIN_PERIODS_DISTURBANCE = 2.0
+"""Shortest record, in periods, on which the settling transient D e^{-t/tau} is fitted: over one
+period its decay and the oscillation's damping trade off, and fits converge to false minima
+with standard errors far below the Cramer-Rao bound at the truth."""
+
+WHITENESS_ALPHA = 1e-3
+"""A Ljung-Box p-value below this on the whitened residuals gives the 'still correlated' warning."""
+
+
+@dataclass(frozen=True, repr=False)
+class Fit:
+    """The result of fitting one recording, the same for every method (radians, seconds).
+
+    Attributes
+    ----------
+    method : str
+        The estimator that ran.
+    R : float
+        The estimate of R (the sensor zero's offset from north).
+    standard_error : float
+        Its standard error under ``noise_model``; NaN when it cannot be given (then a warning
+        says why).
+    converged : bool
+        Whether the estimator met its convergence and identifiability checks.
+    noise_model : str
+        The noise model the standard error assumes, in words.
+    parameters, standard_errors : dict
+        Every estimated parameter (R first) and its standard error (NaN where unknown).
+    n, rejected : int
+        Samples used, and samples rejected as spikes.
+    observation_time, periods : float
+        The record's span, s, and in periods (of the fitted period, else the told one; NaN if none).
+    residual_rms, lag1_autocorrelation, whiteness_p_value : float
+        Diagnostics of the residuals (RMS of the raw residuals; lag-1 autocorrelation and the
+        Ljung-Box p-value of the whitened ones); NaN for a method without a fitted curve.
+    warnings : tuple of str
+        Sentences a user should read before trusting the number.
+    notes : tuple of str
+        What was decided along the way (the disturbance test, the noise model test, ...).
+    epoch : float
+        The first time stamp: :meth:`fitted` takes times on the input's clock.
+    """
+
+    method: str
+    R: float
+    standard_error: float
+    converged: bool
+    noise_model: str
+    parameters: dict
+    standard_errors: dict
+    n: int
+    rejected: int
+    observation_time: float
+    periods: float
+    residual_rms: float
+    lag1_autocorrelation: float
+    whiteness_p_value: float
+    warnings: tuple = ()
+    notes: tuple = ()
+    epoch: float = 0.0
+    _curve: object = field(default=None, compare=False)
+
+    def fitted(self, t) -> np.ndarray:
+        """The fitted signal at times ``t`` (s, on the input's clock). Raises for methods without one."""
+        if self._curve is None:
+            raise ValueError(f"method {self.method!r} fits no curve (it reads turning points or crossings)")
+        return self._curve(np.asarray(t, dtype=float) - self.epoch)
+
+    def summary(self) -> str:
+        """A readable report in arcseconds (angles), seconds and 1/s."""
+        def angle(x):
+            return "n/a" if not math.isfinite(x) else f"{x / ARCSEC:.4g}''"
+        lines = [f"method            {self.method}" + ("" if self.converged else "  (NOT converged)"),
+                 f"R                 {angle(self.R)} +/- {angle(self.standard_error)}",
+                 f"noise model       {self.noise_model}"]
+        units = {"R": "''", "Ac": "''", "As": "''", "A": "''", "D": "''", "omega": " rad/s", "xi": " 1/s",
+                 "tau": " s", "period": " s"}
+        for name, value in self.parameters.items():
+            if name == "R":
+                continue
+            se = self.standard_errors.get(name, math.nan)
+            if units.get(name) == "''":
+                lines.append(f"{name:<17} {angle(value)} +/- {angle(se)}")
+            else:
+                lines.append(f"{name:<17} {value:.6g} +/- {se:.2g}{units.get(name, '')}")
+        lines += [f"samples           {self.n} used" + (f", {self.rejected} rejected as spikes" if self.rejected else ""),
+                  f"observation time  {self.observation_time:g} s" + (f" = {self.periods:.3g} periods" if math.isfinite(self.periods) else ""),
+                  f"residual RMS      {angle(self.residual_rms)}; lag-1 autocorrelation "
+                  f"{self.lag1_autocorrelation:.2f}; whiteness p = {self.whiteness_p_value:.2g}"]
+        lines += [f"note: {s}" for s in self.notes]
+        lines += [f"WARNING: {s}" for s in self.warnings]
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return (f"Fit(method={self.method!r}, R={self.R / ARCSEC:.4g}'' +/- {self.standard_error / ARCSEC:.2g}'', "
+                f"converged={self.converged}, noise_model={self.noise_model!r}, warnings={len(self.warnings)})")
+
+    def as_dict(self) -> dict:
+        """Plain data (floats, strings, lists) for JSON; non-finite numbers become None."""
+        def clean(x):
+            if isinstance(x, float) and not math.isfinite(x):
+                return None
+            return x
+        return {"method": self.method, "R": clean(self.R), "standard_error": clean(self.standard_error),
+                "converged": self.converged, "noise_model": self.noise_model,
+                "parameters": {k: clean(float(x)) for k, x in self.parameters.items()},
+                "standard_errors": {k: clean(float(x)) for k, x in self.standard_errors.items()},
+                "n": self.n, "rejected": self.rejected, "observation_time": self.observation_time,
+                "periods": clean(self.periods), "residual_rms": clean(self.residual_rms),
+                "lag1_autocorrelation": clean(self.lag1_autocorrelation),
+                "whiteness_p_value": clean(self.whiteness_p_value), "warnings": list(self.warnings),
+                "notes": list(self.notes), "epoch": self.epoch}
+
+
+# --- checks ----------------------------------------------------------------------------------
+
+def _crossing_period(psi, t):
+    """The period from the record's mid-level crossings (None with fewer than three)."""
+    mid = 0.5 * (float(np.max(psi)) + float(np.min(psi)))
+    d = psi - mid
+    idx = np.flatnonzero(np.signbit(d[:-1]) != np.signbit(d[1:]))
+    if idx.size < 3:
+        return None
+    frac = d[idx] / (d[idx] - d[idx + 1])
+    times = t[idx] + frac * (t[idx + 1] - t[idx])
+    return 2.0 * float(np.median(np.diff(times)))
+
+
+def _check(psi, t, period, method, disturbance):
+    steps = np.diff(t)
+    span = float(t[-1])
+    if period is None:
+        return math.nan
+    step = float(np.median(steps))
+    if period < MIN_SAMPLES_PER_PERIOD * step:
+        raise ValueError(
+            f"the sampling is too coarse for the period: a typical step of {step:g} s gives "
+            f"{period / step:.3g} samples per period of {period:g} s; at least {MIN_SAMPLES_PER_PERIOD:g} are needed "
+            "(at two per period omega*dt = pi and the samples cannot tell sin from cos, and near it one period "
+            "aliases onto another). Is --period in seconds, and the time column?")
+    periods = span / period
+    if periods > MAX_PERIODS:
+        raise ValueError(
+            f"the record spans {periods:.3g} periods of {period:g} s ({span:g} s); more than {MAX_PERIODS:g} "
+            "suggests a unit mistake: is the time column in milliseconds (use seconds, or --time-units ms)?")
+    measured = _crossing_period(psi, t)
+    if measured is not None and abs(period / measured - 1.0) > PERIOD_MISMATCH:
+        raise ValueError(
+            f"the told period {period:g} s disagrees with the record: its zero crossings give about "
+            f"{measured:.4g} s (a ratio of {period / measured:.2f}); a fit would lock onto the wrong period. "
+            f"Give a period within {PERIOD_MISMATCH:.0%} of the true one.")
+    if method == "joint" and disturbance is True and periods < MIN_PERIODS_DISTURBANCE:
+        raise ValueError(
+            f"the record spans {periods:.2g} periods; fitting the disturbance D exp(-t/tau) needs at least "
+            f"{MIN_PERIODS_DISTURBANCE:g} (over a shorter record its decay and the damping trade off and the "
+            "fit finds false minima): observe longer, or fit without the disturbance")
+    return periods
+
+
+def _drop_spikes(psi, t, reject):
+    if not reject:
+        return psi, t, 0
+    from .spikes import find_spikes
+
+    bad = find_spikes(psi, t)
+    if not bad.any():
+        return psi, t, 0
+    keep = ~bad
+    return psi[keep], t[keep], int(bad.sum())
+
+
+# --- the joint fit with model choice ---------------------------------------------------------
+
+def _joint_curve(j):
+    from .joint import joint_signal
+
+    Ac, As = j.A * math.cos(j.beta), j.A * math.sin(j.beta)
+    return lambda tt: joint_signal(tt, R=j.R, Ac=Ac, As=As, omega=j.omega, xi=j.xi, D=j.D, tau=j.tau)
+
+
+def _joint_jacobian(t, j):
+    from .crlb import signal_jacobian
+
+    disturbance = math.isfinite(j.tau)
+    case = "frequency_damping_disturbance" if disturbance else "frequency_and_damping"
+    return signal_jacobian(t, R=j.R, A=j.A, beta=j.beta, omega=j.omega, xi=j.xi, D=j.D,
+                           tau=j.tau if disturbance else math.inf, case=case)
+
+
+def _whitened_rss(psi, t, j, whiten):
+    r = psi - _joint_curve(j)(t)
+    if whiten is not None:
+        r = whiten(r)
+    return float(r @ r), r
+
+
+def _fit_joint(psi, t, omega, disturbance, noise):
+    from .joint import fit_joint
+
+    notes, warnings = [], []
+    periods = float(t[-1]) * omega / (2 * math.pi)
+    try_disturbance = disturbance is True or (disturbance == "auto" and periods >= MIN_PERIODS_DISTURBANCE)
+    if disturbance == "auto" and not try_disturbance:
+        notes.append(f"the disturbance D exp(-t/tau) was not tried: the record spans {periods:.2g} periods, "
+                     f"fewer than the {MIN_PERIODS_DISTURBANCE:g} it needs")
+
+    def fits(whiten, starts):
+        out = {}
+        for with_d in ([False, True] if try_disturbance else [False]):
+            if disturbance is True and not with_d:
+                continue
+            start = starts.get(with_d) if starts else None
+            j = None
+            if start is not None:
+                j = fit_joint(psi, omega_guess=omega, t=t, disturbance=with_d, whiten=whiten, start=start,
+                              raise_on_failure=False)
+            if j is None or not j.converged:
+                j = fit_joint(psi, omega_guess=omega, t=t, disturbance=with_d, whiten=whiten, raise_on_failure=False)
+            out[with_d] = j
+        return out
+
+    def choose(candidates, whiten):
+        if len(candidates) == 1:
+            return next(iter(candidates.values())), None
+        j0, j1 = candidates[False], candidates[True]
+        if not j1.converged:
+            return j0, "the disturbance fit did not converge or ran to a bound of tau: no disturbance"
+        if not j0.converged:
+            return j1, "the fit without the disturbance did not converge: the disturbance is kept"
+        rss0, _ = _whitened_rss(psi, t, j0, whiten)
+        rss1, _ = _whitened_rss(psi, t, j1, whiten)
+        n = psi.size
+        gain = n * math.log(rss0 / rss1) - 2 * math.log(n)
+        kept = gain > 0
+        return (j1 if kept else j0), (f"disturbance D exp(-t/tau) {'kept' if kept else 'not kept'}: "
+                                      f"BIC {'lower' if kept else 'higher'} by {abs(gain):.3g} with it")
+
+    candidates = fits(None, None)
+    chosen, why = choose(candidates, None)
+    model = WHITE
+    if noise != "white":
+        for _ in range(2):  # feasible GLS: noise from the residuals, refit, noise again, refit
+            _, r = _whitened_rss(psi, t, chosen, None)
+            dof = psi.size - len(chosen.names)
+            model, evidence = estimate_noise(r, t, dof=dof, design=_joint_jacobian(t, chosen))
+            if noise == "ar1" and model.kind == "white":
+                model = NoiseModel("ar1", evidence["correlation_time"])
+            if model.kind == "white":
+                break
+            whiten = model.whitener(t)
+            candidates = fits(whiten, {k: (j if j.converged else None) for k, j in candidates.items()})
+            chosen, why = choose(candidates, whiten)
+    whiten = model.whitener(t)
+    rss, wres = _whitened_rss(psi, t, chosen, whiten)
+    sd = math.sqrt(rss / max(psi.size - len(chosen.names), 1))
+    model = NoiseModel(model.kind, model.correlation_time, sd)
+    if why:
+        notes.append(why)
+    if noise == "auto":
+        notes.append("noise model chosen by the BIC from the residuals (white, or AR(1) on the actual steps)")
+    if not chosen.converged:
+        warnings.append(f"the joint fit did not converge: {chosen.message}")
+    return chosen, model, wres, notes, warnings
+
+
+# --- the entry point -------------------------------------------------------------------------
+
+def fit_recording(psi, t=None, *, dt: float | None = None, period: float | None = None, method: str = "joint",
+                  disturbance="auto", noise: str = "auto", reject_spikes: bool = True) -> Fit:
+    """Fit one recording and return a :class:`Fit` (module docstring for the pipeline).
+
+    Parameters
+    ----------
+    psi : array_like, (n,)
+        The angle-sensor samples, radians.
+    t : array_like, (n,), optional
+        Their times as logged, s: strictly increasing, with any jitter, gaps or epoch.
+    dt : float, optional
+        Instead of ``t``: a uniform step, s.
+    period : float
+        The precession period T0, s: roughly (within a few per cent) for ``"joint"``, exactly
+        for the linear methods; not needed by ``"turning-points"`` and ``"transit"``.
+    method : str
+        One of :data:`METHODS`. ``"kalman"`` is the paper's static filter, which is LSQ computed
+        recursively: its R and standard error are LSQ's, and the result says so.
+    disturbance : "auto", True or False
+        ``"joint"`` only: fit the settling transient D e^{-t/tau} if the BIC supports it
+        (``"auto"``), always, or never.
+    noise : {"auto", "white", "ar1"}
+        The noise model of the standard error (and of the GLS fit for ``"joint"``).
+    reject_spikes : bool
+        Drop samples :func:`gyrograv.spikes.find_spikes` flags (default).
+
+    Raises
+    ------
+    ValueError
+        For input that cannot be fitted or is almost certainly a mistake (module docstring).
+    """
+    psi = v.record(psi)
+    if psi.ndim != 1:
+        raise ValueError("fit_recording takes one record of shape (n,); fit a batch with the estimators' batch paths")
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    if disturbance not in ("auto", True, False):
+        raise ValueError(f"disturbance must be 'auto', True or False, got {disturbance!r}")
+    if noise not in ("auto", "white", "ar1"):
+        raise ValueError(f"noise must be 'auto', 'white' or 'ar1', got {noise!r}")
+    times, epoch, _ = v.time_grid(psi.size, dt, t)
+    if period is None and method not in ("turning-points", "transit"):
+        raise ValueError(f"period (the precession period T0, s) is required for method {method!r}")
+    if period is not None:
+        period = v.positive_finite(period, "period")
+    periods = _check(psi, times, period, method, disturbance)
+    psi, times, rejected = _drop_spikes(psi, times, reject_spikes)
+    if rejected:  # the record now starts at its first kept sample
+        epoch += float(times[0])
+        times = times - times[0]
+    warnings, notes = [], []
+    if rejected:
+        notes.append(f"{rejected} sample(s) rejected as spikes (gyrograv.spikes.find_spikes) and fitted around as gaps")
+    if method == "joint":
+        return _joint_result(psi, times, epoch, period, disturbance, noise, rejected, notes)
+    if method in ("turning-points", "transit"):
+        return _classical_result(psi, times, epoch, period, method, rejected, notes)
+    return _linear_result(psi, times, epoch, period, method, noise, rejected, notes)
+
+
+def _diagnostics(wres):
+    d = whiteness(wres)
+    warnings = []
+    if math.isfinite(d["whiteness_p_value"]) and d["whiteness_p_value"] < WHITENESS_ALPHA:
+        warnings.append(f"the residuals are still correlated after whitening (Ljung-Box p = {d['whiteness_p_value']:.1g}, "
+                        f"lag-1 autocorrelation {d['lag1_autocorrelation']:.2f}): the noise or the model is not what the "
+                        "standard error assumes, which may then be too small")
+    return d, warnings
+
+
+def _joint_result(psi, t, epoch, period, disturbance, noise, rejected, notes):
+    j, model, wres, more_notes, warnings = _fit_joint(psi, t, 2 * math.pi / period, disturbance, noise)
+    notes = notes + more_notes
+    d, more = _diagnostics(wres)
+    warnings += more
+    se = dict(j.standard_errors)
+    params = {"R": j.R, "A": j.A, "beta": j.beta, "omega": j.omega, "xi": j.xi}
+    ses = {"R": se["R"], "A": math.nan, "beta": math.nan, "omega": se["omega"], "xi": se.get("xi", math.nan)}
+    # A and beta from (Ac, As) by the delta method on the covariance
+    names = list(j.names)
+    C = j.covariance
+    if j.converged and np.all(np.isfinite(C)):
+        ia, ib = names.index("Ac"), names.index("As")
+        Ac, As = j.A * math.cos(j.beta), j.A * math.sin(j.beta)
+        g_A = np.array([Ac, As]) / j.A
+        g_b = np.array([-As, Ac]) / j.A**2
+        sub = C[np.ix_([ia, ib], [ia, ib])]
+        ses["A"], ses["beta"] = math.sqrt(g_A @ sub @ g_A), math.sqrt(g_b @ sub @ g_b)
+    if "D" in names:
+        params.update(D=j.D, tau=j.tau)
+        ses.update(D=se["D"], tau=se["tau"])
+    params["period"] = 2 * math.pi / j.omega
+    ses["period"] = 2 * math.pi * ses["omega"] / j.omega**2
+    standard_error = float(se["R"]) if j.converged else math.nan
+    if not j.converged:
+        warnings.append("no standard error: the fit did not converge")
+    T = float(t[-1])
+    return Fit(method="joint", R=j.R, standard_error=standard_error, converged=j.converged,
+               noise_model=model.describe(), parameters=params, standard_errors=ses, n=int(psi.size),
+               rejected=rejected, observation_time=T, periods=T / params["period"], residual_rms=j.residual_rms,
+               lag1_autocorrelation=d["lag1_autocorrelation"], whiteness_p_value=d["whiteness_p_value"],
+               warnings=tuple(warnings), notes=tuple(notes), epoch=epoch, _curve=_joint_curve(j))
+
+
+def _sandwich_se(A_row, t, model):
+    """sqrt(a Sigma a^T) for the linear estimator row a under the noise model (dense Sigma)."""
+    if model.kind == "white":
+        return model.sd * math.sqrt(float(A_row @ A_row))
+    K = np.exp(-np.abs(t[:, None] - t[None, :]) / model.correlation_time)
+    return model.sd * math.sqrt(float(A_row @ K @ A_row))
+
+
+def _linear_result(psi, t, epoch, period, method, noise, rejected, notes):
+    from .lsq import fit_lsq
+
+    omega = 2 * math.pi / period
+    warnings = []
+    uniform = np.allclose(np.diff(t), t[1] if t.size > 1 else 0.0, rtol=v.UNIFORM_TOLERANCE, atol=0.0)
+    if method == "cofactor":
+        if not uniform:
+            raise ValueError("the cofactor route (the paper's closed-form sums (8)) needs a uniform step; these "
+                             "time stamps are not uniform (jitter or gaps): use method='lsq', the same estimator on any stamps")
+        from .cofactor import fit_lsq_cofactor
+
+        est = fit_lsq_cofactor(psi, float(t[1]), omega)
+    else:
+        est = fit_lsq(psi, omega=omega, t=t)
+        if method == "kalman":
+            notes.append("the static Kalman filter of the paper is least squares computed recursively (chapter 4): "
+                         "its R and standard error are those of method 'lsq'")
+    H = np.column_stack([np.ones(t.size), np.sin(omega * t), np.cos(omega * t)])
+    curve = (lambda tt, e=est: e.R + e.Ac * np.sin(omega * tt) + e.As * np.cos(omega * tt))
+    r = psi - curve(t)
+    dof = psi.size - 3
+    if noise == "white":
+        model = NoiseModel("white", 0.0, math.sqrt(float(r @ r) / dof))
+    else:
+        model, evidence = estimate_noise(r, t, dof=dof, design=H)
+        if noise == "ar1" and model.kind == "white":
+            model = NoiseModel("ar1", evidence["correlation_time"], model.sd)
+    q, rr = np.linalg.qr(H)
+    A = np.linalg.solve(rr, q.T)
+    se = _sandwich_se(A[0], t, model)
+    whiten = model.whitener(t)
+    d, more = _diagnostics(r if whiten is None else whiten(r))
+    warnings += more
+    # the misfit that biases the linear model: compare with the joint fit on the same record
+    try:
+        joint = _joint_result(psi, t, epoch, period, "auto", noise, rejected, [])
+        if joint.converged and math.isfinite(joint.standard_error):
+            gap = est.R - joint.R
+            scale = math.hypot(se, joint.standard_error)
+            if abs(gap) > 2 * scale:
+                periods = float(t[-1]) / period
+                whole = abs(periods - round(periods)) < 0.15 and joint.parameters["xi"] > 2 * joint.standard_errors["xi"]
+                warnings.append(
+                    f"the linear model is biased on this record: its R differs from the joint fit's by "
+                    f"{gap / ARCSEC:.3g}'' ({abs(gap) / scale:.1f} combined standard errors), which its standard error "
+                    "does not include" + ("; the record spans a whole number of periods and the oscillation is damped, "
+                                          "where the paper's linear model is worst" if whole else "")
+                    + "; use method='joint'")
+    except ValueError:
+        pass
+    T = float(t[-1])
+    return Fit(method=method, R=float(est.R), standard_error=se, converged=True, noise_model=model.describe(),
+               parameters={"R": float(est.R), "A": float(est.amplitude), "beta": float(est.phase)},
+               standard_errors={"R": se, "A": math.nan, "beta": math.nan}, n=int(psi.size), rejected=rejected,
+               observation_time=T, periods=T / period, residual_rms=d["rms"],
+               lag1_autocorrelation=d["lag1_autocorrelation"], whiteness_p_value=d["whiteness_p_value"],
+               warnings=tuple(warnings), notes=tuple(notes), epoch=epoch, _curve=curve)
+
+
+def _classical_result(psi, t, epoch, period, method, rejected, notes):
+    from scipy.stats import t as student
+
+    from .classical import fit_transit, fit_turning_points
+
+    fit = (fit_turning_points if method == "turning-points" else fit_transit)(psi, t=t, reject_spikes=False)
+    warnings = []
+    dof = getattr(fit, "dof", len(fit.parts) - 1)
+    if dof < 1 or not math.isfinite(fit.standard_error):
+        warnings.append("no standard error: too few parts to measure their scatter")
+        se = math.nan
+    else:
+        se = float(fit.standard_error)
+        coverage = 2 * student.cdf(2.0, dof) - 1
+        if dof < 10:
+            warnings.append(f"the standard error rests on {len(fit.parts)} parts ({dof} degrees of freedom): "
+                            f"+/-2 SE covers the truth with probability {coverage:.0%}, not 95 %")
+    T = float(t[-1])
+    what = "Schuler means" if method == "turning-points" else "per-period transit values"
+    return Fit(method=method, R=float(fit.R), standard_error=se, converged=True,
+               noise_model=f"scatter of the {what} (independent reading errors)",
+               parameters={"R": float(fit.R)}, standard_errors={"R": se}, n=int(psi.size), rejected=rejected,
+               observation_time=T, periods=T / period if period else math.nan, residual_rms=math.nan,
+               lag1_autocorrelation=math.nan, whiteness_p_value=math.nan, warnings=tuple(warnings),
+               notes=tuple(notes), epoch=epoch, _curve=None)
