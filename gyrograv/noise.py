@@ -48,125 +48,286 @@ from scipy.stats import chi2
 
 from . import _validation as v
 
-__all__ = ["NoiseModel", "WHITE", "ar1_loglikelihood", "estimate_noise", "whiteness", "ljung_box"]
+__all__ = ["NoiseModel", "WHITE", "KINDS", "loglikelihood", "ar1_loglikelihood", "estimate_noise", "whiteness", "ljung_box",
+           "ESCALATE_ALPHA"]
+
+
+KINDS = ("white", "ar1", "rw+white", "ar1+white")
+"""The noise models, simplest first: white; AR(1) on the actual steps; a random walk (from zero at
+the first sample) plus white noise; AR(1) plus white noise."""
+
+_EXTRA_PARAMETERS = {"white": 0, "ar1": 1, "rw+white": 1, "ar1+white": 2}
 
 
 @dataclass(frozen=True)
 class NoiseModel:
-    """A noise model of a record: ``"white"`` or ``"ar1"`` with its correlation time (s).
+    """A noise model of a record (module docstring).
 
-    ``sd`` is the standard deviation estimated with it (radians; NaN until estimated).
+    Attributes
+    ----------
+    kind : {"white", "ar1", "rw+white", "ar1+white"}
+    correlation_time : float
+        tau_c of the AR(1) part, s (0 for white and "rw+white").
+    ratio : float
+        "ar1+white": variance of the AR(1) part over the white part's; "rw+white": the random
+        walk's variance growth per second over the white part's variance (1/s).
+    sd : float
+        The scale estimated with the model, radians (NaN until estimated): the total standard
+        deviation for "white" and "ar1", the white part's for "ar1+white".
     """
 
     kind: str = "white"
     correlation_time: float = 0.0
+    ratio: float = 0.0
     sd: float = math.nan
 
     def __post_init__(self):
-        if self.kind not in ("white", "ar1"):
-            raise ValueError(f"kind must be 'white' or 'ar1', got {self.kind!r}")
-        if self.kind == "ar1":
+        if self.kind not in KINDS:
+            raise ValueError(f"kind must be one of {KINDS}, got {self.kind!r}")
+        if self.kind in ("ar1", "ar1+white"):
             v.positive_finite(self.correlation_time, "correlation_time")
-
-    def phi(self, t) -> np.ndarray:
-        """phi_k = exp(-(t_k - t_{k-1}) / tau_c) for k = 1..n-1 (zeros for white noise)."""
-        steps = np.diff(np.asarray(t, dtype=float))
-        if self.kind == "white":
-            return np.zeros_like(steps)
-        return np.exp(-steps / self.correlation_time)
+        if self.kind in ("ar1+white", "rw+white"):
+            v.positive_finite(self.ratio, "ratio")
 
     def whitener(self, t):
         """The whitening map on the grid ``t``: a function of arrays (..., n) -> (..., n); None if white."""
         if self.kind == "white":
             return None
-        steps = np.diff(np.asarray(t, dtype=float))
-        return _whitener(np.exp(-steps / self.correlation_time), -np.expm1(-2.0 * steps / self.correlation_time))
+        return _filter(self, np.asarray(t, dtype=float))[0]
+
+    def covariance(self, t) -> np.ndarray:
+        """The n x n noise covariance on the grid ``t`` (needs ``sd``): for sandwich standard errors."""
+        t = np.asarray(t, dtype=float)
+        if self.kind == "white":
+            return self.sd**2 * np.eye(t.size)
+        if self.kind == "rw+white":
+            rel = t - t[0]
+            return self.sd**2 * (np.eye(t.size) + self.ratio * np.minimum(rel[:, None], rel[None, :]))
+        K = np.exp(-np.abs(t[:, None] - t[None, :]) / self.correlation_time)
+        if self.kind == "ar1":
+            return self.sd**2 * K
+        return self.sd**2 * (np.eye(t.size) + self.ratio * K)
 
     def describe(self) -> str:
         """The model in words, for a result."""
-        sd = "" if not math.isfinite(self.sd) else f", sd {self.sd / (math.pi / 648000):.3g}''"
+        def arcsec(x):
+            return f"{x / (math.pi / 648000):.3g}''"
         if self.kind == "white":
-            return f"white{sd}"
-        return f"AR(1) on the actual steps, correlation time {self.correlation_time:.3g} s{sd}"
+            return "white" + ("" if not math.isfinite(self.sd) else f", sd {arcsec(self.sd)}")
+        if self.kind == "rw+white":
+            text = "random walk (zero at the first sample) plus white noise"
+            if math.isfinite(self.sd):
+                text += (f": walk {arcsec(self.sd * math.sqrt(self.ratio))} per sqrt(s), white sd {arcsec(self.sd)}")
+            return text
+        text = f"AR(1) on the actual steps, correlation time {self.correlation_time:.3g} s"
+        if self.kind == "ar1":
+            return text + ("" if not math.isfinite(self.sd) else f", sd {arcsec(self.sd)}")
+        text = "AR(1) plus white noise: " + text[0].lower() + text[1:]
+        if math.isfinite(self.sd):
+            text += f", AR(1) sd {arcsec(self.sd * math.sqrt(self.ratio))}, white sd {arcsec(self.sd)}"
+        return text
 
 
 WHITE = NoiseModel()
 """White noise."""
 
 
-def _whitener(phi, one_minus_phi2):
-    scale = 1.0 / np.sqrt(np.maximum(one_minus_phi2, 1e-300))
+def _first_order(g, h, y):
+    """a_0 = 0, a_{k+1} = g_k a_k + h_k y_k along the last axis of y, without a Python loop over samples.
+
+    Within a block the recursion is a_j = G_j (a_b + sum_{i<j} h_i y_i / G_{i+1}) with G the running
+    product of g from the block's start b; a block ends before G falls below e^-500, so nothing
+    overflows, and each block carries its last value into the next.
+    """
+    n = y.shape[-1]
+    a = np.zeros(y.shape)
+    logg = np.log(np.maximum(g, 1e-200))
+    C = np.concatenate([[0.0], np.cumsum(logg)])  # C[j] = sum_{i<j} log g_i
+    b = 0
+    carry = np.zeros(y.shape[:-1])
+    while b < n - 1:
+        e = int(np.searchsorted(-C, -C[b] + 500.0, side="right"))  # first j with C[j] < C[b] - 500
+        e = max(min(e - 1, n - 1), b + 1)
+        L = C[b:e + 1] - C[b]                                      # log G over the block, L[0] = 0
+        terms = h[b:e] * y[..., b:e] * np.exp(-L[1:])
+        a[..., b + 1:e + 1] = np.exp(L[1:]) * (carry[..., None] + np.cumsum(terms, axis=-1))
+        carry = a[..., e]
+        b = e
+    return a
+
+
+def _filter(model, t):
+    """(whiten, log_s): the whitening map and the log innovation variances (unit scale) of a model on t."""
+    n = t.size
+    steps = np.diff(t)
+    if model.kind == "white":
+        return (lambda x: np.asarray(x, dtype=float)), np.zeros(n)
+    if model.kind == "rw+white":
+        phi = np.ones(n - 1)
+        increment = model.ratio * steps         # walk variance added over each step, in white-variance units
+        p0 = 0.0                                 # the walk starts at zero at the first sample
+    else:
+        phi = np.exp(-steps / model.correlation_time)
+        one_minus = np.maximum(-np.expm1(-2.0 * steps / model.correlation_time), 1e-300)
+        increment = model.ratio * one_minus
+        p0 = model.ratio
+    if model.kind == "ar1":
+        scale = 1.0 / np.sqrt(one_minus)
+
+        def whiten(x):
+            x = np.asarray(x, dtype=float)
+            out = np.empty(x.shape)
+            out[..., 0] = x[..., 0]
+            out[..., 1:] = (x[..., 1:] - phi * x[..., :-1]) * scale
+            return out
+
+        return whiten, np.concatenate([[0.0], np.log(one_minus)])
+    # a latent first-order process plus unit white noise: the innovations of its scalar Kalman filter
+    s, gain = _riccati(phi.tolist(), increment.tolist(), p0)
+    g = phi * (1.0 - gain[:-1])
+    h = phi * gain[:-1]
+    root = np.sqrt(s)
 
     def whiten(x):
         x = np.asarray(x, dtype=float)
-        out = np.empty(x.shape)
-        out[..., 0] = x[..., 0]
-        out[..., 1:] = (x[..., 1:] - phi * x[..., :-1]) * scale
-        return out
+        return (x - _first_order(g, h, x)) / root
 
-    return whiten
+    return whiten, np.log(s)
+
+
+def _riccati(phi, increment, p):
+    """Innovation variances s_k and gains K_k of x_{k+1} = phi_k x_k + w_k observed in unit white noise.
+
+    Plain Python floats: the recursion is sequential and scalar, and this is several times faster
+    than indexing numpy arrays element by element.
+    """
+    n = len(phi) + 1
+    s = [0.0] * n
+    gain = [0.0] * n
+    for k in range(n - 1):
+        sk = p + 1.0
+        gk = p / sk
+        s[k], gain[k] = sk, gk
+        f = phi[k]
+        p = f * f * p * (1.0 - gk) + increment[k]
+    s[-1], gain[-1] = p + 1.0, p / (p + 1.0)
+    return np.array(s), np.array(gain)
+
+
+def loglikelihood(residuals, t, model: NoiseModel, design=None) -> float:
+    """Profile log-likelihood of a noise model for ``residuals`` at times ``t``, up to a constant.
+
+    The scale is profiled out. With ``design`` (the n x p Jacobian of the fitted model) it is the
+    restricted (REML) likelihood: the whitened residuals are first projected off the whitened
+    design, so that they are the generalised least-squares residuals under this model, and
+    -(1/2) log det(J_w^T J_w) is added. Residuals are orthogonal to the model's columns, which
+    removes part of the noise's slow wander; plain ML then finds the correlation too short and
+    the standard error too small, and REML corrects that to first order.
+    """
+    e = np.asarray(residuals, dtype=float)
+    t = np.asarray(t, dtype=float)
+    n = e.size
+    whiten, log_s = _filter(model, t)
+    w = whiten(e)
+    half_logdet = 0.5 * float(np.sum(log_s))
+    if design is None:
+        return -0.5 * n * math.log(float(w @ w) / n) - half_logdet
+    Jw = whiten(np.asarray(design, dtype=float).T).T
+    scale = np.linalg.norm(Jw, axis=0)
+    scale[scale == 0] = 1.0
+    Js = Jw / scale                      # unit columns: the Gram matrix is well scaled
+    L = np.linalg.cholesky(Js.T @ Js)
+    y = np.linalg.solve(L, Js.T @ w)
+    rss = max(float(w @ w) - float(y @ y), 1e-300 * float(w @ w))
+    p = Jw.shape[1]
+    logdet_J = 2.0 * float(np.sum(np.log(np.diag(L)))) + 2.0 * float(np.sum(np.log(scale)))
+    return -0.5 * (n - p) * math.log(rss / (n - p)) - half_logdet - 0.5 * logdet_J
 
 
 def ar1_loglikelihood(residuals, t, correlation_time: float, design=None) -> float:
-    """Profile log-likelihood of AR(1) noise with correlation time tau_c (module docstring), up to a constant.
-
-    ``correlation_time = 0`` gives the white-noise value. With ``design`` (the n x p Jacobian of
-    the fitted model) it is the restricted (REML) likelihood: the whitened residuals are first
-    projected off the whitened design, so that they are the generalised least-squares residuals
-    at this tau_c, and -(1/2) log det(J_w^T J_w) is added. Residuals are orthogonal to the
-    model's columns, which removes part of the noise's slow wander; plain ML then finds the
-    correlation time too short and the standard error too small, REML corrects it to first order.
-    """
-    e = np.asarray(residuals, dtype=float)
-    n = e.size
-    if correlation_time == 0.0:
-        phi = np.zeros(n - 1)
-        one_minus = np.ones(n - 1)
-    else:
-        steps = np.diff(np.asarray(t, dtype=float))
-        phi = np.exp(-steps / correlation_time)
-        one_minus = np.maximum(-np.expm1(-2.0 * steps / correlation_time), 1e-300)
-    whiten = _whitener(phi, one_minus)
-    w = whiten(e)
-    logdet = 0.5 * float(np.sum(np.log(one_minus)))
-    if design is None:
-        return -0.5 * n * math.log(float(w @ w) / n) - logdet
-    Jw = whiten(np.asarray(design, dtype=float).T).T
-    q, r = np.linalg.qr(Jw)
-    w = w - q @ (q.T @ w)
-    p = Jw.shape[1]
-    _, logdet_J = np.linalg.slogdet(r.T @ r)
-    return -0.5 * (n - p) * math.log(float(w @ w) / (n - p)) - logdet - 0.5 * logdet_J
+    """:func:`loglikelihood` of AR(1) noise with correlation time tau_c (0: white)."""
+    model = WHITE if correlation_time == 0.0 else NoiseModel("ar1", correlation_time)
+    return loglikelihood(residuals, t, model, design)
 
 
-def estimate_noise(residuals, t, *, dof: int | None = None, design=None) -> tuple[NoiseModel, dict]:
-    """Choose white or AR(1) noise for ``residuals`` at times ``t`` (s) by the BIC, and estimate it.
+def _fit_ar1(e, t, design, lo, hi):
+    best = minimize_scalar(lambda u: -loglikelihood(e, t, NoiseModel("ar1", math.exp(u)), design), bounds=(lo, hi),
+                           method="bounded", options={"xatol": 1e-4})
+    return NoiseModel("ar1", math.exp(best.x)), -float(best.fun)
 
-    The correlation time is searched between a tenth of the shortest step and ten record lengths,
-    by restricted likelihood when ``design`` (the fitted model's n x p Jacobian) is given (see
-    :func:`ar1_loglikelihood`). ``dof`` (default n) divides the whitened sum of squares for the
-    sd. Returns the model and a dict of the evidence: both log-likelihoods, the BIC gain of
-    AR(1) and its correlation time.
+
+def _fit_ar1_white(e, t, design, lo, hi, start_tau):
+    from scipy.optimize import minimize
+
+    def cost(u):
+        tau, rho = math.exp(min(max(u[0], lo), hi)), math.exp(min(max(u[1], -12.0), 12.0))
+        return -loglikelihood(e, t, NoiseModel("ar1+white", tau, rho), design)
+
+    best = None
+    for u0 in ([math.log(start_tau), 0.0], [hi - 1.0, -3.0]):
+        r = minimize(cost, u0, method="Nelder-Mead", options={"xatol": 1e-3, "fatol": 1e-4, "maxiter": 400})
+        if best is None or r.fun < best.fun:
+            best = r
+    tau, rho = math.exp(min(max(best.x[0], lo), hi)), math.exp(min(max(best.x[1], -12.0), 12.0))
+    return NoiseModel("ar1+white", tau, rho), -float(best.fun)
+
+
+def _fit_rw_white(e, t, design):
+    span = float(t[-1] - t[0])
+    lo, hi = math.log(1e-8 / span), math.log(1e4 / float(np.diff(t).min()))
+    best = minimize_scalar(lambda u: -loglikelihood(e, t, NoiseModel("rw+white", 0.0, math.exp(u)), design),
+                           bounds=(lo, hi), method="bounded", options={"xatol": 1e-3})
+    return NoiseModel("rw+white", 0.0, math.exp(best.x)), -float(best.fun)
+
+
+def estimate_noise(residuals, t, *, dof: int | None = None, design=None, kinds=KINDS) -> tuple[NoiseModel, dict]:
+    """Choose a noise model for ``residuals`` at times ``t`` (s) and estimate it (module docstring).
+
+    The models in ``kinds`` are tried simplest first; a richer one replaces the current choice
+    when it lowers the BIC (2 delta-loglik > log n per extra parameter), and "ar1+white" is
+    tried only when the current choice's whitened residuals fail the Ljung-Box test at level
+    :data:`ESCALATE_ALPHA` (it costs a two-parameter search). Correlation times are searched
+    between a tenth of the shortest step and ten record lengths, by restricted likelihood when
+    ``design`` (the fitted model's n x p Jacobian) is given. ``dof`` (default n) divides the
+    whitened sum of squares for the scale. Returns the model and the evidence (log-likelihoods,
+    BIC values).
     """
     e = np.asarray(residuals, dtype=float)
     t = np.asarray(t, dtype=float)
     n = e.size
     dof = n if dof is None else int(dof)
-    white_ll = ar1_loglikelihood(e, t, 0.0, design)
-    steps = np.diff(t)
-    lo, hi = math.log(0.1 * float(steps.min())), math.log(10.0 * float(t[-1] - t[0]))
-    best = minimize_scalar(lambda u: -ar1_loglikelihood(e, t, math.exp(u), design), bounds=(lo, hi),
-                           method="bounded", options={"xatol": 1e-4})
-    tau_c = math.exp(best.x)
-    ar_ll = -float(best.fun)
-    gain = 2.0 * (ar_ll - white_ll)
-    evidence = {"loglik_white": white_ll, "loglik_ar1": ar_ll, "bic_gain": gain - math.log(n),
-                "correlation_time": tau_c}
-    if gain > math.log(n):
-        model = NoiseModel("ar1", tau_c)
-        w = model.whitener(t)(e)
-        return NoiseModel("ar1", tau_c, math.sqrt(float(w @ w) / dof)), evidence
-    return NoiseModel("white", 0.0, math.sqrt(float(e @ e) / dof)), evidence
+    for kind in kinds:
+        if kind not in KINDS:
+            raise ValueError(f"noise kinds must be among {KINDS}, got {kind!r}")
+    lo, hi = math.log(0.1 * float(np.diff(t).min())), math.log(10.0 * float(t[-1] - t[0]))
+    ll = {"white": loglikelihood(e, t, WHITE, design)}
+    models = {"white": WHITE}
+    if "ar1" in kinds:
+        models["ar1"], ll["ar1"] = _fit_ar1(e, t, design, lo, hi)
+    bic = {k: -2.0 * ll[k] + _EXTRA_PARAMETERS[k] * math.log(n) for k in ll}
+    candidates = [k for k in ll if k in kinds] or ["white"]
+    chosen = min(candidates, key=lambda k: bic[k])
+    forced = tuple(kinds) if len(kinds) == 1 else None
+    w = _filter(models[chosen], t)[0](e)
+    if forced or ljung_box(w, min(20, max(1, n // 5))) < ESCALATE_ALPHA:
+        if "rw+white" in kinds:
+            models["rw+white"], ll["rw+white"] = _fit_rw_white(e, t, design)
+        if "ar1+white" in kinds:
+            start = models["ar1"].correlation_time if "ar1" in models else math.exp(0.5 * (lo + hi))
+            models["ar1+white"], ll["ar1+white"] = _fit_ar1_white(e, t, design, lo, hi, start)
+        for k in ("rw+white", "ar1+white"):
+            if k in ll:
+                bic[k] = -2.0 * ll[k] + _EXTRA_PARAMETERS[k] * math.log(n)
+        chosen = forced[0] if forced else min(bic, key=bic.get)
+    model = models[chosen]
+    w = _filter(model, t)[0](e)
+    model = NoiseModel(model.kind, model.correlation_time, model.ratio, math.sqrt(float(w @ w) / dof))
+    evidence = {"loglik": ll, "bic": bic, "chosen": chosen}
+    return model, evidence
+
+
+ESCALATE_ALPHA = 0.01
+"""Ljung-Box level below which :func:`estimate_noise` tries the AR(1)-plus-white model."""
 
 
 def ljung_box(x, lags: int) -> float:

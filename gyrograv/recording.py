@@ -42,7 +42,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _validation as v
-from .noise import WHITE, NoiseModel, estimate_noise, whiteness
+from .noise import KINDS, WHITE, NoiseModel, estimate_noise, whiteness
 
 __all__ = ["Fit", "fit_recording", "METHODS", "MIN_SAMPLES_PER_PERIOD", "MAX_PERIODS", "PERIOD_MISMATCH",
            "MIN_PERIODS_DISTURBANCE", "WHITENESS_ALPHA"]
@@ -220,6 +220,11 @@ def _check(psi, t, period, method, disturbance):
     return periods
 
 
+def _kinds(noise):
+    """The noise models a ``noise=`` argument allows: "auto" all of them, else exactly the one named."""
+    return KINDS if noise == "auto" else (noise,)
+
+
 def _drop_spikes(psi, t, reject):
     if not reject:
         return psi, t, 0
@@ -267,10 +272,10 @@ def _fit_joint(psi, t, omega, disturbance, noise):
         notes.append(f"the disturbance D exp(-t/tau) was not tried: the record spans {periods:.2g} periods, "
                      f"fewer than the {MIN_PERIODS_DISTURBANCE:g} it needs")
 
-    def fits(whiten, starts):
+    def fits(whiten, starts, only=None):
         out = {}
         for with_d in ([False, True] if try_disturbance else [False]):
-            if disturbance is True and not with_d:
+            if (disturbance is True and not with_d) or (only is not None and with_d != only):
                 continue
             start = starts.get(with_d) if starts else None
             j = None
@@ -302,17 +307,22 @@ def _fit_joint(psi, t, omega, disturbance, noise):
     chosen, why = choose(candidates, None)
     model = WHITE
     if noise != "white":
-        for _ in range(2):  # feasible GLS: noise from the residuals, refit, noise again, refit
+        # feasible GLS: the noise from the residuals, both models refitted under it and the choice
+        # made again; then the noise once more from the chosen model's residuals and that model refitted
+        for round_ in range(2):
             _, r = _whitened_rss(psi, t, chosen, None)
             dof = psi.size - len(chosen.names)
-            model, evidence = estimate_noise(r, t, dof=dof, design=_joint_jacobian(t, chosen))
-            if noise == "ar1" and model.kind == "white":
-                model = NoiseModel("ar1", evidence["correlation_time"])
+            model, _ = estimate_noise(r, t, dof=dof, design=_joint_jacobian(t, chosen), kinds=_kinds(noise))
             if model.kind == "white":
                 break
             whiten = model.whitener(t)
-            candidates = fits(whiten, {k: (j if j.converged else None) for k, j in candidates.items()})
-            chosen, why = choose(candidates, whiten)
+            starts = {k: (j if j.converged else None) for k, j in candidates.items()}
+            if round_ == 0:
+                candidates = fits(whiten, starts)
+                chosen, why = choose(candidates, whiten)
+            else:
+                with_d = math.isfinite(chosen.tau)
+                chosen = fits(whiten, starts, only=with_d)[with_d]
     whiten = model.whitener(t)
     rss, wres = _whitened_rss(psi, t, chosen, whiten)
     sd = math.sqrt(rss / max(psi.size - len(chosen.names), 1))
@@ -349,8 +359,9 @@ def fit_recording(psi, t=None, *, dt: float | None = None, period: float | None 
     disturbance : "auto", True or False
         ``"joint"`` only: fit the settling transient D e^{-t/tau} if the BIC supports it
         (``"auto"``), always, or never.
-    noise : {"auto", "white", "ar1"}
-        The noise model of the standard error (and of the GLS fit for ``"joint"``).
+    noise : {"auto", "white", "ar1", "ar1+white"}
+        The noise model of the standard error (and of the GLS fit for ``"joint"``): chosen from
+        the residuals (:func:`gyrograv.noise.estimate_noise`), or the one named.
     reject_spikes : bool
         Drop samples :func:`gyrograv.spikes.find_spikes` flags (default).
 
@@ -366,8 +377,8 @@ def fit_recording(psi, t=None, *, dt: float | None = None, period: float | None 
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     if disturbance not in ("auto", True, False):
         raise ValueError(f"disturbance must be 'auto', True or False, got {disturbance!r}")
-    if noise not in ("auto", "white", "ar1"):
-        raise ValueError(f"noise must be 'auto', 'white' or 'ar1', got {noise!r}")
+    if noise != "auto" and noise not in KINDS:
+        raise ValueError(f"noise must be 'auto' or one of {KINDS}, got {noise!r}")
     times, epoch, _ = v.time_grid(psi.size, dt, t)
     if period is None and method not in ("turning-points", "transit"):
         raise ValueError(f"period (the precession period T0, s) is required for method {method!r}")
@@ -436,8 +447,7 @@ def _sandwich_se(A_row, t, model):
     """sqrt(a Sigma a^T) for the linear estimator row a under the noise model (dense Sigma)."""
     if model.kind == "white":
         return model.sd * math.sqrt(float(A_row @ A_row))
-    K = np.exp(-np.abs(t[:, None] - t[None, :]) / model.correlation_time)
-    return model.sd * math.sqrt(float(A_row @ K @ A_row))
+    return math.sqrt(float(A_row @ model.covariance(t) @ A_row))
 
 
 def _linear_result(psi, t, epoch, period, method, noise, rejected, notes):
@@ -465,9 +475,7 @@ def _linear_result(psi, t, epoch, period, method, noise, rejected, notes):
     if noise == "white":
         model = NoiseModel("white", 0.0, math.sqrt(float(r @ r) / dof))
     else:
-        model, evidence = estimate_noise(r, t, dof=dof, design=H)
-        if noise == "ar1" and model.kind == "white":
-            model = NoiseModel("ar1", evidence["correlation_time"], model.sd)
+        model, _ = estimate_noise(r, t, dof=dof, design=H, kinds=_kinds(noise))
     q, rr = np.linalg.qr(H)
     A = np.linalg.solve(rr, q.T)
     se = _sandwich_se(A[0], t, model)

@@ -1,0 +1,125 @@
+"""Tests for gyrograv.noise: every whitening map against a dense Cholesky factor, the likelihoods
+against dense Gaussian formulas, and the model choice on seeded noise of each kind."""
+
+import math
+
+import numpy as np
+import pytest
+
+from gyrograv import noise
+from gyrograv.noise import NoiseModel
+
+ARCSEC = math.pi / 648000
+
+
+def uneven_grid(n=300, seed=0):
+    rng = np.random.default_rng(seed)
+    t = np.cumsum(rng.uniform(0.5, 1.5, n))
+    t[150:] += 40.0  # a gap
+    return t - t[0]
+
+
+MODELS = [NoiseModel("ar1", 30.0, 0.0, 1.0), NoiseModel("ar1+white", 30.0, 4.0, 1.0),
+          NoiseModel("ar1+white", 1e4, 1e3, 1.0), NoiseModel("rw+white", 0.0, 0.05, 1.0)]
+
+
+@pytest.mark.parametrize("model", MODELS, ids=lambda m: f"{m.kind}-{m.correlation_time}-{m.ratio}")
+def test_whitener_is_the_inverse_cholesky_factor(model):
+    """w = L^-1 x with Sigma = L L^T, the dense route, on an uneven grid with a gap."""
+    t = uneven_grid()
+    L = np.linalg.cholesky(model.covariance(t))
+    x = np.random.default_rng(1).normal(size=(3, t.size))
+    assert np.max(np.abs(model.whitener(t)(x) - np.linalg.solve(L, x.T).T)) < 1e-10
+
+
+@pytest.mark.parametrize("model", MODELS, ids=lambda m: f"{m.kind}-{m.correlation_time}-{m.ratio}")
+def test_profile_and_restricted_likelihoods_equal_the_dense_formulas(model):
+    t = uneven_grid()
+    n = t.size
+    rng = np.random.default_rng(2)
+    e = rng.normal(size=n)
+    S = model.covariance(t)  # sd = 1: the unit-scale covariance
+    Si = np.linalg.inv(S)
+    _, logdet = np.linalg.slogdet(S)
+    dense = -0.5 * n * math.log(e @ Si @ e / n) - 0.5 * logdet
+    assert noise.loglikelihood(e, t, model) == pytest.approx(dense, rel=1e-10)
+    J = np.column_stack([np.ones(n), np.sin(0.02 * t), np.cos(0.02 * t), t / t[-1]])
+    p = J.shape[1]
+    beta = np.linalg.solve(J.T @ Si @ J, J.T @ Si @ e)
+    r = e - J @ beta
+    _, logdet_J = np.linalg.slogdet(J.T @ Si @ J)
+    reml = -0.5 * (n - p) * math.log(r @ Si @ r / (n - p)) - 0.5 * logdet - 0.5 * logdet_J
+    assert noise.loglikelihood(e, t, model, design=J) == pytest.approx(reml, rel=1e-9)
+
+
+def test_first_order_recursion_matches_a_loop_across_block_boundaries():
+    rng = np.random.default_rng(3)
+    n = 2000
+    g = rng.uniform(0.0, 1.0, n - 1)
+    g[::97] = 0.0           # resets
+    g[500:900] = 1e-3       # the running product underflows quickly: many blocks
+    h = rng.normal(size=n - 1)
+    y = rng.normal(size=(2, n))
+    a = np.zeros((2, n))
+    for k in range(n - 1):
+        a[:, k + 1] = g[k] * a[:, k] + h[k] * y[:, k]
+    got = noise._first_order(g, h, y)
+    assert np.max(np.abs(got - a)) < 1e-10 * np.max(np.abs(a))
+
+
+def ar1(t, sd, tau, rng):
+    e = np.empty(t.size)
+    e[0] = sd * rng.normal()
+    for k in range(1, t.size):
+        phi = math.exp(-(t[k] - t[k - 1]) / tau)
+        e[k] = phi * e[k - 1] + sd * math.sqrt(1 - phi * phi) * rng.normal()
+    return e
+
+
+def test_model_choice_on_each_kind_of_noise():
+    """White noise stays white (BIC false alarms are rare); AR(1) is found with its correlation
+    time; a random walk plus white noise is told from both."""
+    t = np.arange(1471.0)
+    rng = np.random.default_rng(4)
+    white = [noise.estimate_noise(rng.normal(0, 2 * ARCSEC, t.size), t)[0].kind for _ in range(30)]
+    assert white.count("white") >= 28
+    taus = []
+    for _ in range(10):
+        m, _ = noise.estimate_noise(ar1(t, 2 * ARCSEC, 20.0, rng) * 1.0, t)
+        assert m.kind in ("ar1", "ar1+white")
+        taus.append(m.correlation_time)
+    assert 14 < np.median(taus) < 28
+    kinds = []
+    for _ in range(10):
+        e = np.concatenate([[0.0], np.cumsum(rng.normal(0, 0.05 * ARCSEC, t.size - 1))]) + rng.normal(0, ARCSEC, t.size)
+        kinds.append(noise.estimate_noise(e, t)[0].kind)
+    assert kinds.count("rw+white") >= 7, kinds
+
+
+def test_forced_kind_is_fitted_even_when_white_would_do():
+    t = np.arange(500.0)
+    e = np.random.default_rng(5).normal(size=t.size)
+    for kind in noise.KINDS:
+        m, _ = noise.estimate_noise(e, t, kinds=(kind,))
+        assert m.kind == kind and math.isfinite(m.sd)
+
+
+def test_ljung_box_separates_white_from_correlated():
+    rng = np.random.default_rng(6)
+    p_white = [noise.ljung_box(rng.normal(size=1000), 20) for _ in range(200)]
+    # under white noise the p-value is about uniform: its rejections at 5 % stay near 5 %
+    share = np.mean(np.array(p_white) < 0.05)
+    assert abs(share - 0.05) < 3 * math.sqrt(0.05 * 0.95 / 200) + 0.01
+    t = np.arange(1000.0)
+    assert noise.ljung_box(ar1(t, 1.0, 5.0, rng), 20) < 1e-6
+
+
+def test_bad_models_are_refused():
+    with pytest.raises(ValueError, match="kind must be one of"):
+        NoiseModel("pink")
+    with pytest.raises(ValueError, match="correlation_time"):
+        NoiseModel("ar1", 0.0)
+    with pytest.raises(ValueError, match="ratio"):
+        NoiseModel("rw+white", 0.0, -1.0)
+    with pytest.raises(ValueError, match="noise kinds"):
+        noise.estimate_noise(np.ones(10), np.arange(10.0), kinds=("pink",))
