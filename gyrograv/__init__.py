@@ -11,7 +11,9 @@ The library behind the book. Modules follow the paper:
 - :mod:`gyrograv.errors`: the five first-order error terms (the lost (11)-(13)) and compensation;
 - :mod:`gyrograv.scenario`: the nominal parameters, each with its reason;
 - :mod:`gyrograv.kalman`: the Kalman filters (static, oscillator, unscented);
-- :mod:`gyrograv.crlb`: the Cramer-Rao bound, the yardstick.
+- :mod:`gyrograv.crlb`: the Cramer-Rao bound, the yardstick;
+- :mod:`gyrograv.recording`: a real recording (stamps as logged, spikes, the noise model) fitted
+  by any method into one result type, :class:`Fit`; :mod:`gyrograv.noise` holds the noise models.
 
 Units: radians and seconds.
 """
@@ -22,8 +24,10 @@ from .errors import error_terms
 from .kalman import KalmanResult, fit_kalman
 from .lsq import LSQEstimate, fit_lsq, is_solvable
 from .model import exponential_disturbance, sample_times, simulate
+from .recording import Fit, fit_recording
 
 __all__ = [
+    "Fit",
     "KalmanResult",
     "LSQEstimate",
     "cramer_rao_bound",
@@ -32,6 +36,7 @@ __all__ = [
     "fit_kalman",
     "fit_lsq",
     "fit_lsq_cofactor",
+    "fit_recording",
     "is_solvable",
     "sample_times",
     "simulate",

@@ -1,14 +1,17 @@
 """``python -m gyrograv`` / ``gyrograv``: estimate R from a recorded angle-sensor signal.
 
-    gyrograv RECORDING.csv --period 420 [--method lsq|cofactor|kalman|joint|turning-points]
+    gyrograv RECORDING.csv --period 420 [--method joint|lsq|cofactor|kalman|turning-points|transit]
              [--time-column time] [--angle-column angle] [--units rad|deg|arcsec]
-             [--noise-sd SD] [--disturbance] [--json OUT.json] [--plot OUT.png]
+             [--disturbance [auto|yes|no]] [--noise auto|white|ar1] [--keep-spikes]
+             [--json OUT.json] [--plot OUT.png]
 
-The CSV needs a header row with a time column (seconds, uniformly sampled, increasing) and an
-angle column (in ``--units``, radians by default). The estimate of R is printed in the input
-units with its standard error and diagnostics: n, the observation time in precession periods,
-and the residual RMS. Errors in the input give a message and exit status 2, and no output
-file is left half-written.
+The CSV needs a header row with a time column (seconds as logged: jitter, gaps and any epoch
+are fitted as they are; only decreasing or repeated stamps are refused) and an angle column
+(in ``--units``, radians by default). The default method is the joint fit, the book's
+recommended estimator (:func:`gyrograv.recording.fit_recording`). The estimate of R is printed
+in the input units with its standard error, the noise model that standard error assumes, the
+diagnostics and any warnings. Errors in the input give a message and exit status 2, and no
+output file is left half-written.
 """
 
 from __future__ import annotations
@@ -24,10 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["main", "read_recording", "estimate"]
+__all__ = ["main", "read_recording"]
 
 UNITS = {"rad": 1.0, "deg": math.pi / 180.0, "arcsec": math.pi / (180.0 * 3600.0)}
-METHODS = ("lsq", "cofactor", "kalman", "joint", "turning-points")
+from .recording import METHODS  # noqa: E402  (joint first: the default)
 
 
 class InputError(ValueError):
@@ -35,7 +38,7 @@ class InputError(ValueError):
 
 
 def read_recording(path, *, time_column: str = "time", angle_column: str = "angle", units: str = "rad"):
-    """Read and check a recording: returns (dt in s, angles in rad, times in s)."""
+    """Read and check a recording: returns (times in s as logged, angles in rad)."""
     path = Path(path)
     if units not in UNITS:
         raise InputError(f"--units must be one of {sorted(UNITS)}, got {units!r}")
@@ -71,61 +74,11 @@ def read_recording(path, *, time_column: str = "time", angle_column: str = "angl
         raise InputError(f"{path} has {t.size} samples; at least 3 are needed (the model has three unknowns)")
     steps = np.diff(t)
     if not np.all(steps > 0):
-        raise InputError(f"{path}: the time stamps are not strictly increasing (first problem at line {int(np.argmax(steps <= 0)) + 3})")
-    dt = float(np.mean(steps))
-    if np.max(np.abs(steps - dt)) > 1e-6 * dt + 1e-9:
-        raise InputError(f"{path}: the time stamps are not uniform (steps from {steps.min():g} to {steps.max():g} s); "
-                         "resample the recording to a constant step")
-    return dt, psi, t
-
-
-def estimate(psi, dt: float, *, method: str, period: float | None, noise_sd: float | None = None,
-             disturbance: bool = False) -> dict:
-    """Run one method and return R, its standard error, the fitted signal and diagnostics (radians)."""
-    from . import fit_kalman, fit_lsq, fit_lsq_cofactor
-    from .classical import fit_turning_points
-    from .cofactor import cramer_inverse
-    from .joint import fit_joint
-
-    if method not in METHODS:
-        raise InputError(f"--method must be one of {METHODS}, got {method!r}")
-    if period is None and method != "turning-points":
-        raise InputError(f"--period (the precession period T0 in seconds) is required for --method {method}")
-    n = psi.size
-    t = np.arange(n) * dt
-    omega = 2 * math.pi / period if period else None
-    fitted = None
-    extra = {}
-    if method in ("lsq", "cofactor"):
-        est = (fit_lsq if method == "lsq" else fit_lsq_cofactor)(psi, dt, omega)
-        fitted = est.R + est.Ac * np.sin(omega * t) + est.As * np.cos(omega * t)
-        resid = psi - fitted
-        sigma = math.sqrt(float(resid @ resid) / max(n - 3, 1))
-        R, se = est.R, sigma * math.sqrt(cramer_inverse(n, omega * dt, dps=40)[0][0, 0])
-    elif method == "kalman":
-        if noise_sd is None:
-            pre = fit_lsq(psi, dt, omega)
-            r = psi - (pre.R + pre.Ac * np.sin(omega * t) + pre.As * np.cos(omega * t))
-            noise_sd = max(math.sqrt(float(r @ r) / max(n - 3, 1)), 1e-15)
-            extra["noise_sd_from_residuals"] = noise_sd
-        kf = fit_kalman(psi, dt, omega, noise_sd=noise_sd)
-        R, se = kf.R, math.sqrt(kf.covariance[0, 0])
-        Ac, As = kf.state[1], kf.state[2]
-        fitted = R + Ac * np.sin(omega * t) + As * np.cos(omega * t)
-    elif method == "joint":
-        j = fit_joint(psi, dt, omega, disturbance=disturbance)
-        R, se = j.R, j.standard_errors["R"]
-        fitted = R + j.A * np.exp(-j.xi * t) * np.sin(j.omega * t + j.beta) + (j.D * np.exp(-t / j.tau) if disturbance else 0.0)
-        extra.update(period_estimate=2 * math.pi / j.omega, damping_estimate=j.xi)
-    else:
-        c = fit_turning_points(psi, dt)
-        R, se = c.R, c.standard_error
-        extra["schuler_means"] = len(c.parts)
-    residual_rms = float(np.sqrt(np.mean((psi - fitted) ** 2))) if fitted is not None else None
-    T = (n - 1) * dt
-    return {"method": method, "R": float(R), "standard_error": float(se), "n": int(n), "dt": dt,
-            "observation_time": T, "periods": T / period if period else None,
-            "residual_rms": residual_rms, "fitted": fitted, **extra}
+        k = int(np.argmax(steps <= 0))
+        what = "repeats" if steps[k] == 0 else "goes back from"
+        raise InputError(f"{path}, line {k + 3}: the time stamp {t[k + 1]:.10g} {what} {t[k]:.10g} on line {k + 2}; "
+                         "time stamps must be strictly increasing (duplicated or decreasing times cannot be fitted)")
+    return t, psi
 
 
 def _atomic_write(path: Path, write) -> None:
@@ -142,6 +95,7 @@ def _atomic_write(path: Path, write) -> None:
 
 
 def _plot(path, t, psi, fitted, scale, unit, title):
+    """The data, the fit (if the method has a curve) and the residuals."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -158,45 +112,90 @@ def _plot(path, t, psi, fitted, scale, unit, title):
 
 
 def main(argv=None) -> int:
+    from . import __version__
+    from .recording import fit_recording
+
     parser = argparse.ArgumentParser(prog="gyrograv", description="Estimate R (the offset of the angle sensor's zero from north) from a recording.")
     parser.add_argument("recording", help="CSV file with a header row")
-    parser.add_argument("--method", default="lsq", choices=METHODS)
-    parser.add_argument("--period", type=float, help="precession period T0, s (a rough value for --method joint)")
+    parser.add_argument("--method", default="joint", choices=METHODS,
+                        help="estimator (default: joint, the recommended one: it fits the period and the damping too)")
+    parser.add_argument("--period", type=float, help="precession period T0, s (roughly, within a few per cent, for joint)")
     parser.add_argument("--time-column", default="time")
     parser.add_argument("--angle-column", default="angle")
     parser.add_argument("--units", default="rad", choices=sorted(UNITS), help="units of the angle column and of the output")
-    parser.add_argument("--noise-sd", type=float, help="angle-sensor noise in --units (kalman; default: from the residuals)")
-    parser.add_argument("--disturbance", action="store_true", help="joint: also fit an exponential disturbance D exp(-t/tau)")
+    parser.add_argument("--disturbance", nargs="?", const="yes", default="auto", choices=("auto", "yes", "no"),
+                        help="joint: fit a settling transient D exp(-t/tau): auto (default: when the BIC supports it), yes, no")
+    parser.add_argument("--noise", default="auto", choices=("auto", "white", "ar1"),
+                        help="noise model of the standard error: auto (default: white or AR(1), by the BIC), white, ar1")
+    parser.add_argument("--keep-spikes", action="store_true", help="do not reject spikes")
     parser.add_argument("--json", metavar="FILE", help="also write the result as JSON")
     parser.add_argument("--plot", metavar="FILE", help="write a figure of the data, the fit and the residuals")
+    parser.add_argument("--version", action="version", version=f"gyrograv {__version__}")
     args = parser.parse_args(argv)
     try:
         if args.period is not None and not (math.isfinite(args.period) and args.period > 0):
             raise InputError(f"--period must be a positive number of seconds, got {args.period!r}")
+        if args.period is None and args.method not in ("turning-points", "transit"):
+            raise InputError(f"--period (the precession period T0 in seconds) is required for --method {args.method}")
         scale = UNITS[args.units]
-        dt, psi, t = read_recording(args.recording, time_column=args.time_column, angle_column=args.angle_column, units=args.units)
-        noise = None if args.noise_sd is None else args.noise_sd * scale
-        result = estimate(psi, dt, method=args.method, period=args.period, noise_sd=noise, disturbance=args.disturbance)
+        t, psi = read_recording(args.recording, time_column=args.time_column, angle_column=args.angle_column, units=args.units)
+        disturbance = {"auto": "auto", "yes": True, "no": False}[args.disturbance]
+        fit = fit_recording(psi, t, period=args.period, method=args.method, disturbance=disturbance, noise=args.noise,
+                            reject_spikes=not args.keep_spikes)
     except ValueError as exc:  # InputError and the library's own validation errors
         print(f"gyrograv: error: {exc}", file=sys.stderr)
         return 2
     unit = args.units
-    lines = [f"method           {result['method']}",
-             f"R                {result['R'] / scale:.6g} {unit}",
-             f"standard error   {result['standard_error'] / scale:.3g} {unit}",
-             f"samples n        {result['n']}  (dt = {dt:g} s)",
-             f"observation time {result['observation_time']:g} s" + (f" = {result['periods']:.3g} periods" if result["periods"] else ""),
-             "residual RMS     " + (f"{result['residual_rms'] / scale:.3g} {unit}" if result["residual_rms"] is not None else "n/a (no fitted curve)")]
-    print("\n".join(lines))
-    payload = {k: (v / scale if k in ("R", "standard_error", "residual_rms") and v is not None else v)
-               for k, v in result.items() if k != "fitted"}
-    payload["units"] = unit
+    print(_report(fit, scale, unit))
+    payload = _payload(fit, scale, unit, args.recording, __version__)
     try:
         if args.json:
-            _atomic_write(Path(args.json), lambda tmp: Path(tmp).write_text(json.dumps(payload, indent=2) + "\n"))
+            text = json.dumps(payload, indent=2, allow_nan=False) + "\n"
+            _atomic_write(Path(args.json), lambda tmp: Path(tmp).write_text(text))
         if args.plot:
-            _plot(args.plot, t, psi, result["fitted"], scale, unit, f"{args.recording}: {args.method}")
+            curve = fit.fitted(t) if fit.method not in ("turning-points", "transit") else None
+            _plot(args.plot, t - t[0], psi, curve, scale, unit, f"{Path(args.recording).name}: {fit.method}")
     except OSError as exc:
         print(f"gyrograv: error: cannot write output: {exc}", file=sys.stderr)
         return 2
     return 0
+
+
+_ANGLES = {"R", "A", "D", "Ac", "As"}
+
+
+def _in_units(name, value, scale):
+    if value is None or not math.isfinite(value):
+        return None
+    return value / scale if name in _ANGLES else value
+
+
+def _report(fit, scale, unit) -> str:
+    def angle(x):
+        return "n/a" if not math.isfinite(x) else f"{x / scale:.6g} {unit}"
+    lines = [f"method           {fit.method}" + ("" if fit.converged else "  (NOT converged)"),
+             f"R                {angle(fit.R)}",
+             f"standard error   {'n/a' if not math.isfinite(fit.standard_error) else f'{fit.standard_error / scale:.3g} {unit}'}",
+             f"noise model      {fit.noise_model}"]
+    for name in ("period", "xi", "D", "tau"):
+        if name in fit.parameters:
+            value, se = fit.parameters[name], fit.standard_errors.get(name, math.nan)
+            shown = angle(value) if name in _ANGLES else f"{value:.6g}"
+            err = (f"{se / scale:.2g} {unit}" if name in _ANGLES else f"{se:.2g}") if math.isfinite(se) else "n/a"
+            lines.append(f"{name:<16} {shown} +/- {err}" + {"period": " s", "xi": " 1/s", "tau": " s"}.get(name, ""))
+    lines += [f"samples n        {fit.n}" + (f" ({fit.rejected} rejected as spikes)" if fit.rejected else ""),
+              f"observation time {fit.observation_time:g} s" + (f" = {fit.periods:.3g} periods" if math.isfinite(fit.periods) else ""),
+              "residual RMS     " + (angle(fit.residual_rms) if math.isfinite(fit.residual_rms) else "n/a (no fitted curve)")]
+    lines += [f"note: {s}" for s in fit.notes]
+    lines += [f"WARNING: {s}" for s in fit.warnings]
+    return "\n".join(lines)
+
+
+def _payload(fit, scale, unit, path, version) -> dict:
+    d = fit.as_dict()
+    d["R"] = _in_units("R", fit.R, scale)
+    d["standard_error"] = _in_units("R", fit.standard_error, scale)
+    d["residual_rms"] = _in_units("R", fit.residual_rms, scale)
+    d["parameters"] = {k: _in_units(k, x, scale) for k, x in fit.parameters.items()}
+    d["standard_errors"] = {k: _in_units(k, x, scale) for k, x in fit.standard_errors.items()}
+    return {"file": str(path), "tool": f"gyrograv {version}", "units": unit, **d}

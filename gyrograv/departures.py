@@ -1,0 +1,250 @@
+"""Recordings as real instruments and loggers write them, and how each estimator fares on them (chapter 7).
+
+Each *departure* from the book's clean record is one thing a real recording does. All start from
+the nominal scenario (:data:`gyrograv.scenario.NOMINAL`: T0 = 420 s, A = 1.5 deg, the damping and
+the pendulum's nonlinearity on, R = 60'', 2'' white noise sampled at 1 s) and change one thing;
+the last changes them all at once:
+
+=================  ==================================================================================
+``white``          nothing: the reference
+``jitter``         time stamps jittered uniformly by +/-2 ms (a logger's clock); the signal is taken
+                   at the true, jittered times
+``gaps``           1 % of the samples dropped at random and one 60 s outage
+``coloured``       AR(1) noise instead of white: 2'' standard deviation, 20 s correlation time
+``random walk``    a drifting zero, a random walk of 0.05''/sqrt(s) from zero at the first sample,
+                   plus 1'' white noise (R is the zero at the first sample: a walk has no other
+                   level a record can define)
+``spikes``         eight spikes of 300-800'' of random sign on the white-noise record
+``quantization``   the reading rounded to 5'' (the least count of a visual gyro reading)
+``transient``      a settling transient D e^{-t/tau}, D = 10'', tau = 210 s
+``all at once``    jitter, gaps, AR(1) noise, spikes, 5'' quantization and the transient together
+=================  ==================================================================================
+
+Every record of a case shares one time grid (drawn once from the case's seed), so the linear
+estimators run as one matrix product per case; the noise is drawn per record. The estimators
+are told the period 1 % off (``frequency_error``), as an engineer who knows it roughly would.
+
+:func:`study` runs the estimators over seeded records of each case and returns one row per
+(case, estimator): the RMS error, the mean reported standard error, the coverage (the share of
+records with |R-hat - R| <= 2 SE) with its binomial interval, the share of results that carried
+a warning, and the Cramer-Rao bound under the true noise model (:func:`true_bound`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .scenario import ARCSEC, NOMINAL
+
+__all__ = ["Departure", "CASES", "DEPARTURES", "recordings", "true_bound", "study", "ESTIMATORS"]
+
+
+@dataclass(frozen=True)
+class Departure:
+    """What a case changes in the nominal record (angles in radians, times in seconds)."""
+
+    jitter: float = 0.0            # half-width of the uniform jitter of the stamps
+    dropped: float = 0.0           # share of samples dropped at random
+    outage: float = 0.0            # length of one outage
+    white_sd: float = NOMINAL.noise_sd
+    ar1_sd: float = 0.0
+    ar1_time: float = 20.0
+    walk: float = 0.0              # random-walk density, rad/sqrt(s)
+    spikes: int = 0
+    spike_range: tuple = (300 * ARCSEC, 800 * ARCSEC)
+    quantum: float = 0.0
+    transient: bool = False
+
+
+DEPARTURES = {
+    "white": Departure(),
+    "jitter": Departure(jitter=2e-3),
+    "gaps": Departure(dropped=0.01, outage=60.0),
+    "coloured": Departure(white_sd=0.0, ar1_sd=2 * ARCSEC),
+    "random walk": Departure(white_sd=1 * ARCSEC, walk=0.05 * ARCSEC),
+    "spikes": Departure(spikes=8),
+    "quantization": Departure(quantum=5 * ARCSEC),
+    "transient": Departure(transient=True),
+    "all at once": Departure(jitter=2e-3, dropped=0.01, outage=60.0, white_sd=0.0, ar1_sd=2 * ARCSEC, spikes=8,
+                             quantum=5 * ARCSEC, transient=True),
+}
+CASES = tuple(DEPARTURES)
+
+
+def _grid(d: Departure, periods: float, rng) -> np.ndarray:
+    t = NOMINAL.times(periods)
+    keep = np.ones(t.size, bool)
+    if d.outage:
+        start = rng.uniform(0.2, 0.7) * t[-1]
+        keep &= ~((t > start) & (t < start + d.outage))
+    if d.dropped:
+        inner = np.flatnonzero(keep[1:-1]) + 1
+        keep[rng.choice(inner, int(round(d.dropped * t.size)), replace=False)] = False
+    t = t[keep]
+    if d.jitter:
+        t = t + rng.uniform(-d.jitter, d.jitter, t.size)
+        t[0] = max(t[0], 0.0)
+    return t
+
+
+def _noise(d: Departure, t, records, rng) -> np.ndarray:
+    n = t.size
+    e = np.zeros((records, n))
+    if d.white_sd:
+        e += rng.normal(0.0, d.white_sd, (records, n))
+    if d.ar1_sd:
+        steps = np.diff(t)
+        phi = np.exp(-steps / d.ar1_time)
+        c = d.ar1_sd * np.sqrt(-np.expm1(-2 * steps / d.ar1_time))
+        z = rng.normal(size=(records, n))
+        x = d.ar1_sd * z[:, 0]
+        e[:, 0] += x
+        for k in range(1, n):
+            x = phi[k - 1] * x + c[k - 1] * z[:, k]
+            e[:, k] += x
+    if d.walk:
+        steps = np.diff(t)
+        e[:, 1:] += np.cumsum(rng.normal(size=(records, n - 1)) * d.walk * np.sqrt(steps), axis=1)
+    for i in range(records if d.spikes else 0):
+        where = rng.choice(n, d.spikes, replace=False)
+        e[i, where] += rng.choice([-1.0, 1.0], d.spikes) * rng.uniform(*d.spike_range, d.spikes)
+    return e
+
+
+def recordings(case: str, records: int, *, seed: int, periods: float = 3.5, frequency_error: float = 0.01):
+    """Seeded records of one case: ``(t, psi (records, n), told_period, true_R)``."""
+    from .model import simulate
+
+    if case not in DEPARTURES:
+        raise ValueError(f"case must be one of {CASES}, got {case!r}")
+    d = DEPARTURES[case]
+    rng = np.random.default_rng([seed, CASES.index(case)])
+    t = _grid(d, periods, rng)
+    sc = NOMINAL
+    clean = simulate(t, R=sc.R, A=sc.amplitude, beta=sc.phase, omega0=sc.omega0, xi=sc.damping,
+                     disturbance=sc.disturbance() if d.transient else None)
+    psi = clean + _noise(d, t, records, rng)
+    if d.quantum:
+        psi = np.round(psi / d.quantum) * d.quantum
+    return t, psi, sc.precession_period * (1 + frequency_error), sc.R
+
+
+def _covariance(d: Departure, t) -> np.ndarray:
+    n = t.size
+    S = (d.white_sd**2 + d.quantum**2 / 12) * np.eye(n)
+    if d.ar1_sd:
+        S += d.ar1_sd**2 * np.exp(-np.abs(t[:, None] - t[None, :]) / d.ar1_time)
+    if d.walk:
+        rel = t - t[0]
+        S += d.walk**2 * np.minimum(rel[:, None], rel[None, :])
+    return S
+
+
+def true_bound(case: str, t) -> float:
+    """The Cramer-Rao bound on the standard deviation of R-hat (rad) under the case's true noise model.
+
+    The model is the joint one with the frequency and the damping unknown (and the transient
+    where the case has one); the noise covariance is the true one (the quantization as white
+    noise of variance q^2/12; the spikes left out, as a robust fit that finds them removes them).
+    """
+    from .crlb import signal_jacobian
+
+    d = DEPARTURES[case]
+    sc = NOMINAL
+    t = np.asarray(t, dtype=float)
+    case_ = "frequency_damping_disturbance" if d.transient else "frequency_and_damping"
+    J = signal_jacobian(t, R=sc.R, A=sc.amplitude, beta=sc.phase, omega=sc.omega0, xi=sc.damping,
+                        D=sc.disturbance_D if d.transient else 0.0, tau=sc.disturbance_tau if d.transient else math.inf,
+                        case=case_)
+    L = np.linalg.cholesky(_covariance(d, t))
+    Jw = np.linalg.solve(L, J)
+    scale = np.linalg.norm(Jw, axis=0)
+    inv = np.linalg.inv((Jw / scale).T @ (Jw / scale)) / np.outer(scale, scale)
+    return float(math.sqrt(inv[0, 0]))
+
+
+# --- the estimators, each on a whole case -----------------------------------------------------
+
+def _lsq(t, psi, period):
+    """The paper's LSQ at the told frequency, with its white-noise standard error (the residual RMS)."""
+    from .lsq import fit_lsq
+
+    omega = 2 * math.pi / period
+    est = fit_lsq(psi, omega=omega, t=t)
+    H = np.column_stack([np.ones(t.size), np.sin(omega * t), np.cos(omega * t)])
+    res = psi - np.asarray(est.state) @ H.T
+    sigma = np.sqrt(np.einsum("mn,mn->m", res, res) / (t.size - 3))
+    se = sigma * math.sqrt(np.linalg.inv(H.T @ H)[0, 0])
+    return np.asarray(est.R), se, np.zeros(len(psi), bool)
+
+
+def _ukf(t, psi, period):
+    """The unscented Kalman filter with the frequency and the damping in its state, told the nominal noise."""
+    from .kalman import fit_kalman
+
+    kf = fit_kalman(psi, omega=2 * math.pi / period, t=t, noise_sd=NOMINAL.noise_sd, variant="ukf")
+    return np.asarray(kf.R), np.sqrt(kf.covariance[:, 0, 0]), np.zeros(len(psi), bool)
+
+
+def _turning_points(t, psi, period):
+    from .classical import fit_turning_points
+
+    R, se = np.empty(len(psi)), np.empty(len(psi))
+    for i, record in enumerate(psi):
+        fit = fit_turning_points(record, t=t)
+        R[i], se[i] = fit.R, fit.standard_error
+    return R, se, np.zeros(len(psi), bool)
+
+
+def _joint(t, psi, period):
+    """The recommended route: :func:`gyrograv.recording.fit_recording` with its defaults."""
+    from .recording import fit_recording
+
+    R, se, warned = np.empty(len(psi)), np.empty(len(psi)), np.zeros(len(psi), bool)
+    for i, record in enumerate(psi):
+        fit = fit_recording(record, t, period=period)
+        R[i], se[i], warned[i] = fit.R, fit.standard_error, bool(fit.warnings)
+    return R, se, warned
+
+
+ESTIMATORS = {"lsq (paper)": _lsq, "kalman (UKF)": _ukf, "turning points": _turning_points, "joint": _joint}
+"""The estimators :func:`study` compares, by name: each takes (t, psi (m, n), told period) and
+returns (R-hat, standard error, warned) arrays of length m."""
+
+
+def study(cases=CASES, estimators=tuple(ESTIMATORS), *, records: int = 200, seed: int = 2011,
+          periods: float = 3.5, frequency_error: float = 0.01) -> list:
+    """Run ``estimators`` on ``records`` seeded records of each case; one row (a dict) per (case, estimator).
+
+    Row keys: ``case``, ``estimator``, ``rms`` and ``mean_se`` (arcsec), ``coverage`` (share with
+    |R-hat - R| <= 2 SE; a NaN SE counts as not covering), ``coverage_low``/``coverage_high``
+    (the 95 % Wilson interval of that share), ``warned`` (share of results with a warning),
+    ``bound`` (the true-noise Cramer-Rao bound, arcsec) and ``rms_over_bound``.
+    """
+    rows = []
+    for case in cases:
+        t, psi, period, R = recordings(case, records, seed=seed, periods=periods, frequency_error=frequency_error)
+        bound = true_bound(case, t)
+        for name in estimators:
+            est, se, warned = ESTIMATORS[name](t, psi, period)
+            err = est - R
+            covered = np.abs(err) <= 2 * np.where(np.isfinite(se), se, -1.0)
+            k, m = int(covered.sum()), len(err)
+            low, high = _wilson(k, m)
+            rms = float(np.sqrt(np.mean(err**2)))
+            rows.append({"case": case, "estimator": name, "rms": rms / ARCSEC,
+                         "mean_se": float(np.nanmean(se)) / ARCSEC if np.isfinite(se).any() else math.nan,
+                         "coverage": k / m, "coverage_low": low, "coverage_high": high,
+                         "warned": float(np.mean(warned)), "bound": bound / ARCSEC, "rms_over_bound": rms / bound,
+                         "records": m})
+    return rows
+
+
+def _wilson(k: int, m: int, z: float = 1.959964) -> tuple[float, float]:
+    p = k / m
+    centre = (p + z * z / (2 * m)) / (1 + z * z / m)
+    half = z * math.sqrt(p * (1 - p) / m + z * z / (4 * m * m)) / (1 + z * z / m)
+    return centre - half, centre + half
