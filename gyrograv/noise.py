@@ -1,10 +1,10 @@
-"""Noise models for real recordings: white, or coloured as a first-order autoregression on the actual steps.
+"""Noise models for real recordings: white, coloured (AR(1) on the actual steps), and a drifting zero.
 
 The least-squares standard error sigma sqrt((J^T J)^-1) holds only for white noise. A real
 angle sensor's noise is often coloured (a slowly wandering zero, temperature, vibration), and
 then that error bar is too small by a large factor (for 2'' noise with a 20 s correlation time
-sampled at 1 s, about sqrt((1 + phi)/(1 - phi)) ~ 6). This module gives the second model the
-estimators use and the rule that chooses between them.
+sampled at 1 s, about sqrt((1 + phi)/(1 - phi)) ~ 6). This module gives the noise models the
+estimators use and the rule that chooses among them.
 
 **AR(1) on the actual steps.** The noise is a stationary Ornstein-Uhlenbeck process of standard
 deviation sigma and correlation time tau_c, sampled at the logged times: with
@@ -25,14 +25,24 @@ log-likelihood with sigma profiled out is
 
 maximised over log tau_c by a bounded scalar search.
 
-**The choice.** White is the special case tau_c -> 0. The AR(1) model is kept when it lowers the
-Bayesian information criterion: 2 (l_AR1 - l_white) > log n (one extra parameter). Under white
-noise that is a false alarm with probability P(chi2_1 > log n), 0.3 % at n = 1500, and the
-price of a false alarm is small (the AR(1) fit then has phi near 0 and gives nearly the white
-answer).
+**Two components.** A drifting zero under a white reading error is neither: a random walk of
+variance growth q per second from zero at the first sample, plus white noise of variance r
+("rw+white", R is then the zero at the first sample, the only level a walk leaves a record to
+define), or an AR(1) process plus white noise ("ar1+white"). Both are a scalar latent process
+observed in white noise, so the whitening map is the innovation sequence of a scalar Kalman
+filter, w_k = (e_k - e_hat_k) / sqrt(s_k), whose gains depend only on the steps and the
+model: one scalar Riccati recursion, then a first-order linear recursion applied to every
+column at once (:func:`_first_order`, blocked so that nothing overflows). The tests hold every
+whitening map to L^-1 of a dense Cholesky factor of the covariance.
 
-A random walk (a drifting zero) is the AR(1) limit tau_c >> the record; the model covers it
-approximately, and chapter 7 measures how well.
+**The choice.** The models are tried simplest first, and a richer one is kept when it lowers the
+Bayesian information criterion, 2 (l_rich - l_simple) > k log n for k extra parameters. Under
+white noise an AR(1) false alarm has probability P(chi2_1 > log n), 0.3 % at n = 1500, and
+costs little (the AR(1) fit then has phi near 0). The two-component models are tried only when
+the whitened residuals of the one-component choice fail a Ljung-Box test at level
+:data:`ESCALATE_ALPHA`. Correlation parameters are estimated by restricted likelihood (REML:
+:func:`loglikelihood` with ``design``), which corrects the downward bias that fitting the
+signal first leaves in them.
 
 Units: seconds and radians.
 """
@@ -284,9 +294,10 @@ def estimate_noise(residuals, t, *, dof: int | None = None, design=None, kinds=K
     """Choose a noise model for ``residuals`` at times ``t`` (s) and estimate it (module docstring).
 
     The models in ``kinds`` are tried simplest first; a richer one replaces the current choice
-    when it lowers the BIC (2 delta-loglik > log n per extra parameter), and "ar1+white" is
-    tried only when the current choice's whitened residuals fail the Ljung-Box test at level
-    :data:`ESCALATE_ALPHA` (it costs a two-parameter search). Correlation times are searched
+    when it lowers the BIC (2 delta-loglik > log n per extra parameter). The two-component
+    models are tried only while the current choice's whitened residuals fail the Ljung-Box
+    test at level :data:`ESCALATE_ALPHA`: "rw+white" first, then "ar1+white" (a two-parameter
+    search). Correlation times are searched
     between a tenth of the shortest step and ten record lengths, by restricted likelihood when
     ``design`` (the fitted model's n x p Jacobian) is given. ``dof`` (default n) divides the
     whitened sum of squares for the scale. Returns the model and the evidence (log-likelihoods,
@@ -308,17 +319,23 @@ def estimate_noise(residuals, t, *, dof: int | None = None, design=None, kinds=K
     candidates = [k for k in ll if k in kinds] or ["white"]
     chosen = min(candidates, key=lambda k: bic[k])
     forced = tuple(kinds) if len(kinds) == 1 else None
-    w = _filter(models[chosen], t)[0](e)
-    if forced or ljung_box(w, min(20, max(1, n // 5))) < ESCALATE_ALPHA:
-        if "rw+white" in kinds:
-            models["rw+white"], ll["rw+white"] = _fit_rw_white(e, t, design)
-        if "ar1+white" in kinds:
+
+    def still_correlated(kind):
+        return ljung_box(_filter(models[kind], t)[0](e), min(20, max(1, n // 5))) < ESCALATE_ALPHA
+
+    # the two-component models only when the one-component choice leaves the residuals correlated,
+    # the cheaper random walk first and AR(1) plus white only if that does not whiten them either
+    for kind in ("rw+white", "ar1+white"):
+        if kind not in kinds or not (forced or still_correlated(chosen)):
+            continue
+        if kind == "rw+white":
+            models[kind], ll[kind] = _fit_rw_white(e, t, design)
+        else:
             start = models["ar1"].correlation_time if "ar1" in models else math.exp(0.5 * (lo + hi))
-            models["ar1+white"], ll["ar1+white"] = _fit_ar1_white(e, t, design, lo, hi, start)
-        for k in ("rw+white", "ar1+white"):
-            if k in ll:
-                bic[k] = -2.0 * ll[k] + _EXTRA_PARAMETERS[k] * math.log(n)
-        chosen = forced[0] if forced else min(bic, key=bic.get)
+            models[kind], ll[kind] = _fit_ar1_white(e, t, design, lo, hi, start)
+        bic[kind] = -2.0 * ll[kind] + _EXTRA_PARAMETERS[kind] * math.log(n)
+        if forced or bic[kind] < bic[chosen]:
+            chosen = kind
     model = models[chosen]
     w = _filter(model, t)[0](e)
     model = NoiseModel(model.kind, model.correlation_time, model.ratio, math.sqrt(float(w @ w) / dof))

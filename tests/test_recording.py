@@ -1,0 +1,174 @@
+"""Tests for gyrograv.recording: the Fit result, time stamps as logged, the refusals and warnings,
+and coverage of the reported standard error on seeded records of every departure."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from gyrograv import departures as dp
+from gyrograv.recording import Fit, fit_recording
+from gyrograv.scenario import ARCSEC, NOMINAL
+
+
+@pytest.fixture(scope="module")
+def sample():
+    t, psi, period, R = dp.recordings("white", 1, seed=1)
+    return t, psi[0], period, R
+
+
+def test_the_result_has_every_promised_field(sample):
+    t, psi, period, R = sample
+    fit = fit_recording(psi, t, period=period)
+    assert isinstance(fit, Fit) and fit.method == "joint" and fit.converged
+    for name in ("R", "A", "beta", "omega", "xi", "period"):
+        assert name in fit.parameters and math.isfinite(fit.standard_errors[name])
+    assert fit.noise_model.startswith("white") and fit.warnings == ()
+    assert abs(fit.R - R) < 4 * fit.standard_error
+    assert fit.residual_rms == pytest.approx(NOMINAL.noise_sd, rel=0.1)
+    assert abs(fit.lag1_autocorrelation) < 0.1 and fit.whiteness_p_value > 1e-3
+    text = fit.summary()
+    assert "''" in text and "noise model" in text and "period" in text
+    assert "''" in repr(fit)
+    json.dumps(fit.as_dict(), allow_nan=False)  # strict JSON
+
+
+def test_fitted_curve_is_on_the_input_clock(sample):
+    t, psi, period, _ = sample
+    fit = fit_recording(psi, t + 1.7e9, period=period)
+    resid = psi - fit.fitted(t + 1.7e9)
+    assert np.sqrt(np.mean(resid**2)) == pytest.approx(fit.residual_rms, rel=1e-6)
+
+
+def test_epoch_shift_leaves_R_unchanged(sample):
+    t, psi, period, _ = sample
+    a = fit_recording(psi, t, period=period)
+    b = fit_recording(psi, t + 1.7e9, period=period)
+    assert abs(a.R - b.R) < 1e-3 * a.standard_error
+
+
+def test_dropping_samples_moves_R_by_well_under_its_se(sample):
+    t, psi, period, _ = sample
+    a = fit_recording(psi, t, period=period)
+    keep = np.ones(t.size, bool)
+    keep[np.random.default_rng(2).choice(np.arange(1, t.size - 1), 15, replace=False)] = False
+    b = fit_recording(psi[keep], t[keep], period=period)
+    assert abs(a.R - b.R) < 0.3 * a.standard_error
+
+
+def test_dt_and_uniform_stamps_agree(sample):
+    t, psi, period, _ = sample
+    a = fit_recording(psi, dt=1.0, period=period)
+    b = fit_recording(psi, t, period=period)
+    assert a.R == pytest.approx(b.R, abs=1e-9 * a.standard_error)
+
+
+@pytest.mark.parametrize("method", ["lsq", "cofactor", "kalman", "turning-points", "transit"])
+def test_every_method_returns_a_fit(sample, method):
+    t, psi, period, R = sample
+    fit = fit_recording(psi, t, period=NOMINAL.precession_period, method=method)
+    assert fit.method == method and abs(fit.R - R) < 30 * ARCSEC
+    if method in ("lsq", "cofactor", "kalman"):
+        assert math.isfinite(fit.standard_error)
+        assert np.all(np.isfinite(fit.fitted(t)))
+    else:
+        with pytest.raises(ValueError, match="fits no curve"):
+            fit.fitted(t)
+    if method == "kalman":
+        assert any("least squares computed recursively" in note for note in fit.notes)
+
+
+def test_cofactor_refuses_uneven_stamps(sample):
+    t, psi, period, _ = sample
+    tj = t + np.random.default_rng(3).uniform(-2e-3, 2e-3, t.size)
+    with pytest.raises(ValueError, match="needs a uniform step"):
+        fit_recording(psi, tj, period=period, method="cofactor")
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (dict(time_scale=1000.0), "milliseconds"),
+        (dict(period=210.0), "disagrees with the record"),
+        (dict(period=840.0), "disagrees with the record"),
+        (dict(period=3.0), "too coarse"),
+        (dict(stride=150), "too coarse"),
+        (dict(periods=1.2, disturbance=True), "needs at least 2"),
+        (dict(method="nope"), "method must be one of"),
+        (dict(duplicate=True), "repeats"),
+    ],
+)
+def test_real_mistakes_are_refused_with_a_hint(sample, change, message):
+    t, psi, period, _ = sample
+    kw = dict(period=change.get("period", period), method=change.get("method", "joint"),
+              disturbance=change.get("disturbance", "auto"))
+    if "periods" in change:
+        keep = t <= change["periods"] * NOMINAL.precession_period
+        t, psi = t[keep], psi[keep]
+    if "stride" in change:
+        t, psi = t[:: change["stride"]], psi[:: change["stride"]]
+    if "duplicate" in change:
+        t = t.copy()
+        t[100] = t[99]
+    with pytest.raises(ValueError, match=message):
+        fit_recording(psi, t * change.get("time_scale", 1.0), **kw)
+
+
+def test_disturbance_is_skipped_on_a_short_record_and_said_so(sample):
+    t, psi, period, _ = sample
+    keep = t <= 1.5 * NOMINAL.precession_period
+    fit = fit_recording(psi[keep], t[keep], period=period)
+    assert any("was not tried" in note for note in fit.notes) and "D" not in fit.parameters
+
+
+def test_transient_is_kept_by_the_bic_and_reported():
+    t, psi, period, R = dp.recordings("transient", 1, seed=3, periods=3.0)
+    fit = fit_recording(psi[0], t, period=period)
+    assert "D" in fit.parameters and any("kept" in note for note in fit.notes)
+    assert abs(fit.parameters["D"] - NOMINAL.disturbance_D) < 4 * fit.standard_errors["D"]
+    assert abs(fit.R - R) < 4 * fit.standard_error
+
+
+def test_the_linear_method_warns_on_a_whole_period_damped_record():
+    """The issue's case: 3.0 periods with a settling transient; LSQ was 9 SE off, with no warning."""
+    t, psi, period, R = dp.recordings("transient", 1, seed=3, periods=3.0, frequency_error=0.0)
+    fit = fit_recording(psi[0], t, period=period, method="lsq")
+    assert any("biased" in w for w in fit.warnings), fit.warnings
+
+
+def test_white_noise_model_on_coloured_noise_warns():
+    t, psi, period, _ = dp.recordings("coloured", 1, seed=4)
+    fit = fit_recording(psi[0], t, period=period, noise="white")
+    assert any("still correlated" in w for w in fit.warnings)
+    auto = fit_recording(psi[0], t, period=period)
+    assert auto.noise_model.startswith("AR(1)") and not auto.warnings
+    assert auto.standard_error > 3 * fit.standard_error  # the white error bar was too small
+
+
+def test_spikes_are_rejected_and_counted():
+    t, psi, period, R = dp.recordings("spikes", 1, seed=5)
+    fit = fit_recording(psi[0], t, period=period)
+    assert fit.rejected == 8 and abs(fit.R - R) < 4 * fit.standard_error
+    kept = fit_recording(psi[0], t, period=period, reject_spikes=False)
+    assert kept.rejected == 0 and kept.standard_error > 5 * fit.standard_error
+
+
+# --- coverage ---------------------------------------------------------------------------------
+# The promise: |R-hat - R| <= 2 SE in about 95 % of records. With m seeded records the share
+# has binomial standard deviation sqrt(0.95 * 0.05 / m); the test allows 3 of them below 95 %
+# (m = 100: 88.5 %). A standard error too large would pass that, so the mean reported SE must
+# also lie within 30 % of the RMS error actually made (the RMS of 100 errors is itself known to
+# about 7 %, and the SE varies from record to record).
+
+COVERAGE_RECORDS = 100
+
+
+@pytest.mark.parametrize("case", ["white", "jitter", "gaps", "coloured", "random walk", "spikes", "quantization",
+                                  "transient", "all at once"])
+def test_coverage_of_the_joint_fit(case):
+    rows = dp.study(cases=(case,), estimators=("joint",), records=COVERAGE_RECORDS, seed=7)
+    row = rows[0]
+    floor = 0.95 - 3 * math.sqrt(0.95 * 0.05 / COVERAGE_RECORDS)
+    assert row["coverage"] >= floor, row
+    assert 0.7 < row["mean_se"] / row["rms"] < 1.3, row
