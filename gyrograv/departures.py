@@ -39,7 +39,7 @@ import numpy as np
 
 from .scenario import ARCSEC, NOMINAL
 
-__all__ = ["Departure", "CASES", "DEPARTURES", "recordings", "true_bound", "study", "ESTIMATORS"]
+__all__ = ["Departure", "CASES", "DEPARTURES", "recordings", "true_bound", "study", "table", "ESTIMATORS"]
 
 
 @dataclass(frozen=True)
@@ -222,7 +222,8 @@ def study(cases=CASES, estimators=tuple(ESTIMATORS), *, records: int = 200, seed
     Row keys: ``case``, ``estimator``, ``rms`` and ``mean_se`` (arcsec), ``coverage`` (share with
     |R-hat - R| <= 2 SE; a NaN SE counts as not covering), ``coverage_low``/``coverage_high``
     (the 95 % Wilson interval of that share), ``warned`` (share of results with a warning),
-    ``bound`` (the true-noise Cramer-Rao bound, arcsec) and ``rms_over_bound``.
+    ``bound`` (the true-noise Cramer-Rao bound, arcsec), ``rms_over_bound``, ``records``, and the
+    per-record ``errors`` and ``ses`` (arcsec arrays, for figures).
     """
     rows = []
     for case in cases:
@@ -239,7 +240,7 @@ def study(cases=CASES, estimators=tuple(ESTIMATORS), *, records: int = 200, seed
                          "mean_se": float(np.nanmean(se)) / ARCSEC if np.isfinite(se).any() else math.nan,
                          "coverage": k / m, "coverage_low": low, "coverage_high": high,
                          "warned": float(np.mean(warned)), "bound": bound / ARCSEC, "rms_over_bound": rms / bound,
-                         "records": m})
+                         "records": m, "errors": err / ARCSEC, "ses": se / ARCSEC})
     return rows
 
 
@@ -248,3 +249,16 @@ def _wilson(k: int, m: int, z: float = 1.959964) -> tuple[float, float]:
     centre = (p + z * z / (2 * m)) / (1 + z * z / m)
     half = z * math.sqrt(p * (1 - p) / m + z * z / (4 * m * m)) / (1 + z * z / m)
     return centre - half, centre + half
+
+
+def table(rows: list, case: str | None = None) -> str:
+    """The rows of :func:`study` (or of one case) as a fixed-width text table, arcseconds."""
+    chosen = [r for r in rows if case is None or r["case"] == case]
+    head = (f"{'case':<13} {'estimator':<15} {'RMS':>8} {'mean SE':>8} {'coverage':>9} {'95 % interval':>14} "
+            f"{'warned':>7} {'CRLB':>7} {'RMS/CRLB':>9}")
+    lines = [head, "-" * len(head)]
+    for r in chosen:
+        lines.append(f"{r['case']:<13} {r['estimator']:<15} {r['rms']:8.3f} {r['mean_se']:8.3f} {r['coverage']:9.1%} "
+                     f"{r['coverage_low']:6.1%}-{r['coverage_high']:6.1%} {r['warned']:7.0%} {r['bound']:7.3f} "
+                     f"{r['rms_over_bound']:9.2f}")
+    return "\n".join(lines)

@@ -287,12 +287,15 @@ def _batch_projection(psi, t, omega_start, damping, disturbance, Z, whiten=None)
     decay = np.exp(-xi[:, None] * t)
     wt = omega[:, None] * t
     s, c = decay * np.sin(wt), decay * np.cos(wt)
-    cols = [np.broadcast_to(1.0, s.shape) if whiten is None else W(np.ones_like(s)), W(s), W(c)]
+    raw = [np.broadcast_to(1.0, s.shape), s, c, t * s, t * c]
     if disturbance:
         e = np.exp(-(Z[:, -1] / T)[:, None] * t)
-        cols.append(W(e))
-        te = W(t * e)
-    ts, tc = W(t * s), W(t * c)
+        raw += [e, t * e]
+    if whiten is not None:  # one call for every column: a whitening filter's set-up is paid once
+        raw = list(W(np.stack(raw)))
+    cols = raw[:3] + ([raw[5]] if disturbance else [])
+    ts, tc = raw[3], raw[4]
+    te = raw[6] if disturbance else None
     q, r = np.linalg.qr(np.stack(cols, axis=-1))                     # (m, n, p), (m, p, p)
     qT = np.swapaxes(q, 1, 2)
     qpsi = (qT @ psi[..., None])[..., 0]

@@ -193,7 +193,9 @@ def _filter(model, t):
 
         return whiten, np.concatenate([[0.0], np.log(one_minus)])
     # a latent first-order process plus unit white noise: the innovations of its scalar Kalman filter
-    s, gain = _riccati(phi.tolist(), increment.tolist(), p0)
+    change = np.flatnonzero(steps != steps[-1]) if n > 1 else np.array([], int)
+    uniform_from = int(change[-1]) + 1 if change.size else 0
+    s, gain = _riccati(phi.tolist(), increment.tolist(), p0, uniform_from)
     g = phi * (1.0 - gain[:-1])
     h = phi * gain[:-1]
     root = np.sqrt(s)
@@ -205,22 +207,33 @@ def _filter(model, t):
     return whiten, np.log(s)
 
 
-def _riccati(phi, increment, p):
+def _riccati(phi, increment, p, uniform_from=None):
     """Innovation variances s_k and gains K_k of x_{k+1} = phi_k x_k + w_k observed in unit white noise.
 
     Plain Python floats: the recursion is sequential and scalar, and this is several times faster
-    than indexing numpy arrays element by element.
+    than indexing numpy arrays element by element. From ``uniform_from`` on the steps (phi and the
+    increment) are constant; there the recursion converges geometrically to its fixed point, and
+    once a step changes p by less than 1e-15 of itself the rest is that fixed point.
     """
     n = len(phi) + 1
     s = [0.0] * n
     gain = [0.0] * n
+    last = n - 1
     for k in range(n - 1):
         sk = p + 1.0
         gk = p / sk
         s[k], gain[k] = sk, gk
         f = phi[k]
-        p = f * f * p * (1.0 - gk) + increment[k]
-    s[-1], gain[-1] = p + 1.0, p / (p + 1.0)
+        p_next = f * f * p * (1.0 - gk) + increment[k]
+        if uniform_from is not None and k > uniform_from and abs(p_next - p) <= 1e-15 * p:
+            last = k + 1
+            p = p_next
+            break
+        p = p_next
+    s[last], gain[last] = p + 1.0, p / (p + 1.0)
+    if last < n - 1:
+        s[last + 1:] = [s[last]] * (n - 1 - last)
+        gain[last + 1:] = [gain[last]] * (n - 1 - last)
     return np.array(s), np.array(gain)
 
 
@@ -267,17 +280,29 @@ def _fit_ar1(e, t, design, lo, hi):
 
 
 def _fit_ar1_white(e, t, design, lo, hi, start_tau):
+    """AR(1) plus white noise by restricted likelihood over (log tau_c, log ratio), Nelder-Mead.
+
+    It starts from the AR(1) fit's correlation time and from the variance split that the lag-1
+    differences suggest (their variance is about twice the white part's when tau_c spans
+    several steps); only if that search runs to the longest correlation time is it started again
+    from there, and the better end point kept.
+    """
     from scipy.optimize import minimize
 
     def cost(u):
         tau, rho = math.exp(min(max(u[0], lo), hi)), math.exp(min(max(u[1], -12.0), 12.0))
         return -loglikelihood(e, t, NoiseModel("ar1+white", tau, rho), design)
 
+    white = 0.5 * float(np.mean(np.diff(e) ** 2))
+    total = float(np.mean(e * e))
+    ratio0 = max(total / max(white, 1e-300) - 1.0, 1e-3)
     best = None
-    for u0 in ([math.log(start_tau), 0.0], [hi - 1.0, -3.0]):
-        r = minimize(cost, u0, method="Nelder-Mead", options={"xatol": 1e-3, "fatol": 1e-4, "maxiter": 400})
+    for u0 in ([math.log(max(start_tau, 2.0 * float(np.median(np.diff(t))))), math.log(ratio0)], [hi - 1.0, -3.0]):
+        r = minimize(cost, u0, method="Nelder-Mead", options={"xatol": 2e-2, "fatol": 1e-3, "maxiter": 200})
         if best is None or r.fun < best.fun:
             best = r
+        if hi - best.x[0] > 0.5:  # not run to the longest correlation time: the first start suffices
+            break
     tau, rho = math.exp(min(max(best.x[0], lo), hi)), math.exp(min(max(best.x[1], -12.0), 12.0))
     return NoiseModel("ar1+white", tau, rho), -float(best.fun)
 
@@ -295,9 +320,8 @@ def estimate_noise(residuals, t, *, dof: int | None = None, design=None, kinds=K
 
     The models in ``kinds`` are tried simplest first; a richer one replaces the current choice
     when it lowers the BIC (2 delta-loglik > log n per extra parameter). The two-component
-    models are tried only while the current choice's whitened residuals fail the Ljung-Box
-    test at level :data:`ESCALATE_ALPHA`: "rw+white" first, then "ar1+white" (a two-parameter
-    search). Correlation times are searched
+    models are tried, both, only when the one-component choice's whitened residuals fail the
+    Ljung-Box test at level :data:`ESCALATE_ALPHA` ("ar1+white" costs a two-parameter search). Correlation times are searched
     between a tenth of the shortest step and ten record lengths, by restricted likelihood when
     ``design`` (the fitted model's n x p Jacobian) is given. ``dof`` (default n) divides the
     whitened sum of squares for the scale. Returns the model and the evidence (log-likelihoods,
@@ -323,19 +347,19 @@ def estimate_noise(residuals, t, *, dof: int | None = None, design=None, kinds=K
     def still_correlated(kind):
         return ljung_box(_filter(models[kind], t)[0](e), min(20, max(1, n // 5))) < ESCALATE_ALPHA
 
-    # the two-component models only when the one-component choice leaves the residuals correlated,
-    # the cheaper random walk first and AR(1) plus white only if that does not whiten them either
-    for kind in ("rw+white", "ar1+white"):
-        if kind not in kinds or not (forced or still_correlated(chosen)):
-            continue
-        if kind == "rw+white":
-            models[kind], ll[kind] = _fit_rw_white(e, t, design)
-        else:
+    # the two-component models only when the one-component choice leaves the residuals correlated;
+    # then both, since a random walk from zero and a decaying transient on AR(1) noise look alike
+    # at the start of a record, and the criterion decides
+    if forced or still_correlated(chosen):
+        if "rw+white" in kinds:
+            models["rw+white"], ll["rw+white"] = _fit_rw_white(e, t, design)
+        if "ar1+white" in kinds:
             start = models["ar1"].correlation_time if "ar1" in models else math.exp(0.5 * (lo + hi))
-            models[kind], ll[kind] = _fit_ar1_white(e, t, design, lo, hi, start)
-        bic[kind] = -2.0 * ll[kind] + _EXTRA_PARAMETERS[kind] * math.log(n)
-        if forced or bic[kind] < bic[chosen]:
-            chosen = kind
+            models["ar1+white"], ll["ar1+white"] = _fit_ar1_white(e, t, design, lo, hi, start)
+        for kind in ("rw+white", "ar1+white"):
+            if kind in ll:
+                bic[kind] = -2.0 * ll[kind] + _EXTRA_PARAMETERS[kind] * math.log(n)
+        chosen = forced[0] if forced else min(bic, key=bic.get)
     model = models[chosen]
     w = _filter(model, t)[0](e)
     model = NoiseModel(model.kind, model.correlation_time, model.ratio, math.sqrt(float(w @ w) / dof))

@@ -228,3 +228,65 @@ def cost_scaling(by_n: dict, by_m: dict, *, n_floor, floor_per_record, m_values,
     right.legend(fontsize=7)
     fig.suptitle(title, fontsize=10)
     return fig
+
+
+def normalised_errors(rows: list, *, title: str, shown: int = 200):
+    """(R-hat - R) / SE of each estimator's records on one case, as a strip, with the +/-2 band.
+
+    ``rows`` are rows of :func:`gyrograv.departures.study` for one case (each with ``errors`` and
+    ``ses`` in arcseconds). A point inside the band is a record whose +/-2 SE interval covers the
+    truth; the share inside is the coverage printed beside each strip. Records without a
+    standard error are left out (and counted as not covered in the share). The axis is linear
+    within +/-4 and logarithmic beyond, so that a confident error of hundreds of SE still shows.
+    """
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.0, 3.0))
+    rng = np.random.default_rng(0)  # horizontal jitter of the points only
+    for k, row in enumerate(rows):
+        z = np.asarray(row["errors"][:shown]) / np.asarray(row["ses"][:shown])
+        z = z[np.isfinite(z)]
+        inside = np.abs(z) <= 2
+        x = k + rng.uniform(-0.25, 0.25, z.size)
+        ax.plot(x[inside], z[inside], ".", ms=3, color="C0")
+        ax.plot(x[~inside], z[~inside], ".", ms=3, color="C3")
+        ax.annotate(f"{row['coverage']:.0%}", (k, 1.0), xycoords=("data", "axes fraction"), ha="center", va="bottom",
+                    fontsize=8)
+    ax.axhspan(-2, 2, color="0.85", zorder=0)
+    ax.set_yscale("symlog", linthresh=4)
+    ax.set_xticks(range(len(rows)), [row["estimator"] for row in rows], fontsize=8)
+    ax.set_ylabel(r"$(\hat R - R)\,/\,\mathrm{SE}$")
+    ax.set_title(title, fontsize=9, pad=14)
+    return fig
+
+
+def coverage_overview(rows: list, *, title: str):
+    """Coverage of +/-2 SE (left, with 95 % Wilson intervals) and RMS error over the true-noise bound (right), by case.
+
+    ``rows`` are all rows of :func:`gyrograv.departures.study`.
+    """
+    import matplotlib.pyplot as plt
+
+    cases = list(dict.fromkeys(r["case"] for r in rows))
+    estimators = list(dict.fromkeys(r["estimator"] for r in rows))
+    fig, (left, right) = plt.subplots(1, 2, figsize=(9.0, 4.2), sharey=True)
+    markers = "osD^vP"
+    for j, name in enumerate(estimators):
+        mine = {r["case"]: r for r in rows if r["estimator"] == name}
+        y = np.arange(len(cases)) + (j - (len(estimators) - 1) / 2) * 0.16
+        cov = np.array([mine[c]["coverage"] for c in cases])
+        err = np.array([[mine[c]["coverage"] - mine[c]["coverage_low"] for c in cases],
+                        [mine[c]["coverage_high"] - mine[c]["coverage"] for c in cases]])
+        left.errorbar(cov, y, xerr=err, fmt=markers[j % len(markers)], ms=4, lw=1, label=name)
+        right.semilogx([mine[c]["rms_over_bound"] for c in cases], y, markers[j % len(markers)], ms=4, label=name)
+    left.axvline(0.95, color="k", ls="--", lw=1)
+    left.axvline(0.90, color="k", ls=":", lw=1)
+    right.axvline(1.5, color="k", ls=":", lw=1)
+    right.axvline(1.0, color="k", ls="--", lw=1)
+    left.set_yticks(range(len(cases)), cases)
+    left.invert_yaxis()
+    left.set_xlabel("share of records with |error| <= 2 SE")
+    right.set_xlabel("RMS error / Cramér–Rao bound (true noise)")
+    right.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.suptitle(title, fontsize=10)
+    return fig

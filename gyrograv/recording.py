@@ -22,9 +22,11 @@ The pipeline for the recommended method, ``"joint"`` (module :mod:`gyrograv.join
    settling transient D e^{-t/tau}, and the transient is kept when it lowers the Bayesian
    information criterion under the chosen noise model, n log(RSS_0 / RSS_1) > 2 log n (two
    extra parameters), and its fit converged away from the bounds of tau.
-4. **Noise model** (:mod:`gyrograv.noise`): white, or AR(1) on the actual steps, chosen by
-   the BIC from the residuals; under AR(1) the fit is generalised least squares, refitted once
-   with the noise re-estimated from its own residuals (feasible GLS, two rounds).
+4. **Noise model** (:mod:`gyrograv.noise`): white, AR(1) on the actual steps, a random walk
+   plus white noise, or AR(1) plus white noise, chosen by the BIC from the residuals of the
+   white fit; under a coloured model both candidate models of step 3 are refitted by
+   generalised least squares and the choice of step 3 is made again under it (two-step
+   feasible GLS).
 5. **Diagnostics and warnings**: the residual RMS, the lag-1 autocorrelation and a Ljung-Box
    whiteness p-value of the (whitened) residuals; a warning when they are still correlated
    after whitening (the standard error may then be too small), when the fit did not converge
@@ -307,22 +309,15 @@ def _fit_joint(psi, t, omega, disturbance, noise):
     chosen, why = choose(candidates, None)
     model = WHITE
     if noise != "white":
-        # feasible GLS: the noise from the residuals, both models refitted under it and the choice
-        # made again; then the noise once more from the chosen model's residuals and that model refitted
-        for round_ in range(2):
-            _, r = _whitened_rss(psi, t, chosen, None)
-            dof = psi.size - len(chosen.names)
-            model, _ = estimate_noise(r, t, dof=dof, design=_joint_jacobian(t, chosen), kinds=_kinds(noise))
-            if model.kind == "white":
-                break
+        # feasible GLS in two steps: the noise model from the residuals of the white fit, then both
+        # models refitted under it and the choice made again
+        _, r = _whitened_rss(psi, t, chosen, None)
+        dof = psi.size - len(chosen.names)
+        model, _ = estimate_noise(r, t, dof=dof, design=_joint_jacobian(t, chosen), kinds=_kinds(noise))
+        if model.kind != "white":
             whiten = model.whitener(t)
-            starts = {k: (j if j.converged else None) for k, j in candidates.items()}
-            if round_ == 0:
-                candidates = fits(whiten, starts)
-                chosen, why = choose(candidates, whiten)
-            else:
-                with_d = math.isfinite(chosen.tau)
-                chosen = fits(whiten, starts, only=with_d)[with_d]
+            candidates = fits(whiten, {k: (j if j.converged else None) for k, j in candidates.items()})
+            chosen, why = choose(candidates, whiten)
     whiten = model.whitener(t)
     rss, wres = _whitened_rss(psi, t, chosen, whiten)
     sd = math.sqrt(rss / max(psi.size - len(chosen.names), 1))

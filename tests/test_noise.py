@@ -23,10 +23,12 @@ MODELS = [NoiseModel("ar1", 30.0, 0.0, 1.0), NoiseModel("ar1+white", 30.0, 4.0, 
           NoiseModel("ar1+white", 1e4, 1e3, 1.0), NoiseModel("rw+white", 0.0, 0.05, 1.0)]
 
 
+@pytest.mark.parametrize("uniform", [False, True], ids=["uneven", "uniform"])
 @pytest.mark.parametrize("model", MODELS, ids=lambda m: f"{m.kind}-{m.correlation_time}-{m.ratio}")
-def test_whitener_is_the_inverse_cholesky_factor(model):
-    """w = L^-1 x with Sigma = L L^T, the dense route, on an uneven grid with a gap."""
-    t = uneven_grid()
+def test_whitener_is_the_inverse_cholesky_factor(model, uniform):
+    """w = L^-1 x with Sigma = L L^T, the dense route, on an uneven grid with a gap, and on a uniform
+    one (where the Riccati recursion stops at its fixed point and fills the rest)."""
+    t = np.arange(300.0) * 0.7 if uniform else uneven_grid()
     L = np.linalg.cholesky(model.covariance(t))
     x = np.random.default_rng(1).normal(size=(3, t.size))
     assert np.max(np.abs(model.whitener(t)(x) - np.linalg.solve(L, x.T).T)) < 1e-10
