@@ -22,13 +22,17 @@ sum e cos(gamma k)], every sum in closed form (sums of k^m w^k), as the paper's 
 cofactor route, the closed forms are evaluated in multiple precision, raising it until two
 evaluations agree, so the cancellation of the closed forms does no harm.
 
+The last section weighs the record length against the sizes of damping and mismatch (the paper's
+"at least 3 T0"): :func:`summed_error` for a scenario's record, :func:`whole_period_error` (what
+whole periods leave) and :func:`crossing_scale` (where two record lengths trade places).
+
 Units: radians, seconds, rad/s, 1/s.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from types import MappingProxyType
 
@@ -54,6 +58,10 @@ __all__ = [
     "ErrorStateMap",
     "error_state_map",
     "one_source_check",
+    "summed_error",
+    "whole_period_error",
+    "with_damping_and_mismatch_scaled",
+    "crossing_scale",
 ]
 
 SOURCES = S.SOURCES
@@ -359,3 +367,71 @@ def one_source_check(source: str, size: float, *, scenario, observation_periods:
         psi = simulate(t, A=A, nonlinear=False, disturbance=exponential_disturbance(size, sc.disturbance_tau), **base)
         analytic = error_terms(n, dt, omega, A=A, beta=beta, D=size, tau=sc.disturbance_tau)[source]
     return analytic, fit_lsq(psi, dt, omega).R - sc.R
+
+
+# --- record length against the sizes of damping and mismatch (the paper's "at least 3 T0") ------
+
+
+def summed_error(scenario, observation_periods: float) -> float:
+    """First-order error of R-hat summed over the five sources, for a record of a scenario, rad (signed).
+
+    The record is ``scenario.times(observation_periods)``, fitted at the frequency the scenario's
+    estimator uses (``scenario.omega_used``), with the scenario's A, beta, xi, Delta omega, D and
+    tau. The terms come by the projection route (:func:`projected_error_states`: equal to the
+    closed forms of :func:`error_terms` to 1e-10, and fast enough to scan with).
+    """
+    sc = scenario
+    states = projected_error_states(sc.n_samples(observation_periods), sc.sampling_step, sc.omega_used,
+                                    A=sc.amplitude, beta=sc.phase, xi=sc.damping, d_omega=sc.frequency_mismatch,
+                                    D=sc.disturbance_D, tau=sc.disturbance_tau)
+    return float(sum(state[0] for state in states.values()))
+
+
+def whole_period_error(A: float, omega: float, xi: float = 0.0, d_omega: float = 0.0) -> float:
+    """Largest error of R-hat from damping and frequency mismatch over the initial phase, on whole periods, rad.
+
+    Over a whole number of periods the constant is orthogonal to sin and cos, so Delta R is the
+    mean of the two ramps -xi t A sin(omega t + beta) and Delta_omega t A cos(omega t + beta):
+    A (xi cos beta + Delta_omega sin beta) / omega, the same for every number of periods. Its
+    largest magnitude over beta is (A / omega) sqrt(xi^2 + Delta_omega^2). Exact in continuous
+    time; for sampled records, counted in periods of omega0 rather than of omega, approximate
+    (tested against the closed forms).
+    """
+    A = v.nonnegative_finite(A, "A")
+    omega = v.positive_finite(omega, "omega")
+    xi = v.nonnegative_finite(xi, "xi")
+    d_omega = v.finite_real(d_omega, "d_omega")
+    return A / omega * math.hypot(xi, d_omega)
+
+
+def with_damping_and_mismatch_scaled(scenario, scale: float):
+    """The scenario with its damping xi and frequency mismatch Delta omega both multiplied by ``scale`` (>= 0).
+
+    ``scale = 0`` is the paper's working assumptions (no damping, the frequency known: the
+    estimator then uses omega0); the other three sources are left as the scenario has them.
+    """
+    scale = v.nonnegative_finite(scale, "scale")
+    return replace(scenario, damping=scale * scenario.damping, frequency_mismatch=scale * scenario.frequency_mismatch)
+
+
+def crossing_scale(scenario, longer: float, shorter: float) -> float:
+    """The factor s on damping and mismatch at which a record of ``longer`` periods stops beating one of ``shorter``.
+
+    Solves |summed_error| (``longer`` periods) = |summed_error| (``shorter`` periods) for s in
+    [0, 1] on :func:`with_damping_and_mismatch_scaled` (Brent's method). Raises ValueError
+    unless the longer record has the smaller error at s = 0 and the larger at s = 1, so that
+    the two lengths change places in between.
+    """
+    longer = v.positive_finite(longer, "longer")
+    shorter = v.positive_finite(shorter, "shorter")
+    from scipy.optimize import brentq
+
+    def excess(s):
+        scaled = with_damping_and_mismatch_scaled(scenario, s)
+        return abs(summed_error(scaled, longer)) - abs(summed_error(scaled, shorter))
+
+    at_0, at_1 = excess(0.0), excess(1.0)
+    if not (at_0 < 0.0 < at_1):
+        raise ValueError(f"{longer:g} periods must beat {shorter:g} at s = 0 and lose at s = 1 "
+                         f"(|error| differences {at_0:.3g} and {at_1:.3g} rad)")
+    return float(brentq(excess, 0.0, 1.0, xtol=1e-12, rtol=1e-12))

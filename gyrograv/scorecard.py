@@ -27,14 +27,16 @@ __all__ = ["Claim", "CLAIMS", "VERDICTS", "ADDITIONS", "record", "load", "result
 
 VERDICTS = (
     "confirmed",
+    "confirmed as reconstructed",
     "confirmed and sharpened",
     "confirmed within limits",
     "not confirmed",
     "contradicted",
     "cannot be tested",
 )
-"""What a verdict may say. *Within limits*: true under the conditions the chapter states, or in
-part, and false beyond them (the evidence says which)."""
+"""What a verdict may say. *As reconstructed*: the paper's own formula did not survive, and what
+is confirmed is our reconstruction of it (the evidence says so). *Within limits*: true under the
+conditions the chapter states, or in part, and false beyond them (the evidence says which)."""
 
 
 @dataclass(frozen=True)
@@ -51,7 +53,7 @@ CLAIMS = (
     Claim("closed-form-sums", "body, (8)", "the sums of the normal matrix have the closed forms (8)"),
     Claim("approximate-solution", "body, before (9)", "the approximate motion has the frequency $p = \\omega_0(1 - A_0^2/16)$ and a third harmonic $A_1 = A_0^3/192$, each decaying as the paper writes"),
     Claim("cofactor-solution", "body, after (8)", "Cramer's rule gives $\\hat R$ in the closed form printed after (8), with the coefficients $k_1, k_2, k_3$ and $K$"),
-    Claim("error-formulas", "body, (11)-(13)", "first-order error terms of the five sources follow from (9), (10) and Cramer's rule"),
+    Claim("error-formulas", "body, (11)-(13)", "first-order error terms of the five sources follow from (9), (10) and Cramer's rule (the formulas (11)–(13) themselves are lost)"),
     Claim("compensation", "body, after (13)", "subtracting the computed terms from the signal removes the five errors"),
     Claim("confirmed-by-simulation", "conclusions", "digital simulation fully confirmed the analytically derived error formulas"),
     Claim("optimal-ratio", "conclusions", "an optimal ratio between the observation time and the initial conditions exists"),

@@ -200,3 +200,54 @@ def test_scenario_is_validated_and_describes_itself():
     with pytest.raises(ValueError):
         replace(NOMINAL, precession_period=-1.0)
     assert NOMINAL.noise_sd == pytest.approx(2 * ARCSEC)
+
+
+# --- record length against the sizes of damping and mismatch -------------------------------
+
+
+def test_summed_error_is_the_sum_of_the_closed_forms():
+    s = NOMINAL
+    for periods in (1.5, 3.0):
+        terms = E.error_terms(s.n_samples(periods), s.sampling_step, s.omega_used, A=s.amplitude, beta=s.phase,
+                              xi=s.damping, d_omega=s.frequency_mismatch, D=s.disturbance_D, tau=s.disturbance_tau)
+        assert E.summed_error(s, periods) == pytest.approx(sum(terms.values()), rel=1e-9)
+
+
+def test_whole_period_error_against_the_closed_forms():
+    """At whole periods the damping + mismatch error, worst over beta, is (A/omega) sqrt(xi^2 + d_omega^2)."""
+    s = NOMINAL
+    betas = np.linspace(0.0, np.pi, 721)
+    expected = E.whole_period_error(s.amplitude, s.omega_used, s.damping, s.frequency_mismatch)
+    for periods in (1, 2, 3, 5):
+        states = E.error_state_map(s.n_samples(periods), s.sampling_step, s.omega_used, xi=s.damping,
+                                   d_omega=s.frequency_mismatch)(s.amplitude, betas)
+        worst = np.max(np.abs(states["damping"][:, 0] + states["frequency_mismatch"][:, 0]))
+        assert worst == pytest.approx(expected, rel=0.02)   # sampled, and periods of omega0, not of omega_used
+    assert E.whole_period_error(0.02, 0.01, 3e-5, -4e-5) == pytest.approx(0.02 / 0.01 * 5e-5)
+    with pytest.raises(ValueError, match="omega must be > 0"):
+        E.whole_period_error(0.02, 0.0, 1e-5)
+
+
+def test_scaling_damping_and_mismatch():
+    s = E.with_damping_and_mismatch_scaled(NOMINAL, 0.5)
+    assert s.damping == 0.5 * NOMINAL.damping and s.frequency_mismatch == 0.5 * NOMINAL.frequency_mismatch
+    assert s.disturbance_D == NOMINAL.disturbance_D and s.amplitude == NOMINAL.amplitude
+    assert E.with_damping_and_mismatch_scaled(NOMINAL, 0.0).omega_used == NOMINAL.omega0   # the frequency known
+    with pytest.raises(ValueError, match="scale must be >= 0"):
+        E.with_damping_and_mismatch_scaled(NOMINAL, -1.0)
+
+
+def test_crossing_scale_is_where_the_two_lengths_change_places():
+    s = NOMINAL
+    crossing = E.crossing_scale(s, 3.0, 2.5)
+    assert 0.0 < crossing < 1.0
+    at = E.with_damping_and_mismatch_scaled(s, crossing)
+    closed = [abs(sum(E.error_terms(at.n_samples(P), at.sampling_step, at.omega_used, A=at.amplitude, beta=at.phase,
+                                    xi=at.damping, d_omega=at.frequency_mismatch, D=at.disturbance_D,
+                                    tau=at.disturbance_tau).values())) for P in (3.0, 2.5)]
+    assert closed[0] == pytest.approx(closed[1], rel=1e-8)   # equal by the closed forms too
+    for scale, longer_wins in ((0.9 * crossing, True), (1.1 * crossing, False)):
+        scaled = E.with_damping_and_mismatch_scaled(s, scale)
+        assert (abs(E.summed_error(scaled, 3.0)) < abs(E.summed_error(scaled, 2.5))) == longer_wins
+    with pytest.raises(ValueError, match="must beat"):
+        E.crossing_scale(s, 3.5, 3.0)   # 3.5 periods beats 3 at every scale: no crossing

@@ -84,3 +84,17 @@ def test_the_scorecard_page_shows_what_the_records_say():
              for o in c["outputs"] if "text/markdown" in o.get("data", {})]
     records = S.load(RESULTS)
     assert shown == [S.table(records), S.additions_table(records)]
+
+
+def test_the_scorecard_page_explains_every_verdict():
+    cells = json.loads((ROOT / "notebooks" / "scorecard.ipynb").read_text())["cells"]
+    legend = " ".join("".join(cells[0]["source"]).split())   # the page's opening cell, line breaks as spaces
+    for verdict in S.VERDICTS:
+        assert f"**{verdict}**" in legend, f"the scorecard page does not say what {verdict!r} means"
+
+
+def test_a_verdict_on_a_reconstruction_says_so():
+    records = S.load(RESULTS)
+    for claim, entry in records.items():
+        if entry["verdict"] == "confirmed as reconstructed":
+            assert "reconstruction" in entry["evidence"], f"{claim}: the evidence does not say what was reconstructed"
