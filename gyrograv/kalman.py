@@ -17,11 +17,26 @@ a batch (m, n), so that Monte Carlo runs cost one filter pass, not m.
 ``"oscillator"``
     The state follows the oscillator: x = [R, phi, phi'] with the exact discretised transition of
     the damped linear oscillator phi'' + 2 xi phi' + omega^2 phi = 0 over dt, and H = [1, 1, 0].
-    Damping is modelled rather than being an error source (xi must be given).
+    Damping is modelled rather than being an error source (xi must be given). On a non-uniform
+    grid the transition is taken over each step's own length.
 ``"ukf"``
     An unscented filter with the frequency and the damping in the state,
     x = [R, phi, phi', omega, xi], for when they are known only roughly (prior standard
     deviations ``omega_sd`` and ``xi_sd``).
+
+Sampling: a uniform step ``dt`` (t_k = k dt), or the logged times ``t`` (any epoch, jitter,
+gaps; strictly increasing). The epoch is shifted out, so the state refers to the first sample
+(t = 0 there), as on the uniform grid; stamps that are uniform to rounding run the uniform path.
+
+Numerics: each filter starts exactly, in information form, over the first period of the assumed
+frequency, and continues in covariance form (the form filterpy implements). Where that start is
+ill-conditioned (a record shorter than a period, a frequency near a multiple of the Nyquist one)
+the normal equations of the information form and the covariance recursion after it lose about
+twice the digits least squares loses; there the linear filters run in square-root information
+form (orthogonal updates of the triangular factor of the information matrix, which is recursive
+QR least squares) over the whole record, and the unscented filter over its start. "static" refuses
+exactly the records :func:`gyrograv.fit_lsq` refuses (design matrix condition number above
+:data:`gyrograv.lsq.MAX_CONDITION`), with the same message.
 
 Units: radians, seconds.
 """
@@ -31,13 +46,24 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import solve_triangular
 
 from . import _validation as v
-from .lsq import _check_gamma, regressors
+from .lsq import _check_gamma, regressors, require_conditioning
 
 __all__ = ["KalmanResult", "fit_kalman", "VARIANTS", "oscillator_transition"]
 
 VARIANTS = ("static", "oscillator", "ukf")
+
+START_CONDITION = 1e4
+"""Largest condition number of the information matrix at the end of the information-form start
+(in the prior's units, see :func:`_well_conditioned`) with which the filter goes on in covariance
+form; beyond it the filter stays in square-root information form. The information matrix is the
+square of a design matrix, so this admits designs of condition number up to 100, where the normal
+equations lose at most about 100 times what least squares loses. Fuzzed (3000 uniform and jittered
+records, n = 3..400, omega dt anywhere including near multiples of pi): on the covariance path the
+static filter agrees with least squares to 2.3e-12 relative, on the square-root path to within the
+cond * eps that least squares itself is uncertain by."""
 
 
 @dataclass(frozen=True)
@@ -70,7 +96,8 @@ class KalmanResult:
 def oscillator_transition(omega, xi, dt):
     """Exact transition matrix of [phi, phi'] for phi'' + 2 xi phi' + omega0^2 phi = 0 over dt.
 
-    ``omega`` is omega0 (undamped); xi < omega. Arrays broadcast: returns shape (..., 2, 2).
+    ``omega`` is omega0 (undamped); xi < omega. Arrays (``dt`` too) broadcast: returns shape
+    (..., 2, 2).
     """
     omega = np.asarray(omega, dtype=float)
     xi = np.asarray(xi, dtype=float)
@@ -78,7 +105,7 @@ def oscillator_transition(omega, xi, dt):
     e = np.exp(-xi * dt)
     c, s = np.cos(wd * dt), np.sin(wd * dt)
     sinc = s / wd
-    out = np.empty(np.broadcast_shapes(omega.shape, xi.shape) + (2, 2))
+    out = np.empty(np.broadcast_shapes(omega.shape, xi.shape, np.shape(dt)) + (2, 2))
     out[..., 0, 0] = e * (c + xi * sinc)
     out[..., 0, 1] = e * sinc
     out[..., 1, 0] = -e * omega**2 * sinc
@@ -86,38 +113,77 @@ def oscillator_transition(omega, xi, dt):
     return out
 
 
-def _linear_setup(variant, n, dt, omega, xi):
-    """Per-step measurement rows H (n, 3) and the transition F (3, 3) of a linear variant."""
+def _linear_setup(variant, times, step, omega, xi):
+    """Per-step measurement rows H (n, 3) and the transition F of a linear variant.
+
+    On a uniform grid (``step`` given) F is one (3, 3) matrix; otherwise ("oscillator") F has
+    shape (n-1, 3, 3), F[k-1] taking the state from sample k-1 to sample k. "static" has F = I.
+    """
+    n = times.size
+    if step is not None:  # the uniform grid: regressors accurate to a few ulps, one transition
+        if variant == "static":
+            s, c = regressors(n, omega * step)
+            return np.column_stack([np.ones(n), s, c]), np.eye(3)
+        F = np.eye(3)
+        F[1:, 1:] = oscillator_transition(omega, xi, step)
+        return np.tile([1.0, 1.0, 0.0], (n, 1)), F
     if variant == "static":
-        s, c = regressors(n, omega * dt)
-        return np.column_stack([np.ones(n), s, c]), np.eye(3)
-    F = np.eye(3)
-    F[1:, 1:] = oscillator_transition(omega, xi, dt)
+        phase = omega * times
+        return np.column_stack([np.ones(n), np.sin(phase), np.cos(phase)]), np.eye(3)
+    F = np.zeros((n - 1, 3, 3))
+    F[:, 0, 0] = 1.0
+    F[:, 1:, 1:] = oscillator_transition(omega, xi, np.diff(times))
     return np.tile([1.0, 1.0, 0.0], (n, 1)), F
 
 
-def _initial_samples(n, gamma):
-    """How many samples the exact (information-form) start covers: one period of the assumed
-    frequency, so that the covariance recursion that follows starts well conditioned."""
-    return int(min(n, max(3, np.ceil(2 * np.pi / gamma) + 1)))
+def _step(F, k):
+    """The transition into sample k: F itself on a uniform grid, else F[k-1]."""
+    return F if F.ndim == 2 else F[k - 1]
+
+
+def _require_static_conditioning(H, gamma):
+    """Refuse, as :func:`gyrograv.fit_lsq` does and with its message, a design matrix [1, sin, cos]
+    whose condition number exceeds MAX_CONDITION (computed as there: the singular values of the
+    triangular factor of a QR factorisation, so that on a uniform grid the two refuse the same
+    records)."""
+    _, tri = np.linalg.qr(H)
+    sv = np.linalg.svd(tri, compute_uv=False)
+    condition = float(sv[0] / sv[-1]) if sv[-1] > 0 else np.inf
+    require_conditioning(condition, H.shape[0], gamma)
+
+
+def _initial_samples(times, omega, step=None):
+    """How many samples the exact (information-form) start covers: up to and including the first
+    sample at or after one period 2 pi / omega of the assumed frequency, counted in time (a gap
+    counts for the time it spans), at least three, so that the covariance recursion that follows
+    starts well conditioned. On a uniform grid t_k >= 2 pi / omega exactly when
+    k >= 2 pi / (omega dt)."""
+    n = times.size
+    if step is not None:
+        k = np.ceil(2 * np.pi / (omega * step))
+    else:
+        k = np.searchsorted(times, 2 * np.pi / omega, side="left")
+    return int(min(n, max(3, k + 1)))
 
 
 def _information_start(batch, H, F, x0, P0inv, r, n0):
     """The first n0 steps in information form, exact for any prior, including a diffuse one.
 
-    Lambda_k = F^-T Lambda_{k-1} F^-1 + h_k h_k^T / r and eta_k likewise; the state after sample k
-    is Lambda_k^-1 eta_k (the minimum-norm solution while Lambda_k is singular, i.e. before three
-    samples under a diffuse prior). Returns (history (m, n0, 3), x (m, 3), P (3, 3)).
+    Lambda_k = F_k^-T Lambda_{k-1} F_k^-1 + h_k h_k^T / r and eta_k likewise; the state after
+    sample k is Lambda_k^-1 eta_k (the minimum-norm solution while Lambda_k is singular, i.e.
+    before three samples under a diffuse prior). Returns (history (m, n0, 3), Lambda_{n0-1}); the
+    caller checks Lambda's conditioning (:func:`_well_conditioned`) before inverting it.
     """
     m = batch.shape[0]
-    Finv = np.linalg.inv(F)
+    Finv = np.linalg.inv(F if F.ndim == 2 else F[: max(n0 - 1, 0)])
     Lam = P0inv.copy()
     eta = x0 @ P0inv
     history = np.empty((m, n0, 3))
     for k in range(n0):
         if k:
-            Lam = Finv.T @ Lam @ Finv
-            eta = eta @ Finv
+            Fk_inv = _step(Finv, k)
+            Lam = Fk_inv.T @ Lam @ Fk_inv
+            eta = eta @ Fk_inv
         h = H[k]
         Lam = Lam + np.outer(h, h) / r
         eta = eta + np.outer(batch[:, k], h) / r
@@ -125,8 +191,61 @@ def _information_start(batch, H, F, x0, P0inv, r, n0):
             history[:, k] = eta @ np.linalg.pinv(Lam, hermitian=True)
         else:
             history[:, k] = np.linalg.solve(Lam, eta.T).T
-    P = np.linalg.inv(Lam)
-    return history, history[:, -1].copy(), 0.5 * (P + P.T)
+    return history, Lam
+
+
+def _well_conditioned(Lam, scale):
+    """Whether the information matrix at the end of the start, in the units of the prior
+    (R, Ac, As for "static"; R, phi, phi'/omega for the oscillator: ``scale`` = [1, 1, omega]),
+    has a condition number of at most START_CONDITION.
+
+    Not equilibrated further: the start's solves are only normwise accurate, so a component the
+    data barely determine (sin(omega t_k) all tiny, omega dt near a multiple of pi) must count.
+    After the start, information only accumulates (and in these units the oscillator's transition
+    is nearly a rotation), so the smallest eigenvalue does not shrink and the covariance
+    recursion stays about as well conditioned as its start.
+    """
+    Lam = Lam * np.outer(scale, scale)
+    return bool(np.linalg.cond(Lam) <= START_CONDITION)
+
+
+def _square_root_information(batch, H, F, x0, P0inv, r, count):
+    """The linear filter over the first ``count`` samples in square-root information form.
+
+    Keeps an upper triangular S with S^T S = Lambda (the information matrix) and z = S x, shared
+    by the records (S does not depend on the data). Step k stacks the predicted factor
+    S F_k^-1 (Lambda F-transformed, as in :func:`_information_start`) on the new row h_k / sigma,
+    and the z's on psi_k / sigma, and re-triangularises the whole block by one Householder QR:
+    orthogonal transformations only, so the normal equations (which square the condition number)
+    are never formed, and the covariance P = S^-1 S^-T is positive semi-definite by construction.
+    For "static" (F = I) this is recursive QR least squares, as accurate as :func:`gyrograv.fit_lsq`.
+    ``P0inv`` is diagonal (zero for the diffuse prior). Returns (history (m, count, 3), P (3, 3)).
+    """
+    m = batch.shape[0]
+    sigma = np.sqrt(r)
+    diffuse = not np.any(P0inv)
+    Finv = np.linalg.inv(F if F.ndim == 2 else F[: max(count - 1, 0)])
+    S = np.diag(np.sqrt(np.diag(P0inv)))
+    z = S @ x0.T  # (3, m)
+    history = np.empty((m, count, 3))
+    block = np.empty((4, 3 + m))
+    for k in range(count):
+        block[:3, :3] = S @ _step(Finv, k) if k else S
+        block[:3, 3:] = z
+        block[3, :3] = H[k] / sigma
+        block[3, 3:] = batch[:, k] / sigma
+        tri = np.linalg.qr(block, mode="r")
+        S, z = tri[:3, :3], tri[:3, 3:]
+        if diffuse and k < 2:  # fewer samples than unknowns: the minimum-norm state
+            history[:, k] = (np.linalg.pinv(S) @ z).T
+        else:  # back substitution, vectorised over the records
+            x2 = z[2] / S[2, 2]
+            x1 = (z[1] - S[1, 2] * x2) / S[1, 1]
+            history[:, k, 0] = (z[0] - S[0, 1] * x1 - S[0, 2] * x2) / S[0, 0]
+            history[:, k, 1], history[:, k, 2] = x1, x2
+    Sinv = solve_triangular(S, np.eye(3), check_finite=False)
+    P = Sinv @ Sinv.T
+    return history, 0.5 * (P + P.T)
 
 
 def _linear_numpy(batch, H, F, x, P, r, start):
@@ -136,8 +255,9 @@ def _linear_numpy(batch, H, F, x, P, r, start):
     I = np.eye(3)
     history = np.empty((m, n - start, 3))
     for k in range(start, n):
-        x = x @ F.T
-        P = F @ P @ F.T
+        Fk = _step(F, k)
+        x = x @ Fk.T
+        P = Fk @ P @ Fk.T
         h = H[k]
         PHT = P @ h
         S = h @ PHT + r
@@ -156,11 +276,13 @@ def _linear_filterpy(record, H, F, x, P, r, start):
     kf = KalmanFilter(dim_x=3, dim_z=1)
     kf.x = np.array(x, dtype=float).reshape(3, 1)
     kf.P = P.copy()
-    kf.F = F.copy()
+    kf.F = F.copy() if F.ndim == 2 else np.eye(3)
     kf.Q = np.zeros((3, 3))
     kf.R = np.array([[r]])
     history = np.empty((record.size - start, 3))
     for k in range(start, record.size):
+        if F.ndim == 3:
+            kf.F = F[k - 1].copy()
         kf.predict()
         kf.update(np.array([[record[k]]]), H=H[k].reshape(1, 3))
         history[k - start] = kf.x[:, 0]
@@ -204,12 +326,14 @@ def _sigma_points(x, P, lam):
 
 
 def _ukf_numpy(batch, dt, x, P, r, Q, start):
+    """The unscented filter from sample ``start`` on, vectorised over the records. ``dt`` is the
+    uniform step or the steps (n-1,), each prediction then spanning its own step."""
     m, n = batch.shape
     Wm, Wc, lam = _ukf_weights()
     x, P = x.copy(), P.copy()
     history = np.empty((m, n - start, _DIM_UKF))
     for k in range(start, n):
-        f = _ukf_fx(_sigma_points(x, P, lam), dt)
+        f = _ukf_fx(_sigma_points(x, P, lam), dt if np.ndim(dt) == 0 else dt[k - 1])
         x = np.einsum("s,msd->md", Wm, f)
         y = f - x[:, None, :]
         P = np.einsum("s,msi,msj->mij", Wc, y, y) + Q
@@ -227,10 +351,14 @@ def _ukf_numpy(batch, dt, x, P, r, Q, start):
 
 
 def _ukf_filterpy(record, dt, x0, P0, r, Q, start):
+    """The same with filterpy's UnscentedKalmanFilter (``predict(dt=...)`` per step when ``dt``
+    holds the steps)."""
     from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
 
+    uniform = np.ndim(dt) == 0
     points = MerweScaledSigmaPoints(_DIM_UKF, alpha=_UKF_ALPHA, beta=_UKF_BETA, kappa=_UKF_KAPPA)
-    ukf = UnscentedKalmanFilter(dim_x=_DIM_UKF, dim_z=1, dt=dt, hx=lambda s: np.array([s[0] + s[1]]),
+    ukf = UnscentedKalmanFilter(dim_x=_DIM_UKF, dim_z=1, dt=dt if uniform else float(dt[0]),
+                                hx=lambda s: np.array([s[0] + s[1]]),
                                 fx=lambda s, dt: _ukf_fx(s, dt), points=points)
     ukf.x = np.array(x0, dtype=float)
     ukf.P = P0.copy()
@@ -238,7 +366,10 @@ def _ukf_filterpy(record, dt, x0, P0, r, Q, start):
     ukf.R = np.array([[r]])
     history = np.empty((record.size - start, _DIM_UKF))
     for k in range(start, record.size):
-        ukf.predict()
+        if uniform:
+            ukf.predict()
+        else:
+            ukf.predict(dt=float(dt[k - 1]))
         ukf.update(np.array([record[k]]))
         history[k - start] = ukf.x
     return history, ukf.P.copy()
@@ -246,19 +377,25 @@ def _ukf_filterpy(record, dt, x0, P0, r, Q, start):
 
 # --- the public entry point -------------------------------------------------------------------
 
-def fit_kalman(psi, dt: float, omega: float, *, noise_sd: float, variant: str = "static",
-               prior_sd: float | None = None, xi: float = 0.0, omega_sd: float | None = None,
-               xi_sd: float | None = None, engine: str = "numpy") -> KalmanResult:
+def fit_kalman(psi, dt: float | None = None, omega: float | None = None, *, t=None, noise_sd: float,
+               variant: str = "static", prior_sd: float | None = None, xi: float = 0.0,
+               omega_sd: float | None = None, xi_sd: float | None = None,
+               engine: str = "numpy") -> KalmanResult:
     """Estimate R (and the rest of the state) with a Kalman filter; see the module docstring.
 
     Parameters
     ----------
     psi : array_like, (n,) or (m, n)
-        One record or a batch, sampled at t_i = (i-1) dt, radians.
-    dt : float
-        Sampling step, s.
+        One record or a batch (the records of a batch share their sample times), radians.
+    dt : float, optional
+        Uniform sampling step, s: the samples are at t_i = (i-1) dt. Give this or ``t``.
     omega : float
-        Frequency the filter assumes (for "ukf", the prior mean of omega0), rad/s.
+        Frequency the filter assumes (for "ukf", the prior mean of omega0), rad/s. Required.
+    t : array_like, (n,), optional
+        The sample times as logged, s: strictly increasing, any epoch, gaps and jitter allowed.
+        The first time is the epoch: the state refers to it (sin(omega (t - t[0])), the
+        oscillator's phase at t[0]). Stamps uniform to rounding (see
+        :func:`gyrograv._validation.time_grid`) give the same result as their ``dt``.
     noise_sd : float
         Standard deviation of the angle-sensor noise, rad (> 0): the measurement variance.
     variant : {"static", "oscillator", "ukf"}
@@ -273,13 +410,24 @@ def fit_kalman(psi, dt: float, omega: float, *, noise_sd: float, variant: str = 
         (default omega/100).
     engine : {"numpy", "filterpy"}
         "numpy" runs one filter vectorised over the records; "filterpy" runs filterpy's filter
-        record by record (the reference the tests compare against).
+        record by record (the reference the tests compare against). Where the filter stays in
+        square-root information form (module docstring) both engines share that numpy code.
+
+    Raises
+    ------
+    ValueError
+        Bad arguments; neither or both of ``dt`` and ``t``; times that are not finite or not
+        strictly increasing (the message names the first offending index); for "static", a
+        record least squares refuses (omega dt a multiple of pi, or a design matrix condition
+        number above :data:`gyrograv.lsq.MAX_CONDITION`); a filter that diverged.
     """
     psi = v.record(psi)
     single = psi.ndim == 1
     batch = np.atleast_2d(psi)
     m, n = batch.shape
-    dt = v.positive_finite(dt, "dt")
+    times, _, step = v.time_grid(n, dt, t)
+    if omega is None:
+        raise ValueError("omega, the frequency the filter assumes (rad/s), must be given")
     omega = v.positive_finite(omega, "omega")
     noise_sd = v.positive_finite(noise_sd, "noise_sd")
     prior_sd = None if prior_sd is None else v.positive_finite(prior_sd, "prior_sd")
@@ -291,11 +439,13 @@ def fit_kalman(psi, dt: float, omega: float, *, noise_sd: float, variant: str = 
     if xi >= omega:
         raise ValueError(f"xi must be < omega for an oscillation, got xi={xi!r}, omega={omega!r}")
     r = noise_sd**2
-    gamma = omega * dt
+    # the step the transitions span: the uniform one, or each step's own
+    steps = step if step is not None else np.diff(times)
+    H, F = _linear_setup("static" if variant == "static" else "oscillator", times, step, omega, xi)
     if variant == "static":
-        _check_gamma(n, dt, omega)
-    # The exact start: information form over the first period, then the covariance filter.
-    H, F = _linear_setup("static" if variant == "static" else "oscillator", n, dt, omega, xi)
+        if step is not None:
+            _check_gamma(n, step, omega)
+        _require_static_conditioning(H, omega * (step if step is not None else times[-1] / (n - 1)))
     x0 = np.zeros((m, 3))
     if prior_sd is None:
         P0inv = np.zeros((3, 3))
@@ -303,18 +453,31 @@ def fit_kalman(psi, dt: float, omega: float, *, noise_sd: float, variant: str = 
         scales = [prior_sd, prior_sd, prior_sd * (omega if variant != "static" else 1.0)]
         P0inv = np.diag(1.0 / np.square(scales))
         x0[:, 0] = batch[:, 0]
-    n0 = _initial_samples(n, gamma)
-    start_history, x_start, P_start = _information_start(batch, H, F, x0, P0inv, r, n0)
+    # The exact start: information form over the first period, then the covariance filter; where
+    # that start is ill-conditioned, square-root information form instead (module docstring).
+    n0 = _initial_samples(times, omega, step)
+    start_history, Lam = _information_start(batch, H, F, x0, P0inv, r, n0)
+    covariance_form = _well_conditioned(Lam, [1.0, 1.0, 1.0 if variant == "static" else omega])
+    if covariance_form:
+        P_start = np.linalg.inv(Lam)
+        x_start, P_start = start_history[:, -1].copy(), 0.5 * (P_start + P_start.T)
     if variant in ("static", "oscillator"):
-        if engine == "numpy":
+        if not covariance_form:
+            history, P = _square_root_information(batch, H, F, x0, P0inv, r, n)
+            P = np.broadcast_to(P, (m, 3, 3)).copy()
+        elif engine == "numpy":
             rest, P = _linear_numpy(batch, H, F, x_start, P_start, r, n0)
             P = np.broadcast_to(P, (m, 3, 3)).copy()
         else:
             runs = [_linear_filterpy(batch[j], H, F, x_start[j], P_start, r, n0) for j in range(m)]
             rest = np.stack([h for h, _ in runs]).reshape(m, n - n0, 3)
             P = np.stack([p for _, p in runs])
-        history = np.concatenate([start_history, rest], axis=1)
+        if covariance_form:
+            history = np.concatenate([start_history, rest], axis=1)
     else:
+        if not covariance_form:
+            start_history, P_start = _square_root_information(batch, H, F, x0, P0inv, r, n0)
+            x_start = start_history[:, -1].copy()
         omega_sd = 0.01 * omega if omega_sd is None else v.positive_finite(omega_sd, "omega_sd")
         xi_sd = omega / 100 if xi_sd is None else v.positive_finite(xi_sd, "xi_sd")
         x5 = np.concatenate([x_start, np.tile([omega, xi], (m, 1))], axis=1)
@@ -323,9 +486,9 @@ def fit_kalman(psi, dt: float, omega: float, *, noise_sd: float, variant: str = 
         P5[:, 3, 3], P5[:, 4, 4] = omega_sd**2, xi_sd**2
         Q = np.zeros((_DIM_UKF, _DIM_UKF))
         if engine == "numpy":
-            rest, P = _ukf_numpy(batch, dt, x5, P5, r, Q, n0)
+            rest, P = _ukf_numpy(batch, steps, x5, P5, r, Q, n0)
         else:
-            runs = [_ukf_filterpy(batch[j], dt, x5[j], P5[j], r, Q, n0) for j in range(m)]
+            runs = [_ukf_filterpy(batch[j], steps, x5[j], P5[j], r, Q, n0) for j in range(m)]
             rest = np.stack([h for h, _ in runs]).reshape(m, n - n0, _DIM_UKF)
             P = np.stack([p for _, p in runs])
         start5 = np.concatenate([start_history, np.broadcast_to([omega, xi], (m, n0, 2))], axis=2)
@@ -336,4 +499,3 @@ def fit_kalman(psi, dt: float, omega: float, *, noise_sd: float, variant: str = 
     if single:
         return KalmanResult(float(R[0]), history[0], P[0], variant)
     return KalmanResult(R, history, P, variant)
-
