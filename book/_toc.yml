@@ -14,6 +14,7 @@ parts:
       - file: notebooks/04-lsq-vs-kalman
       - file: notebooks/05-joint-estimator
       - file: notebooks/06-cost
+      - file: notebooks/07-real-recordings
   - caption: Back matter
     chapters:
       - file: book/references

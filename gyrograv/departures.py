@@ -200,12 +200,18 @@ def _turning_points(t, psi, period):
 
 
 def _joint(t, psi, period):
-    """The recommended route: :func:`gyrograv.recording.fit_recording` with its defaults."""
+    """The recommended route: :func:`gyrograv.recording.fit_recording` with its defaults, per record.
+
+    Each record's search starts from the fit of the mean record (``start=``), as a Monte Carlo
+    run over records of one motion may; the minima are those of a cold start (tested).
+    """
     from .recording import fit_recording
 
     R, se, warned = np.empty(len(psi)), np.empty(len(psi)), np.zeros(len(psi), bool)
+    mean = fit_recording(psi.mean(axis=0), t, period=period)
+    start = mean if mean.converged else None
     for i, record in enumerate(psi):
-        fit = fit_recording(record, t, period=period)
+        fit = fit_recording(record, t, period=period, start=start)
         R[i], se[i], warned[i] = fit.R, fit.standard_error, bool(fit.warnings)
     return R, se, warned
 

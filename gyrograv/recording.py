@@ -18,15 +18,18 @@ The pipeline for the recommended method, ``"joint"`` (module :mod:`gyrograv.join
    model asked for (the disturbance needs :data:`MIN_PERIODS_DISTURBANCE` periods).
 2. **Spikes** (:func:`gyrograv.spikes.find_spikes`) are removed: they become gaps in the
    time stamps, which every estimator here takes, and the result counts them.
-3. **Disturbance.** With ``disturbance="auto"`` both models are fitted, without and with the
-   settling transient D e^{-t/tau}, and the transient is kept when it lowers the Bayesian
-   information criterion under the chosen noise model, n log(RSS_0 / RSS_1) > 2 log n (two
-   extra parameters), and its fit converged away from the bounds of tau.
-4. **Noise model** (:mod:`gyrograv.noise`): white, AR(1) on the actual steps, a random walk
-   plus white noise, or AR(1) plus white noise, chosen by the BIC from the residuals of the
-   white fit; under a coloured model both candidate models of step 3 are refitted by
-   generalised least squares and the choice of step 3 is made again under it (two-step
-   feasible GLS).
+3. **Signal and noise model, chosen together.** With ``disturbance="auto"`` two signal models
+   are fitted, without and with the settling transient D e^{-t/tau} (the transient only where
+   its fit converges away from the bounds of tau). For each, the noise model
+   (:mod:`gyrograv.noise`: white, AR(1) on the actual steps, a random walk plus white noise,
+   or AR(1) plus white noise) is chosen from the residuals of its white fit and, if coloured,
+   the signal is refitted under it by generalised least squares (two-step feasible GLS). The
+   pair with the lower Bayesian information criterion, -2 log L + k log n with k counting the
+   signal's and the noise's parameters, is kept. Chosen together because each can mimic the
+   other: a transient absorbs part of a drifting zero, and a coloured noise model absorbs part
+   of a transient.
+4. **The standard errors** are those of the generalised least-squares fit under the chosen
+   noise model.
 5. **Diagnostics and warnings**: the residual RMS, the lag-1 autocorrelation and a Ljung-Box
    whiteness p-value of the (whitened) residuals; a warning when they are still correlated
    after whitening (the standard error may then be too small), when the fit did not converge
@@ -44,7 +47,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _validation as v
-from .noise import KINDS, WHITE, NoiseModel, estimate_noise, whiteness
+from .noise import KINDS, WHITE, NoiseModel, estimate_noise, loglikelihood, whiteness
 
 __all__ = ["Fit", "fit_recording", "METHODS", "MIN_SAMPLES_PER_PERIOD", "MAX_PERIODS", "PERIOD_MISMATCH",
            "MIN_PERIODS_DISTURBANCE", "WHITENESS_ALPHA"]
@@ -196,6 +199,11 @@ def _check(psi, t, period, method, disturbance):
     span = float(t[-1])
     if period is None:
         return math.nan
+    periods = span / period
+    if periods > MAX_PERIODS:
+        raise ValueError(
+            f"the record spans {periods:.3g} periods of {period:g} s ({span:g} s); more than {MAX_PERIODS:g} "
+            "suggests a unit mistake: is the time column in milliseconds (use seconds, or --time-units ms)?")
     step = float(np.median(steps))
     if period < MIN_SAMPLES_PER_PERIOD * step:
         raise ValueError(
@@ -203,11 +211,6 @@ def _check(psi, t, period, method, disturbance):
             f"{period / step:.3g} samples per period of {period:g} s; at least {MIN_SAMPLES_PER_PERIOD:g} are needed "
             "(at two per period omega*dt = pi and the samples cannot tell sin from cos, and near it one period "
             "aliases onto another). Is --period in seconds, and the time column?")
-    periods = span / period
-    if periods > MAX_PERIODS:
-        raise ValueError(
-            f"the record spans {periods:.3g} periods of {period:g} s ({span:g} s); more than {MAX_PERIODS:g} "
-            "suggests a unit mistake: is the time column in milliseconds (use seconds, or --time-units ms)?")
     measured = _crossing_period(psi, t)
     if measured is not None and abs(period / measured - 1.0) > PERIOD_MISMATCH:
         raise ValueError(
@@ -264,7 +267,26 @@ def _whitened_rss(psi, t, j, whiten):
     return float(r @ r), r
 
 
-def _fit_joint(psi, t, omega, disturbance, noise):
+def _warm_starts(start, T):
+    """JointEstimate starts for the models without and with the disturbance, from a previous Fit."""
+    from .joint import JointEstimate
+
+    if start is None:
+        return None
+    if not isinstance(start, Fit) or start.method != "joint" or not start.converged:
+        raise ValueError("start must be a converged Fit of method 'joint' (of a record of the same motion)")
+    p = start.parameters
+    tau = p.get("tau", T / 3)
+
+    def estimate(tau_):
+        return JointEstimate(R=p["R"], A=p["A"], beta=p["beta"], omega=p["omega"], xi=p["xi"], D=p.get("D", 0.0),
+                             tau=tau_, covariance=np.zeros((1, 1)), names=(), standard_errors={}, residual_rms=0.0,
+                             converged=True, message="warm start")
+
+    return {False: estimate(math.inf), True: estimate(tau)}
+
+
+def _fit_joint(psi, t, omega, disturbance, noise, start=None):
     from .joint import fit_joint
 
     notes, warnings = [], []
@@ -289,52 +311,52 @@ def _fit_joint(psi, t, omega, disturbance, noise):
             out[with_d] = j
         return out
 
-    def choose(candidates, whiten):
-        if len(candidates) == 1:
-            return next(iter(candidates.values())), None
-        j0, j1 = candidates[False], candidates[True]
-        if not j1.converged:
-            return j0, "the disturbance fit did not converge or ran to a bound of tau: no disturbance"
-        if not j0.converged:
-            return j1, "the fit without the disturbance did not converge: the disturbance is kept"
-        rss0, _ = _whitened_rss(psi, t, j0, whiten)
-        rss1, _ = _whitened_rss(psi, t, j1, whiten)
-        n = psi.size
-        gain = n * math.log(rss0 / rss1) - 2 * math.log(n)
-        kept = gain > 0
-        return (j1 if kept else j0), (f"disturbance D exp(-t/tau) {'kept' if kept else 'not kept'}: "
-                                      f"BIC {'lower' if kept else 'higher'} by {abs(gain):.3g} with it")
-
-    candidates = fits(None, None)
-    chosen, why = choose(candidates, None)
-    model = WHITE
-    if noise != "white":
-        # feasible GLS in two steps: the noise model from the residuals of the white fit, then both
-        # models refitted under it and the choice made again
-        _, r = _whitened_rss(psi, t, chosen, None)
-        dof = psi.size - len(chosen.names)
-        model, _ = estimate_noise(r, t, dof=dof, design=_joint_jacobian(t, chosen), kinds=_kinds(noise))
-        if model.kind != "white":
-            whiten = model.whitener(t)
-            candidates = fits(whiten, {k: (j if j.converged else None) for k, j in candidates.items()})
-            chosen, why = choose(candidates, whiten)
+    n = psi.size
+    options = []
+    for with_d, j in fits(None, _warm_starts(start, float(t[-1]))).items():
+        if not j.converged:
+            continue
+        model = WHITE
+        if noise != "white":  # feasible GLS in two steps: the noise from the white fit's residuals, then refit
+            _, r = _whitened_rss(psi, t, j, None)
+            model, _ = estimate_noise(r, t, dof=n - len(j.names), design=_joint_jacobian(t, j), kinds=_kinds(noise))
+            if model.kind != "white":
+                j = fits(model.whitener(t), {with_d: j}, only=with_d)[with_d]
+                if not j.converged:
+                    continue
+        raw = psi - _joint_curve(j)(t)
+        k = len(j.names) + _EXTRA_NOISE_PARAMETERS[model.kind]
+        options.append((-2.0 * loglikelihood(raw, t, model) + k * math.log(n), with_d, j, model))
+    if not options:
+        j = fits(None, None).get(False) or next(iter(fits(None, None).values()))
+        warnings.append(f"the joint fit did not converge: {j.message}")
+        _, wres = _whitened_rss(psi, t, j, None)
+        return j, WHITE, wres, notes, warnings
+    options.sort(key=lambda o: o[0])
+    bic, with_d, chosen, model = options[0]
+    if try_disturbance and disturbance == "auto":
+        if len(options) == 1:
+            notes.append("the disturbance D exp(-t/tau) was not kept: its fit did not converge or ran to a bound of tau"
+                         if not with_d else "the fit without the disturbance did not converge: the disturbance is kept")
+        else:
+            notes.append(f"disturbance D exp(-t/tau) {'kept' if with_d else 'not kept'}: the BIC of signal and noise "
+                         f"model together is lower by {options[1][0] - bic:.3g} {'with' if with_d else 'without'} it")
     whiten = model.whitener(t)
     rss, wres = _whitened_rss(psi, t, chosen, whiten)
-    sd = math.sqrt(rss / max(psi.size - len(chosen.names), 1))
-    model = NoiseModel(model.kind, model.correlation_time, sd)
-    if why:
-        notes.append(why)
+    model = NoiseModel(model.kind, model.correlation_time, model.ratio, math.sqrt(rss / max(n - len(chosen.names), 1)))
     if noise == "auto":
-        notes.append("noise model chosen by the BIC from the residuals (white, or AR(1) on the actual steps)")
-    if not chosen.converged:
-        warnings.append(f"the joint fit did not converge: {chosen.message}")
+        notes.append("noise model chosen by the BIC from the residuals among " + ", ".join(KINDS))
     return chosen, model, wres, notes, warnings
+
+
+_EXTRA_NOISE_PARAMETERS = {"white": 0, "ar1": 1, "rw+white": 1, "ar1+white": 2}
+"""Parameters each noise model adds, for the BIC that chooses the signal and noise model together."""
 
 
 # --- the entry point -------------------------------------------------------------------------
 
 def fit_recording(psi, t=None, *, dt: float | None = None, period: float | None = None, method: str = "joint",
-                  disturbance="auto", noise: str = "auto", reject_spikes: bool = True) -> Fit:
+                  disturbance="auto", noise: str = "auto", reject_spikes: bool = True, start: Fit | None = None) -> Fit:
     """Fit one recording and return a :class:`Fit` (module docstring for the pipeline).
 
     Parameters
@@ -359,6 +381,11 @@ def fit_recording(psi, t=None, *, dt: float | None = None, period: float | None 
         the residuals (:func:`gyrograv.noise.estimate_noise`), or the one named.
     reject_spikes : bool
         Drop samples :func:`gyrograv.spikes.find_spikes` flags (default).
+    start : Fit, optional
+        ``"joint"`` only: a converged joint Fit of a record of the same motion (another record of
+        a Monte Carlo batch, or their mean), whose period, damping and time constant start the
+        search instead of the frequency scan. Where both converge, the minimum is the same;
+        it saves the scan and most iterations.
 
     Raises
     ------
@@ -388,7 +415,7 @@ def fit_recording(psi, t=None, *, dt: float | None = None, period: float | None 
     if rejected:
         notes.append(f"{rejected} sample(s) rejected as spikes (gyrograv.spikes.find_spikes) and fitted around as gaps")
     if method == "joint":
-        return _joint_result(psi, times, epoch, period, disturbance, noise, rejected, notes)
+        return _joint_result(psi, times, epoch, period, disturbance, noise, rejected, notes, start)
     if method in ("turning-points", "transit"):
         return _classical_result(psi, times, epoch, period, method, rejected, notes)
     return _linear_result(psi, times, epoch, period, method, noise, rejected, notes)
@@ -404,8 +431,8 @@ def _diagnostics(wres):
     return d, warnings
 
 
-def _joint_result(psi, t, epoch, period, disturbance, noise, rejected, notes):
-    j, model, wres, more_notes, warnings = _fit_joint(psi, t, 2 * math.pi / period, disturbance, noise)
+def _joint_result(psi, t, epoch, period, disturbance, noise, rejected, notes, start=None):
+    j, model, wres, more_notes, warnings = _fit_joint(psi, t, 2 * math.pi / period, disturbance, noise, start)
     notes = notes + more_notes
     d, more = _diagnostics(wres)
     warnings += more
@@ -481,17 +508,20 @@ def _linear_result(psi, t, epoch, period, method, noise, rejected, notes):
     try:
         joint = _joint_result(psi, t, epoch, period, "auto", noise, rejected, [])
         if joint.converged and math.isfinite(joint.standard_error):
+            # The joint model contains the linear one; if the linear one were right, the two
+            # estimates would differ by at most about the joint fit's standard error (the
+            # difference of an estimator and a more efficient one has the variance of their
+            # difference, here at most Var(joint)): three of them flag a misfit that biases R.
             gap = est.R - joint.R
-            scale = math.hypot(se, joint.standard_error)
-            if abs(gap) > 2 * scale:
+            if abs(gap) > 3 * joint.standard_error:
                 periods = float(t[-1]) / period
                 whole = abs(periods - round(periods)) < 0.15 and joint.parameters["xi"] > 2 * joint.standard_errors["xi"]
                 warnings.append(
                     f"the linear model is biased on this record: its R differs from the joint fit's by "
-                    f"{gap / ARCSEC:.3g}'' ({abs(gap) / scale:.1f} combined standard errors), which its standard error "
-                    "does not include" + ("; the record spans a whole number of periods and the oscillation is damped, "
-                                          "where the paper's linear model is worst" if whole else "")
-                    + "; use method='joint'")
+                    f"{gap / ARCSEC:.3g}'' ({abs(gap) / joint.standard_error:.1f} standard errors of the joint fit), which "
+                    "its own standard error does not include" + ("; the record spans a whole number of periods and the "
+                                                                  "oscillation is damped, where the paper's linear model is worst"
+                                                                  if whole else "") + "; use method='joint'")
     except ValueError:
         pass
     T = float(t[-1])

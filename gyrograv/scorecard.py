@@ -69,6 +69,7 @@ ADDITIONS = {
     "joint-estimator": "an estimator that needs no compensation",
     "classical-baselines": "the classical turning-point and transit methods",
     "batched-cost": "every estimator measured against the cost floor",
+    "real-recordings": "real recordings: time stamps as logged, coloured noise, spikes, and an honest standard error",
 }
 """What this book adds that the paper does not have, by id (each recorded by the chapter that shows it)."""
 

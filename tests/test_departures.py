@@ -1,0 +1,60 @@
+"""Tests for gyrograv.departures: the simulated departures are what they say, the true-noise bound
+agrees with the crlb module where both apply, and the study's rows are computed as documented."""
+
+import math
+
+import numpy as np
+import pytest
+
+from gyrograv import crlb
+from gyrograv import departures as dp
+from gyrograv.scenario import ARCSEC, NOMINAL
+
+
+def test_each_case_is_the_departure_it_names():
+    t0, white, _, R = dp.recordings("white", 2, seed=1)
+    assert np.allclose(np.diff(t0), 1.0) and white.shape == (2, t0.size) and R == NOMINAL.R
+    t, _, _, _ = dp.recordings("jitter", 1, seed=1)
+    assert 0 < np.max(np.abs(t - np.round(t))) <= 2e-3
+    t, _, _, _ = dp.recordings("gaps", 1, seed=1)
+    assert t.size < t0.size - 0.01 * t0.size and np.max(np.diff(t)) > 59
+    _, q, _, _ = dp.recordings("quantization", 1, seed=1)
+    assert np.allclose(q / (5 * ARCSEC), np.round(q / (5 * ARCSEC)))
+    _, spiky, _, _ = dp.recordings("spikes", 1, seed=1)
+    _, clean, _, _ = dp.recordings("white", 1, seed=1)
+    assert np.sum(np.abs(spiky[0] - clean[0]) > 250 * ARCSEC) == 8
+    with pytest.raises(ValueError, match="case must be one of"):
+        dp.recordings("hail", 1, seed=1)
+
+
+def test_coloured_noise_has_its_correlation():
+    t, psi, _, _ = dp.recordings("coloured", 40, seed=2)
+    _, clean, _, _ = dp.recordings("coloured", 1, seed=2)
+    from gyrograv.model import simulate
+
+    sc = NOMINAL
+    e = psi - simulate(t, R=sc.R, A=sc.amplitude, beta=sc.phase, omega0=sc.omega0, xi=sc.damping)
+    lag1 = np.mean(e[:, 1:] * e[:, :-1]) / np.mean(e * e)
+    assert lag1 == pytest.approx(math.exp(-1 / 20), abs=0.01)
+    assert np.std(e) == pytest.approx(2 * ARCSEC, rel=0.05)
+
+
+def test_true_bound_equals_the_crlb_module_for_white_noise():
+    """Two routes to the same bound: dense GLS information here, QR of J / sigma in gyrograv.crlb."""
+    t, _, _, _ = dp.recordings("white", 1, seed=1)
+    sc = NOMINAL
+    ours = dp.true_bound("white", t)
+    theirs = math.sqrt(crlb.cramer_rao_bound(t.size, 1.0, sc.omega0, A=sc.amplitude, beta=sc.phase, noise_sd=sc.noise_sd,
+                                             xi=sc.damping, case="frequency_and_damping"))
+    assert ours == pytest.approx(theirs, rel=1e-8)
+
+
+def test_study_rows_are_computed_as_documented():
+    rows = dp.study(cases=("white",), estimators=("lsq (paper)",), records=20, seed=3)
+    (row,) = rows
+    err, se = row["errors"], row["ses"]
+    assert row["rms"] == pytest.approx(float(np.sqrt(np.mean(err**2))))
+    assert row["coverage"] == pytest.approx(float(np.mean(np.abs(err) <= 2 * se)))
+    assert row["coverage_low"] <= row["coverage"] <= row["coverage_high"]
+    assert row["rms_over_bound"] == pytest.approx(row["rms"] / row["bound"])
+    assert "white" in dp.table(rows) and "lsq (paper)" in dp.table(rows, case="white")
