@@ -25,6 +25,7 @@ from .kalman import KalmanResult, fit_kalman
 from .lsq import LSQEstimate, fit_lsq, is_solvable
 from .model import exponential_disturbance, sample_times, simulate
 from .recording import Fit, fit_recording
+from .sample import sample_path
 
 __all__ = [
     "Fit",
@@ -38,6 +39,7 @@ __all__ = [
     "fit_lsq_cofactor",
     "fit_recording",
     "is_solvable",
+    "sample_path",
     "sample_times",
     "simulate",
 ]

@@ -2,7 +2,7 @@
 
     gyrograv RECORDING.csv --period 420 [--method joint|lsq|cofactor|kalman|turning-points|transit]
              [--time-column time] [--angle-column angle] [--units rad|deg|arcsec]
-             [--disturbance [auto|yes|no]] [--noise auto|white|ar1] [--keep-spikes]
+             [--disturbance [auto|yes|no]] [--noise auto|white|ar1|rw+white|ar1+white] [--keep-spikes]
              [--json OUT.json] [--plot OUT.png]
 
 The CSV needs a header row with a time column (seconds as logged: jitter, gaps and any epoch
@@ -125,8 +125,9 @@ def main(argv=None) -> int:
     parser.add_argument("--units", default="rad", choices=sorted(UNITS), help="units of the angle column and of the output")
     parser.add_argument("--disturbance", nargs="?", const="yes", default="auto", choices=("auto", "yes", "no"),
                         help="joint: fit a settling transient D exp(-t/tau): auto (default: when the BIC supports it), yes, no")
-    parser.add_argument("--noise", default="auto", choices=("auto", "white", "ar1"),
-                        help="noise model of the standard error: auto (default: white or AR(1), by the BIC), white, ar1")
+    parser.add_argument("--noise", default="auto", choices=("auto", "white", "ar1", "rw+white", "ar1+white"),
+                        help="noise model of the standard error: auto (default: chosen by the BIC from the residuals), "
+                             "white, ar1 (AR(1) on the actual steps), rw+white (a random walk plus white noise), ar1+white")
     parser.add_argument("--keep-spikes", action="store_true", help="do not reject spikes")
     parser.add_argument("--json", metavar="FILE", help="also write the result as JSON")
     parser.add_argument("--plot", metavar="FILE", help="write a figure of the data, the fit and the residuals")
