@@ -21,6 +21,12 @@ formulas are derived here from the model, so they do not rest on the citations.)
 
 Neither method needs the frequency or the damping to be told; the transit method needs the
 sensor's zero to lie within the swing (|R| < a).
+
+Both take the record as logged: a uniform step ``dt`` or the sample times ``t`` themselves
+(jitter, gaps, any epoch), and both drop spikes first (:func:`gyrograv.spikes.find_spikes`),
+since a wild reading at a turning point or beside a crossing moves their R by tens of
+arcseconds. Their standard errors count the turning points and crossings that neighbouring
+parts share (:func:`band_mean_standard_error`).
 """
 
 from __future__ import annotations
@@ -30,21 +36,51 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _validation as v
+from .spikes import find_spikes
 
-__all__ = ["ClassicalEstimate", "turning_points", "fit_turning_points", "fit_transit"]
+__all__ = ["ClassicalEstimate", "turning_points", "fit_turning_points", "fit_transit", "band_mean_standard_error"]
+
+QUARTIC_SAMPLES = 5
+"""Fewest samples in a turning point's window: the quartic has five coefficients."""
+
+SPIKE_SAMPLES_PER_PERIOD = 60
+"""Fewest samples per period for which spikes are looked for (``reject_spikes``): the local
+quartic of :func:`gyrograv.spikes.find_spikes` follows the swing to well within the noise up to
+7 s steps at the nominal 420 s period (60 samples per period), and not at 10 s, where it flags
+clean samples at the ends of the record. Coarser records are read as they are."""
 
 
 @dataclass(frozen=True)
 class ClassicalEstimate:
-    """R from a classical method, with its scatter-based standard error (radians).
+    """R from a classical method, with its standard error (radians).
 
-    ``parts`` are the individual values averaged (Schuler means, or one R per period of transits).
+    Attributes
+    ----------
+    R : float
+        The estimate, the mean of ``parts``.
+    standard_error : float
+        Its standard error from the scatter of the parts, allowing for the readings that
+        neighbouring parts share (:func:`band_mean_standard_error`); inf for fewer than three.
+    parts : numpy.ndarray
+        The values averaged: Schuler means, or one R per period of transits.
+    method : str
+        ``"turning-points"`` or ``"transit"``.
+    dof : int
+        Degrees of freedom of the standard error, K - 2 for K parts (the scatter of the parts
+        less a level and the alternation that damping leaves, :func:`band_mean_standard_error`):
+        with few of them the standard error is itself uncertain (a 95 % interval is
+        R +/- t_{0.975, dof} SE, not R +/- 2 SE), so a caller can warn when it is small.
+        0 (and an infinite standard error) for fewer than three parts.
+    rejected : int
+        Samples dropped as spikes before the method ran.
     """
 
     R: float
     standard_error: float
     parts: np.ndarray
     method: str
+    dof: int
+    rejected: int = 0
 
 
 def _crossings(psi, t, level):
@@ -55,78 +91,250 @@ def _crossings(psi, t, level):
     return t[idx] + frac * (t[idx + 1] - t[idx]), np.where(d[idx + 1] > d[idx], 1, -1)
 
 
-def turning_points(psi, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Times and readings of the turning points of one record.
-
-    Crossings of the record's mid-level split it into half-swings (the partial ones at either
-    end count when their extreme lies at least a window inside the record); in each, the
-    extreme sample is refined as the extremum of a quartic fitted over +/- one twelfth of the
-    measured period. Raises ``ValueError`` if the record has no complete half-swing.
-    """
+def _record(psi, dt, t, name):
+    """A validated record (n,), its sample times from 0, the epoch, and the uniform step or None."""
     psi = v.record(psi)
     if psi.ndim != 1:
-        raise ValueError("turning_points takes one record of shape (n,)")
-    dt = v.positive_finite(dt, "dt")
-    t = np.arange(psi.size) * dt
+        raise ValueError(f"{name} takes one record of shape (n,), got shape {psi.shape}")
+    grid, epoch, step = v.time_grid(psi.size, dt, t)
+    return psi, grid, epoch, step
+
+
+def _without_spikes(psi, grid, step, reject_spikes):
+    """The record with the samples :func:`find_spikes` flags left out (they become gaps).
+
+    Only where the swing is resolved (:data:`SPIKE_SAMPLES_PER_PERIOD`, the period from the
+    mid-level crossings); a record too short to show a period is left to the method to refuse.
+    """
+    if not reject_spikes:
+        return psi, grid, step, 0
+    crossings, _ = _crossings(psi, grid, 0.5 * (psi.max() + psi.min()))
+    if crossings.size < 2:
+        return psi, grid, step, 0
+    d = step if step is not None else float(np.median(np.diff(grid)))
+    if 2 * np.mean(np.diff(crossings)) < SPIKE_SAMPLES_PER_PERIOD * d:
+        return psi, grid, step, 0
+    spikes = find_spikes(psi, grid)
+    rejected = int(spikes.sum())
+    if rejected == 0:
+        return psi, grid, step, 0
+    keep = ~spikes
+    if keep.sum() < v.MIN_SAMPLES:
+        raise ValueError(f"{rejected} of {psi.size} samples were judged spikes; too few are left to read")
+    return psi[keep], grid[keep], None, rejected
+
+
+def turning_points(psi, dt=None, *, t=None) -> tuple[np.ndarray, np.ndarray]:
+    """Times and readings of the turning points of one record.
+
+    Crossings of the record's mid-level split it into half-swings; in each, the extreme sample
+    is refined as the extremum of a quartic fitted, in time, to the samples within +/- h of it,
+    h a twelfth of the period measured from the crossings (rounded to a whole number of
+    sampling steps, and at least three; the median step when the steps vary). The partial
+    half-swings at either end count when the whole window lies inside the record.
+
+    Parameters
+    ----------
+    psi : array_like, shape (n,)
+        The record, radians.
+    dt : float, optional
+        Uniform sampling step, s (positional, as before).
+    t : array_like, shape (n,), optional
+        The sample times as logged, s, strictly increasing: jitter, gaps and any epoch are
+        allowed. Give exactly one of ``dt`` and ``t``.
+
+    Returns
+    -------
+    times, readings : numpy.ndarray
+        The turning points' times (on the clock of ``t``; from the first sample for ``dt``)
+        and the readings there, radians.
+
+    Raises
+    ------
+    ValueError
+        If the record has no complete half-swing, if a turning point's window holds fewer
+        than five samples (a gap at a turning point: the quartic cannot be fitted), or if a
+        turning point inside the record cannot be located (the sequence of turning points
+        would otherwise skip one and the Schuler means pair the wrong readings).
+    """
+    psi, grid, epoch, step = _record(psi, dt, t, "turning_points")
+    times, u = _turning_points(psi, grid, step, epoch)
+    return times + epoch, u
+
+
+def _turning_points(psi, t, step, epoch=0.0):
+    """:func:`turning_points` on validated input: ``t`` increasing, ``step`` the uniform step or None."""
+    d = step if step is not None else float(np.median(np.diff(t)))
     mid = 0.5 * (psi.max() + psi.min())
     times, _ = _crossings(psi, t, mid)
     if times.size < 2:
         raise ValueError("the record contains no complete half-swing (fewer than two mid-level crossings); it is too short")
     period = 2 * np.mean(np.diff(times))
-    half_window = max(3, int(round(period / 12 / dt)))
-    edges = np.concatenate([[t[0] - dt], times, [t[-1] + dt]])
+    half_window = max(3, int(round(period / 12 / d)))  # in steps; the window itself is in time
+    half = half_window * d
+    tol = 1e-9 * d  # the stamps' rounding: a sample exactly h away is in the window
+    edges = np.concatenate([[t[0] - d], times, [t[-1] + d]])
     tp_t, tp_u = [], []
     for a, b in zip(edges[:-1], edges[1:]):
         inside = np.flatnonzero((t > a) & (t < b))
         if inside.size < 3:
             continue
         k = inside[np.argmax(np.abs(psi[inside] - mid))]
-        if k - half_window < 0 or k + half_window >= psi.size:
+        if t[k] - half < t[0] - tol or t[k] + half > t[-1] + tol:
             continue  # the extreme of a partial half-swing at an end of the record
-        lo, hi = k - half_window, k + half_window + 1
-        tau = (t[lo:hi] - t[k]) / (half_window * dt)
-        coeffs = np.polyfit(tau, psi[lo:hi], 4)
+        window = np.flatnonzero(np.abs(t - t[k]) <= half + tol)
+        if window.size < QUARTIC_SAMPLES:
+            raise ValueError(
+                f"the turning point near t = {epoch + t[k]:.9g} s has {window.size} sample(s) within +/- {half:.6g} s "
+                f"(a twelfth of the period) and the quartic needs >= {QUARTIC_SAMPLES}: the record has a gap there")
+        tau = (t[window] - t[k]) / (half_window * d)
+        coeffs = np.polyfit(tau, psi[window], 4)
         roots = np.roots(np.polyder(coeffs))
         real = roots[np.abs(roots.imag) < 1e-9].real
         real = real[np.abs(real) <= 1.0]
         if real.size == 0:
-            continue
+            raise ValueError(f"the turning point near t = {epoch + t[k]:.9g} s could not be located: the quartic "
+                             "fitted around it has no extremum within its window")
         x = real[np.argmin(np.abs(real))]
-        tp_t.append(t[k] + x * half_window * dt)
+        tp_t.append(t[k] + x * half_window * d)
         tp_u.append(float(np.polyval(coeffs, x)))
     if not tp_u:
         raise ValueError("no turning point could be located in the record")
     return np.array(tp_t), np.array(tp_u)
 
 
-def fit_turning_points(psi, dt: float) -> ClassicalEstimate:
+def band_mean_standard_error(parts) -> tuple[float, int]:
+    """Standard error and degrees of freedom of the mean of K parts that share readings as Schuler means do.
+
+    Parameters
+    ----------
+    parts : array_like, shape (K,)
+        N_k = (u_k + 2 u_{k+1} + u_{k+2}) / 4, k = 1..K, from K + 2 readings u_j (turning
+        points; for the transit method, the crossing times with alternate signs, below).
+
+    Returns
+    -------
+    standard_error : float
+        inf for K < 3.
+    dof : int
+        K - 2 (0 for K < 3).
+
+    Notes
+    -----
+    Consecutive Schuler means share two of their three turning points, so they are correlated,
+    and std(N) / sqrt(K), which treats them as independent, is too small: 0.55 of the truth
+    for K = 5, tending to sqrt(3/8) = 0.61 for long records.
+
+    *The variance.* Let each reading u_j carry an independent error e_j of variance s^2 (each
+    turning point is read from its own samples, half a period from the next). With M the
+    K x (K + 2) band matrix whose row k holds 1, 2, 1 in columns k, k+1, k+2, N = M u / 4 and
+
+        R-hat = mean(N) = c' u,   c = M' 1 / (4 K),   Var R-hat = s^2 c'c,
+
+    c = (1, 3, 4, ..., 4, 3, 1) / (4 K) for K >= 2, so c'c = (16 K - 12) / (16 K^2).
+
+    *The plain scatter.* The signal is the same in every N_k, so N - Nbar 1 = P M e / 4 with
+    P = I - 1 1' / K, and E[sum_k (N_k - Nbar)^2] = (s^2 / 16) trace(P M M' P)
+    = (s^2 / 16) trace(P M M'), with trace(P M M') = 6 K - 16 + 12 / K. So
+    s1^2 = 16 sum_k (N_k - Nbar)^2 / trace(P M M') is unbiased, and so is
+    SE1^2 = s1^2 c'c = 3.3 std(N)^2 / K for K = 5. But that sum of squares is not a scaled
+    chi-square (P M M' P is not a multiple of P): its Satterthwaite degrees of freedom are
+    2.25 for K = 5, not K - 1 = 4, and R-hat +/- 2 SE1 covers R in 84.8 % of records
+    (simulated), against the 88.4 % that t with 4 degrees of freedom promises.
+
+    *What is used.* The covariance of N is known up to s^2, Cov N = s^2 Sigma,
+    Sigma = M M' / 16, so the scatter is measured in its metric instead: with the generalized
+    least-squares fit of N by X b and residual r = N - X b-hat,
+
+        s^2-hat = r' Sigma^-1 r / (K - p),   SE = s-hat sqrt(c'c),
+
+    which is exactly s^2 chi^2_{K-p} / (K - p) for Gaussian errors, so R-hat +/- t SE with
+    K - p degrees of freedom has its stated coverage (R-hat stays the classical mean of the
+    Schuler means; only s is estimated this way). X holds a level and the alternation
+    (-1)^k (p = 2): the damping leaves exactly such a pattern in the Schuler means,
+    N_k - R = (-1)^k A r^k (1 - r)^2 / 4 for a swing that shrinks by r per half period
+    (0.04 arcsec at the nominal damping), and the metric Sigma^-1 weights an alternating
+    pattern heavily (it is one that independent readings hardly make), so with the level
+    alone (p = 1) the nominal damping made the standard error 5.6 times too large over 10.5
+    periods (K = 19).
+    The degrees of freedom are therefore K - 2.
+
+    *Transit parts* have the same structure: part_j = a sin(pi (T_+ - T_-) / (2 T)) with
+    T_+ - T_- = -/+ (t_j - 2 t_{j+1} + t_{j+2}), the sign alternating with the direction of
+    crossing j, so to first order its error is proportional to f_j + 2 f_{j+1} + f_{j+2} with
+    f_j = (-1)^(j+1) e_j, e_j the independent errors of the crossing times (of nearly equal
+    variance: linear interpolation between two samples).
+    """
+    parts = np.asarray(parts, dtype=float)
+    K = parts.size
+    if K < 3:
+        return float("inf"), 0
+    M = _band(K)
+    c = M.sum(axis=0) / (4 * K)
+    G = np.linalg.inv(M @ M.T / 16)  # the inverse covariance of the parts, over s^2
+    X = np.column_stack([np.ones(K), (-1.0) ** np.arange(K)])  # level, and the alternation damping leaves
+    r = parts - X @ np.linalg.solve(X.T @ G @ X, X.T @ G @ parts)
+    s2 = float(r @ G @ r) / (K - 2)
+    return float(np.sqrt(s2 * (c @ c))), K - 2
+
+
+def _band(K):
+    """The K x (K + 2) band matrix with rows [1 2 1]."""
+    M = np.zeros((K, K + 2))
+    for k in range(K):
+        M[k, k:k + 3] = (1.0, 2.0, 1.0)
+    return M
+
+
+def fit_turning_points(psi, dt=None, *, t=None, reject_spikes: bool = True) -> ClassicalEstimate:
     """R by the turning-point method: the mean of the Schuler means (u_k + 2 u_{k+1} + u_{k+2}) / 4.
 
-    Needs at least three turning points (a record of somewhat more than one period).
+    Needs at least three turning points (a record of somewhat more than one period), and five
+    (three Schuler means) for a finite standard error.
+
+    Parameters
+    ----------
+    psi : array_like, shape (n,)
+        The record, radians.
+    dt : float, optional
+        Uniform sampling step, s (positional, as before).
+    t : array_like, shape (n,), optional
+        The sample times as logged, s (jitter, gaps, any epoch). Give exactly one of ``dt``, ``t``.
+    reject_spikes : bool
+        Drop the samples :func:`gyrograv.spikes.find_spikes` flags first (default); they
+        become gaps, and ``rejected`` says how many. Done only for records with at least
+        :data:`SPIKE_SAMPLES_PER_PERIOD` = 60 samples per period (steps up to 7 s at the
+        nominal 420 s period); coarser ones are read as they are.
+
+    Returns
+    -------
+    ClassicalEstimate
+        With the standard error of :func:`band_mean_standard_error`.
     """
-    _, u = turning_points(psi, dt)
+    psi, grid, epoch, step = _record(psi, dt, t, "fit_turning_points")
+    psi, grid, step, rejected = _without_spikes(psi, grid, step, reject_spikes)
+    _, u = _turning_points(psi, grid, step, epoch)
     if u.size < 3:
         raise ValueError(f"the turning-point method needs >= 3 turning points, the record has {u.size}; observe longer")
     schuler = (u[:-2] + 2 * u[1:-1] + u[2:]) / 4
-    se = float(np.std(schuler, ddof=1) / np.sqrt(schuler.size)) if schuler.size > 1 else float("inf")
-    return ClassicalEstimate(float(np.mean(schuler)), se, schuler, "turning-points")
+    se, dof = band_mean_standard_error(schuler)
+    return ClassicalEstimate(float(np.mean(schuler)), se, schuler, "turning-points", dof, rejected)
 
 
-def fit_transit(psi, dt: float) -> ClassicalEstimate:
+def fit_transit(psi, dt=None, *, t=None, reject_spikes: bool = True) -> ClassicalEstimate:
     """R by the transit method from the durations above and below the sensor's zero (module docstring).
 
-    Needs the zero within the swing and at least three zero crossings (one full period).
+    Needs the zero within the swing and at least three zero crossings (one full period), and
+    five (three parts) for a finite standard error. Parameters as :func:`fit_turning_points`; the standard error allows for the crossings that
+    consecutive parts share (:func:`band_mean_standard_error`).
     """
-    psi = v.record(psi)
-    if psi.ndim != 1:
-        raise ValueError("fit_transit takes one record of shape (n,)")
-    dt = v.positive_finite(dt, "dt")
-    t = np.arange(psi.size) * dt
-    times, direction = _crossings(psi, t, 0.0)
+    psi, grid, epoch, step = _record(psi, dt, t, "fit_transit")
+    psi, grid, step, rejected = _without_spikes(psi, grid, step, reject_spikes)
+    times, direction = _crossings(psi, grid, 0.0)
     if times.size < 3:
         raise ValueError("the transit method needs >= 3 crossings of the sensor's zero (the zero must lie "
                          f"within the swing, |R| < amplitude); the record has {times.size}")
-    _, u = turning_points(psi, dt)
+    _, u = _turning_points(psi, grid, step, epoch)
     parts = []
     for j in range(times.size - 2):
         first, second = times[j + 1] - times[j], times[j + 2] - times[j + 1]
@@ -141,5 +349,5 @@ def fit_transit(psi, dt: float) -> ClassicalEstimate:
     if not parts:
         raise ValueError("no complete period of transits with a measured amplitude in the record")
     parts = np.array(parts)
-    se = float(np.std(parts, ddof=1) / np.sqrt(parts.size)) if parts.size > 1 else float("inf")
-    return ClassicalEstimate(float(np.mean(parts)), se, parts, "transit")
+    se, dof = band_mean_standard_error(parts)
+    return ClassicalEstimate(float(np.mean(parts)), se, parts, "transit", dof, rejected)

@@ -1,9 +1,8 @@
-"""Tests for gyrograv.joint (variable projection) and gyrograv.classical (turning points, transits)."""
+"""Tests for gyrograv.joint (variable projection); gyrograv.classical is tested in test_classical.py."""
 
 import numpy as np
 import pytest
 
-from gyrograv import classical as C
 from gyrograv import crlb
 from gyrograv.joint import fit_joint, fit_joint_batch
 from gyrograv.scenario import ARCSEC, NOMINAL as S
@@ -55,35 +54,6 @@ def test_joint_bad_input(kwargs, message):
         fit_joint(np.zeros(100), args["dt"], args["omega_guess"])
     with pytest.raises(ValueError, match="parameters and needs more"):
         fit_joint(np.zeros(5), 1.0, 0.01)
-
-
-def test_turning_points_are_the_extremes():
-    t, psi, _ = S.record(3, sources=())
-    times, u = C.turning_points(psi, 1.0)
-    assert u.size == 6
-    assert np.allclose(np.abs(u - S.R), S.amplitude, rtol=1e-5)  # quartic fit: x^6 term left, ~0.05 arcsec
-    # extremes of R + A sin(w t + beta) at w t + beta = pi/2 + k pi
-    expected = ((np.pi / 2 - S.phase) % np.pi + np.pi * np.arange(6)) / S.omega0
-    np.testing.assert_allclose(times, expected, atol=1e-3)
-
-
-def test_schuler_mean_cancels_damping_and_transit_recovers_R():
-    t, psi, _ = S.record(3, sources=("damping",))
-    assert C.fit_turning_points(psi, 1.0).R == pytest.approx(S.R, abs=0.01 * ARCSEC)
-    # The transit method is not immune to damping: in a decaying swing the durations above and
-    # below the zero are not those of a steady one (measured 0.32 arcsec at the nominal damping
-    # over three periods), so it is held to 0.5 arcsec here, against 7.5 arcsec for LSQ.
-    assert C.fit_transit(psi, 1.0).R == pytest.approx(S.R, abs=0.5 * ARCSEC)
-    plain = np.mean(C.turning_points(psi, 1.0)[1])  # a plain mean of turning points is biased by damping
-    assert abs(plain - S.R) > 10 * ARCSEC
-
-
-def test_classical_methods_need_enough_swings():
-    t, psi, _ = S.record(0.8, sources=())
-    with pytest.raises(ValueError, match=">= 3 turning points|no complete"):
-        C.fit_turning_points(psi, 1.0)
-    with pytest.raises(ValueError, match="zero must lie"):
-        C.fit_transit(psi + 1.0, 1.0)  # the zero outside the swing
 
 
 def test_joint_with_disturbance_attains_its_bound():
