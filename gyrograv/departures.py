@@ -192,9 +192,12 @@ def _ukf(t, psi, period):
 def _turning_points(t, psi, period):
     from .classical import fit_turning_points
 
-    R, se = np.empty(len(psi)), np.empty(len(psi))
+    R, se = np.full(len(psi), np.nan), np.full(len(psi), np.nan)
     for i, record in enumerate(psi):
-        fit = fit_turning_points(record, t=t)
+        try:
+            fit = fit_turning_points(record, t=t)
+        except ValueError:  # a turning point it cannot locate: the method refuses the record
+            continue
         R[i], se[i] = fit.R, fit.standard_error
     return R, se, np.zeros(len(psi), bool)
 
@@ -228,8 +231,10 @@ def study(cases=CASES, estimators=tuple(ESTIMATORS), *, records: int = 200, seed
     Row keys: ``case``, ``estimator``, ``rms`` and ``mean_se`` (arcsec), ``coverage`` (share with
     |R-hat - R| <= 2 SE; a NaN SE counts as not covering), ``coverage_low``/``coverage_high``
     (the 95 % Wilson interval of that share), ``warned`` (share of results with a warning),
-    ``bound`` (the true-noise Cramer-Rao bound, arcsec), ``rms_over_bound``, ``records``, and the
-    per-record ``errors`` and ``ses`` (arcsec arrays, for figures).
+    ``bound`` (the true-noise Cramer-Rao bound, arcsec), ``rms_over_bound``, ``records``,
+    ``answered`` (the share of records the estimator did not refuse: the RMS is over those, and
+    a refused record counts as not covered), and the per-record ``errors`` and ``ses`` (arcsec
+    arrays, for figures; NaN where refused).
     """
     rows = []
     for case in cases:
@@ -241,12 +246,13 @@ def study(cases=CASES, estimators=tuple(ESTIMATORS), *, records: int = 200, seed
             covered = np.abs(err) <= 2 * np.where(np.isfinite(se), se, -1.0)
             k, m = int(covered.sum()), len(err)
             low, high = _wilson(k, m)
-            rms = float(np.sqrt(np.mean(err**2)))
+            answered = np.isfinite(err)
+            rms = float(np.sqrt(np.mean(err[answered] ** 2))) if answered.any() else math.nan
             rows.append({"case": case, "estimator": name, "rms": rms / ARCSEC,
                          "mean_se": float(np.nanmean(se)) / ARCSEC if np.isfinite(se).any() else math.nan,
                          "coverage": k / m, "coverage_low": low, "coverage_high": high,
                          "warned": float(np.mean(warned)), "bound": bound / ARCSEC, "rms_over_bound": rms / bound,
-                         "records": m, "errors": err / ARCSEC, "ses": se / ARCSEC})
+                         "records": m, "answered": float(np.mean(answered)), "errors": err / ARCSEC, "ses": se / ARCSEC})
     return rows
 
 
@@ -261,10 +267,10 @@ def table(rows: list, case: str | None = None) -> str:
     """The rows of :func:`study` (or of one case) as a fixed-width text table, arcseconds."""
     chosen = [r for r in rows if case is None or r["case"] == case]
     head = (f"{'case':<13} {'estimator':<15} {'RMS':>8} {'mean SE':>8} {'coverage':>9} {'95 % interval':>14} "
-            f"{'warned':>7} {'CRLB':>7} {'RMS/CRLB':>9}")
+            f"{'warned':>7} {'refused':>8} {'CRLB':>7} {'RMS/CRLB':>9}")
     lines = [head, "-" * len(head)]
     for r in chosen:
         lines.append(f"{r['case']:<13} {r['estimator']:<15} {r['rms']:8.3f} {r['mean_se']:8.3f} {r['coverage']:9.1%} "
-                     f"{r['coverage_low']:6.1%}-{r['coverage_high']:6.1%} {r['warned']:7.0%} {r['bound']:7.3f} "
+                     f"{r['coverage_low']:6.1%}-{r['coverage_high']:6.1%} {r['warned']:7.0%} {1 - r['answered']:8.0%} {r['bound']:7.3f} "
                      f"{r['rms_over_bound']:9.2f}")
     return "\n".join(lines)

@@ -40,7 +40,8 @@ Bayesian information criterion, 2 (l_rich - l_simple) > k log n for k extra para
 white noise an AR(1) false alarm has probability P(chi2_1 > log n), 0.3 % at n = 1500, and
 costs little (the AR(1) fit then has phi near 0). The two-component models are tried only when
 the whitened residuals of the one-component choice fail a Ljung-Box test at level
-:data:`ESCALATE_ALPHA`. Correlation parameters are estimated by restricted likelihood (REML:
+:data:`ESCALATE_ALPHA`, and the walk needs a margin of :data:`WALK_EVIDENCE` over AR(1) plus
+white noise. Correlation parameters are estimated by restricted likelihood (REML:
 :func:`loglikelihood` with ``design``), which corrects the downward bias that fitting the
 signal first leaves in them.
 
@@ -59,7 +60,7 @@ from scipy.stats import chi2
 from . import _validation as v
 
 __all__ = ["NoiseModel", "WHITE", "KINDS", "loglikelihood", "ar1_loglikelihood", "estimate_noise", "whiteness", "ljung_box",
-           "ESCALATE_ALPHA"]
+           "ESCALATE_ALPHA", "WALK_EVIDENCE"]
 
 
 KINDS = ("white", "ar1", "rw+white", "ar1+white")
@@ -251,11 +252,12 @@ def loglikelihood(residuals, t, model: NoiseModel, design=None) -> float:
     t = np.asarray(t, dtype=float)
     n = e.size
     whiten, log_s = _filter(model, t)
-    w = whiten(e)
     half_logdet = 0.5 * float(np.sum(log_s))
     if design is None:
+        w = whiten(e)
         return -0.5 * n * math.log(float(w @ w) / n) - half_logdet
-    Jw = whiten(np.asarray(design, dtype=float).T).T
+    both = whiten(np.vstack([e, np.asarray(design, dtype=float).T]))  # one filter pass for all columns
+    w, Jw = both[0], both[1:].T
     scale = np.linalg.norm(Jw, axis=0)
     scale[scale == 0] = 1.0
     Js = Jw / scale                      # unit columns: the Gram matrix is well scaled
@@ -275,7 +277,7 @@ def ar1_loglikelihood(residuals, t, correlation_time: float, design=None) -> flo
 
 def _fit_ar1(e, t, design, lo, hi):
     best = minimize_scalar(lambda u: -loglikelihood(e, t, NoiseModel("ar1", math.exp(u)), design), bounds=(lo, hi),
-                           method="bounded", options={"xatol": 1e-4})
+                           method="bounded", options={"xatol": 1e-2})
     return NoiseModel("ar1", math.exp(best.x)), -float(best.fun)
 
 
@@ -298,7 +300,8 @@ def _fit_ar1_white(e, t, design, lo, hi, start_tau):
     ratio0 = max(total / max(white, 1e-300) - 1.0, 1e-3)
     best = None
     for u0 in ([math.log(max(start_tau, 2.0 * float(np.median(np.diff(t))))), math.log(ratio0)], [hi - 1.0, -3.0]):
-        r = minimize(cost, u0, method="Nelder-Mead", options={"xatol": 2e-2, "fatol": 1e-3, "maxiter": 200})
+        # 5 % in tau_c and in the ratio moves a standard error by about 2 %; the log-likelihood to 0.05
+        r = minimize(cost, u0, method="Nelder-Mead", options={"xatol": 5e-2, "fatol": 5e-2, "maxiter": 200})
         if best is None or r.fun < best.fun:
             best = r
         if hi - best.x[0] > 0.5:  # not run to the longest correlation time: the first start suffices
@@ -311,7 +314,7 @@ def _fit_rw_white(e, t, design):
     span = float(t[-1] - t[0])
     lo, hi = math.log(1e-8 / span), math.log(1e4 / float(np.diff(t).min()))
     best = minimize_scalar(lambda u: -loglikelihood(e, t, NoiseModel("rw+white", 0.0, math.exp(u)), design),
-                           bounds=(lo, hi), method="bounded", options={"xatol": 1e-3})
+                           bounds=(lo, hi), method="bounded", options={"xatol": 1e-2})
     return NoiseModel("rw+white", 0.0, math.exp(best.x)), -float(best.fun)
 
 
@@ -360,6 +363,8 @@ def estimate_noise(residuals, t, *, dof: int | None = None, design=None, kinds=K
             if kind in ll:
                 bic[kind] = -2.0 * ll[kind] + _EXTRA_PARAMETERS[kind] * math.log(n)
         chosen = forced[0] if forced else min(bic, key=bic.get)
+        if not forced and chosen == "rw+white" and "ar1+white" in bic and bic["ar1+white"] - bic["rw+white"] < WALK_EVIDENCE:
+            chosen = min((k for k in bic if k != "rw+white"), key=bic.get)
     model = models[chosen]
     w = _filter(model, t)[0](e)
     model = NoiseModel(model.kind, model.correlation_time, model.ratio, math.sqrt(float(w @ w) / dof))
@@ -368,7 +373,14 @@ def estimate_noise(residuals, t, *, dof: int | None = None, design=None, kinds=K
 
 
 ESCALATE_ALPHA = 0.01
-"""Ljung-Box level below which :func:`estimate_noise` tries the AR(1)-plus-white model."""
+"""Ljung-Box level below which :func:`estimate_noise` tries the two-component models."""
+
+WALK_EVIDENCE = 6.0
+"""BIC margin by which the random walk must beat AR(1) plus white noise to be chosen: 'strong'
+evidence on the scale of Kass & Raftery (1995). The two are often nearly tied on a few periods of
+record, and they define R differently (the walk's zero at the first sample, against the mean
+level of a stationary process): a settling transient on AR(1) noise is then easily read as the
+first steps of a walk, and R as the transient's starting level (chapter 7 measures both cases)."""
 
 
 def ljung_box(x, lags: int) -> float:

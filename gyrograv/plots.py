@@ -275,7 +275,7 @@ def coverage_overview(rows: list, *, title: str):
         mine = {r["case"]: r for r in rows if r["estimator"] == name}
         y = np.arange(len(cases)) + (j - (len(estimators) - 1) / 2) * 0.16
         cov = np.array([mine[c]["coverage"] for c in cases])
-        err = np.array([[mine[c]["coverage"] - mine[c]["coverage_low"] for c in cases],
+        err = np.maximum(0.0, [[mine[c]["coverage"] - mine[c]["coverage_low"] for c in cases],
                         [mine[c]["coverage_high"] - mine[c]["coverage"] for c in cases]])
         left.errorbar(cov, y, xerr=err, fmt=markers[j % len(markers)], ms=4, lw=1, label=name)
         right.semilogx([mine[c]["rms_over_bound"] for c in cases], y, markers[j % len(markers)], ms=4, label=name)

@@ -242,6 +242,27 @@ def _drop_spikes(psi, t, reject):
     return psi[keep], t[keep], int(bad.sum())
 
 
+def _residual_spikes(r):
+    """Samples whose residual stands off the median of its 7 nearest (itself among them) by more than
+    the spike module's flag level in units of 1.4826 MAD of those deviations: a second look, after
+    the fit, that also sees the first and last samples (where a raw-record predictor is one-sided)."""
+    from scipy.special import ndtri
+
+    from .spikes import FALSE_ALARM
+
+    n = r.size
+    if n < 14:
+        return np.zeros(n, bool)
+    start = np.clip(np.arange(n) - 3, 0, n - 7)
+    windows = r[start[:, None] + np.arange(7)]
+    d = r - np.median(windows, axis=1)
+    scale = 1.4826 * float(np.median(np.abs(d)))
+    if not scale > 1e-10 * float(np.max(np.abs(r))):
+        return np.zeros(n, bool)
+    level = max(5.0, float(-ndtri(FALSE_ALARM / (2 * n))))
+    return np.abs(d) > level * scale
+
+
 # --- the joint fit with model choice ---------------------------------------------------------
 
 def _joint_curve(j):
@@ -415,7 +436,18 @@ def fit_recording(psi, t=None, *, dt: float | None = None, period: float | None 
     if rejected:
         notes.append(f"{rejected} sample(s) rejected as spikes (gyrograv.spikes.find_spikes) and fitted around as gaps")
     if method == "joint":
-        return _joint_result(psi, times, epoch, period, disturbance, noise, rejected, notes, start)
+        fit = _joint_result(psi, times, epoch, period, disturbance, noise, rejected, notes, start)
+        if reject_spikes and fit.converged:
+            late = _residual_spikes(psi - fit.fitted(times + epoch))
+            if late.any():  # spikes the raw-record search missed: drop them too and fit again
+                keep = ~late
+                rejected += int(late.sum())
+                shift = float(times[keep][0])
+                psi, times, epoch = psi[keep], times[keep] - shift, epoch + shift
+                notes = [f"{rejected} sample(s) rejected as spikes ({int(late.sum())} of them in the residuals of a first "
+                         "fit) and fitted around as gaps"]
+                fit = _joint_result(psi, times, epoch, period, disturbance, noise, rejected, notes, fit)
+        return fit
     if method in ("turning-points", "transit"):
         return _classical_result(psi, times, epoch, period, method, rejected, notes)
     return _linear_result(psi, times, epoch, period, method, noise, rejected, notes)
