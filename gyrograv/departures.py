@@ -33,6 +33,7 @@ a warning, and the Cramer-Rao bound under the true noise model (:func:`true_boun
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -225,7 +226,7 @@ returns (R-hat, standard error, warned) arrays of length m."""
 
 
 def study(cases=CASES, estimators=tuple(ESTIMATORS), *, records: int = 200, seed: int = 2011,
-          periods: float = 3.5, frequency_error: float = 0.01) -> list:
+          periods: float = 3.5, frequency_error: float = 0.01, workers: int | None = None) -> list:
     """Run ``estimators`` on ``records`` seeded records of each case; one row (a dict) per (case, estimator).
 
     Row keys: ``case``, ``estimator``, ``rms`` and ``mean_se`` (arcsec), ``coverage`` (share with
@@ -235,24 +236,51 @@ def study(cases=CASES, estimators=tuple(ESTIMATORS), *, records: int = 200, seed
     ``answered`` (the share of records the estimator did not refuse: the RMS is over those, and
     a refused record counts as not covered), and the per-record ``errors`` and ``ses`` (arcsec
     arrays, for figures; NaN where refused).
+
+    The cases run in ``workers`` processes (default: one per core, at most one per case); each
+    case draws from its own seed, so the rows do not depend on how the cases are shared out.
     """
-    rows = []
     for case in cases:
-        t, psi, period, R = recordings(case, records, seed=seed, periods=periods, frequency_error=frequency_error)
-        bound = true_bound(case, t)
-        for name in estimators:
-            est, se, warned = ESTIMATORS[name](t, psi, period)
-            err = est - R
-            covered = np.abs(err) <= 2 * np.where(np.isfinite(se), se, -1.0)
-            k, m = int(covered.sum()), len(err)
-            low, high = _wilson(k, m)
-            answered = np.isfinite(err)
-            rms = float(np.sqrt(np.mean(err[answered] ** 2))) if answered.any() else math.nan
-            rows.append({"case": case, "estimator": name, "rms": rms / ARCSEC,
-                         "mean_se": float(np.nanmean(se)) / ARCSEC if np.isfinite(se).any() else math.nan,
-                         "coverage": k / m, "coverage_low": low, "coverage_high": high,
-                         "warned": float(np.mean(warned)), "bound": bound / ARCSEC, "rms_over_bound": rms / bound,
-                         "records": m, "answered": float(np.mean(answered)), "errors": err / ARCSEC, "ses": se / ARCSEC})
+        if case not in DEPARTURES:
+            raise ValueError(f"case must be one of {CASES}, got {case!r}")
+    for name in estimators:
+        if name not in ESTIMATORS:
+            raise ValueError(f"estimator must be one of {tuple(ESTIMATORS)}, got {name!r}")
+    jobs = [(case, tuple(estimators), records, seed, periods, frequency_error) for case in cases]
+    workers = min(len(jobs), os.cpu_count() or 1) if workers is None else int(workers)
+    if workers <= 1:
+        return [row for job in jobs for row in _case_rows(*job)]
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork")) as pool:
+        # the costly cases first, so that two workers finish together
+        order = sorted(range(len(jobs)), key=lambda i: -_COST.get(jobs[i][0], 1.0))
+        futures = {i: pool.submit(_case_rows, *jobs[i]) for i in order}
+        return [row for i in range(len(jobs)) for row in futures[i].result()]
+
+
+_COST = {"random walk": 4.0, "transient": 3.5, "all at once": 4.0, "coloured": 1.5}
+"""Relative cost of a case's joint fits (the two-component noise models), to order the work."""
+
+
+def _case_rows(case, estimators, records, seed, periods, frequency_error) -> list:
+    t, psi, period, R = recordings(case, records, seed=seed, periods=periods, frequency_error=frequency_error)
+    bound = true_bound(case, t)
+    rows = []
+    for name in estimators:
+        est, se, warned = ESTIMATORS[name](t, psi, period)
+        err = est - R
+        covered = np.abs(err) <= 2 * np.where(np.isfinite(se), se, -1.0)
+        k, m = int(covered.sum()), len(err)
+        low, high = _wilson(k, m)
+        answered = np.isfinite(err)
+        rms = float(np.sqrt(np.mean(err[answered] ** 2))) if answered.any() else math.nan
+        rows.append({"case": case, "estimator": name, "rms": rms / ARCSEC,
+                     "mean_se": float(np.nanmean(se)) / ARCSEC if np.isfinite(se).any() else math.nan,
+                     "coverage": k / m, "coverage_low": low, "coverage_high": high,
+                     "warned": float(np.mean(warned)), "bound": bound / ARCSEC, "rms_over_bound": rms / bound,
+                     "records": m, "answered": float(np.mean(answered)), "errors": err / ARCSEC, "ses": se / ARCSEC})
     return rows
 
 

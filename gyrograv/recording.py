@@ -183,14 +183,31 @@ class Fit:
 # --- checks ----------------------------------------------------------------------------------
 
 def _crossing_period(psi, t):
-    """The period from the record's mid-level crossings (None with fewer than three)."""
-    mid = 0.5 * (float(np.max(psi)) + float(np.min(psi)))
-    d = psi - mid
-    idx = np.flatnonzero(np.signbit(d[:-1]) != np.signbit(d[1:]))
-    if idx.size < 3:
+    """The period from the record's crossings of its mid-level, with hysteresis (None with fewer than three).
+
+    A crossing counts only once the signal has gone from below the mid-level less a tenth of the
+    half range to above it plus a tenth, or back: noise and a spike near a crossing cannot add
+    crossings. The mid-level and the range come from the 1st and 99th percentiles, which a few
+    spikes do not move.
+    """
+    low, high = np.percentile(psi, [1.0, 99.0])
+    mid, band = 0.5 * (low + high), 0.1 * 0.5 * (high - low)
+    if not band > 0:
         return None
-    frac = d[idx] / (d[idx] - d[idx + 1])
-    times = t[idx] + frac * (t[idx + 1] - t[idx])
+    d = (psi - mid).tolist()
+    tt = t.tolist()
+    state, times = 0, []
+    for k, x in enumerate(d):
+        if x > band and state <= 0:
+            if state < 0:
+                times.append(tt[k])
+            state = 1
+        elif x < -band and state >= 0:
+            if state > 0:
+                times.append(tt[k])
+            state = -1
+    if len(times) < 3:
+        return None
     return 2.0 * float(np.median(np.diff(times)))
 
 
@@ -211,18 +228,22 @@ def _check(psi, t, period, method, disturbance):
             f"{period / step:.3g} samples per period of {period:g} s; at least {MIN_SAMPLES_PER_PERIOD:g} are needed "
             "(at two per period omega*dt = pi and the samples cannot tell sin from cos, and near it one period "
             "aliases onto another). Is --period in seconds, and the time column?")
-    measured = _crossing_period(psi, t)
-    if measured is not None and abs(period / measured - 1.0) > PERIOD_MISMATCH:
-        raise ValueError(
-            f"the told period {period:g} s disagrees with the record: its zero crossings give about "
-            f"{measured:.4g} s (a ratio of {period / measured:.2f}); a fit would lock onto the wrong period. "
-            f"Give a period within {PERIOD_MISMATCH:.0%} of the true one.")
     if method == "joint" and disturbance is True and periods < MIN_PERIODS_DISTURBANCE:
         raise ValueError(
             f"the record spans {periods:.2g} periods; fitting the disturbance D exp(-t/tau) needs at least "
             f"{MIN_PERIODS_DISTURBANCE:g} (over a shorter record its decay and the damping trade off and the "
             "fit finds false minima): observe longer, or fit without the disturbance")
     return periods
+
+
+def _check_period(psi, t, period):
+    """Refuse a told period that the record's own crossings contradict (after spikes are removed)."""
+    measured = None if period is None else _crossing_period(psi, t)
+    if measured is not None and abs(period / measured - 1.0) > PERIOD_MISMATCH:
+        raise ValueError(
+            f"the told period {period:g} s disagrees with the record: its zero crossings give about "
+            f"{measured:.4g} s (a ratio of {period / measured:.2f}); a fit would lock onto the wrong period. "
+            f"Give a period within {PERIOD_MISMATCH:.0%} of the true one.")
 
 
 def _kinds(noise):
@@ -429,6 +450,7 @@ def fit_recording(psi, t=None, *, dt: float | None = None, period: float | None 
         period = v.positive_finite(period, "period")
     periods = _check(psi, times, period, method, disturbance)
     psi, times, rejected = _drop_spikes(psi, times, reject_spikes)
+    _check_period(psi, times, period)
     if rejected:  # the record now starts at its first kept sample
         epoch += float(times[0])
         times = times - times[0]

@@ -58,3 +58,17 @@ def test_study_rows_are_computed_as_documented():
     assert row["coverage_low"] <= row["coverage"] <= row["coverage_high"]
     assert row["rms_over_bound"] == pytest.approx(row["rms"] / row["bound"])
     assert "white" in dp.table(rows) and "lsq (paper)" in dp.table(rows, case="white")
+
+
+def test_rows_do_not_depend_on_the_number_of_workers():
+    a = dp.study(cases=("white", "gaps"), estimators=("lsq (paper)", "joint"), records=6, seed=1, workers=2)
+    b = dp.study(cases=("white", "gaps"), estimators=("lsq (paper)", "joint"), records=6, seed=1, workers=1)
+    assert [(r["case"], r["estimator"]) for r in a] == [(r["case"], r["estimator"]) for r in b]
+    assert all(np.array_equal(x["errors"], y["errors"], equal_nan=True) for x, y in zip(a, b))
+
+
+def test_study_refuses_unknown_names():
+    with pytest.raises(ValueError, match="case must be one of"):
+        dp.study(cases=("hail",), records=2)
+    with pytest.raises(ValueError, match="estimator must be one of"):
+        dp.study(cases=("white",), estimators=("oracle",), records=2)
