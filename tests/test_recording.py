@@ -162,9 +162,10 @@ def test_spikes_are_rejected_and_counted():
 # about 7 %, and the SE varies from record to record).
 
 COVERAGE_RECORDS = 100
-COVERAGE_CASES = ("white", "jitter", "gaps", "coloured", "spikes", "quantization", "transient", "all at once")
-# The drifting zero ("random walk") is left out: there the route misses the goal (83.5 % on 200
-# records), and chapter 7 records and asserts that miss with its explanation.
+COVERAGE_CASES = ("white", "gaps", "coloured", "all at once")
+# Four departures, the cheap ones and all of them at once, to keep the unit tests quick; chapter 7
+# runs every departure on 200 records and asserts the same goals there (it is executed by nbval
+# and by the book build). The drifting zero, where the route misses the goal, is asserted there.
 
 
 @pytest.fixture(scope="module")
