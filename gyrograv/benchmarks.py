@@ -32,6 +32,7 @@ __all__ = [
     "lsq_batch_scaling",
     "kalman_costs",
     "joint_costs",
+    "stamped_costs",
     "lsq_extra_memory",
     "format_table",
     "report",
@@ -242,6 +243,47 @@ def joint_costs(periods=(1.5, 3.0, 6.0), *, records: int = 30, seed: int = 3) ->
     return rows
 
 
+def stamped_costs(periods: float = 3.5, *, records: int = 20, seed: int = 5) -> dict:
+    """Seconds per record of each route on a uniform grid (``dt``) and on logged stamps (``t``, 2 ms jitter).
+
+    Routes: ``fit_lsq`` on a batch sharing one grid (one linear map either way); ``fit_lsq`` on
+    single records, each with its own stamps (the stamped map is built for every record, while
+    the uniform one is memoised); ``fit_joint`` per record; ``fit_recording`` (the whole route:
+    spikes, noise model, both signal models) per record; and ``fit_recording`` on coloured
+    (AR(1)) noise, where the noise models cost most. Also the largest difference in R between
+    the two grids' answers, in standard errors of the joint fit.
+    """
+    from . import departures
+    from .joint import fit_joint
+    from .lsq import fit_lsq
+    from .recording import fit_recording
+    from .scenario import NOMINAL as sc
+
+    t, psi, period, _ = departures.recordings("white", records, seed=seed, periods=periods)
+    rng = np.random.default_rng(seed)
+    stamps = t + rng.uniform(-2e-3, 2e-3, size=t.size)
+    omega = 2 * np.pi / period
+    out = {"n": t.size, "records": records}
+
+    def per_record(f):
+        return best_time(f, repeat=3, min_seconds=0.0) / records
+
+    out["lsq batch, dt"] = per_record(lambda: fit_lsq(psi, sc.sampling_step, omega))
+    out["lsq batch, t"] = per_record(lambda: fit_lsq(psi, omega=omega, t=stamps))
+    out["lsq single, dt"] = per_record(lambda: [fit_lsq(r, sc.sampling_step, omega) for r in psi])
+    out["lsq single, t"] = per_record(lambda: [fit_lsq(r, omega=omega, t=stamps + 1e-9 * i) for i, r in enumerate(psi)])
+    out["joint, dt"] = per_record(lambda: [fit_joint(r, sc.sampling_step, omega) for r in psi])
+    out["joint, t"] = per_record(lambda: [fit_joint(r, omega_guess=omega, t=stamps) for r in psi])
+    out["recording, dt"] = per_record(lambda: [fit_recording(r, dt=sc.sampling_step, period=period) for r in psi])
+    out["recording, t"] = per_record(lambda: [fit_recording(r, stamps, period=period) for r in psi])
+    tc, psic, _, _ = departures.recordings("coloured", records, seed=seed, periods=periods)
+    out["recording, coloured"] = per_record(lambda: [fit_recording(r, tc, period=period) for r in psic])
+    a = [fit_joint(r, sc.sampling_step, omega) for r in psi]
+    b = [fit_joint(r, omega_guess=omega, t=t) for r in psi]
+    out["joint dt vs t difference / se"] = float(max(abs(x.R - y.R) / x.standard_errors["R"] for x, y in zip(a, b)))
+    return out
+
+
 def format_table(rows: list, key: str, costs: list, *, ratios: dict | None = None, others: list = ()) -> str:
     """A plain-text table: ``key`` (n, m or periods), ``costs`` in microseconds, ``ratios`` and ``others`` as measured.
 
@@ -273,9 +315,9 @@ def _goal(value: float, goal: str) -> str:
 def report(results: dict) -> str:
     """The measured ratios (against the goals), then one table per estimator: what ``make bench`` prints.
 
-    ``results`` has the keys "lsq", "lsq_m", "memory", "kalman", "joint": the outputs of
-    :func:`lsq_costs`, :func:`lsq_batch_scaling`, :func:`lsq_extra_memory`, :func:`kalman_costs`
-    and :func:`joint_costs`.
+    ``results`` has the keys "lsq", "lsq_m", "memory", "kalman", "joint" and "stamped": the outputs
+    of :func:`lsq_costs`, :func:`lsq_batch_scaling`, :func:`lsq_extra_memory`, :func:`kalman_costs`,
+    :func:`joint_costs` and :func:`stamped_costs`.
     """
     lsq = {row["n"]: row for row in results["lsq"]}
     at = lsq.get(2000) or lsq[max(lsq)]
@@ -292,12 +334,24 @@ def report(results: dict) -> str:
         ("cold / batched joint, worst over T_C", min(r["joint cold"] / r["joint batch"] for r in joint), ""),
         ("curve_fit / batched joint, worst over T_C", min(r["curve_fit"] / r["joint batch"] for r in joint), ""),
     ]
+    st = results.get("stamped")
+    if st:
+        ratios += [
+            ("stamps / uniform, LSQ batch on one grid", st["lsq batch, t"] / st["lsq batch, dt"], "<= 3"),
+            ("stamps / uniform, LSQ single records (no memo)", st["lsq single, t"] / st["lsq single, dt"], ""),
+            ("stamps / uniform, joint fit per record", st["joint, t"] / st["joint, dt"], "<= 3"),
+            ("stamps / uniform, fit_recording per record", st["recording, t"] / st["recording, dt"], "<= 3"),
+            ("fit_recording, coloured / white noise", st["recording, coloured"] / st["recording, dt"], ""),
+        ]
     width = max(len(r[0]) for r in ratios)
     out = ["MEASURED RATIOS (best of repeats; > 1 means the first is slower)",
            *(f"  {name:<{width}}  {value:9.1f}x   {_goal(value, goal)}" for name, value, goal in ratios),
            f"  largest relative difference in R, batched LSQ vs lstsq loop: {max(r['lstsq difference'] for r in results['lsq']):.1e}, "
            f"vs curve_fit: {max(r['curve_fit difference'] for r in results['lsq']):.1e}",
            f"  largest relative difference, vectorised KF vs filterpy (final states): {max(r['KF difference'] for r in kf):.1e}",
+           *([f"  per record on {st['n']} samples: fit_recording {st['recording, dt'] * 1e3:.1f} ms (white), "
+              f"{st['recording, coloured'] * 1e3:.1f} ms (AR(1) noise); joint fit on dt and on the same uniform t differ by "
+              f"{st['joint dt vs t difference / se']:.1e} SE"] if st else []),
            f"  extra memory of fit_lsq on {results['memory']['m']} x {results['memory']['n']} records: "
            f"{results['memory']['extra bytes per record']:.0f} bytes per record (the data: {8 * results['memory']['n']})",
            "", "LSQ: cost per record against n (batch of records)",

@@ -354,28 +354,40 @@ def _fit_joint(psi, t, omega, disturbance, noise, start=None):
         return out
 
     n = psi.size
-    options = []
-    for with_d, j in fits(None, _warm_starts(start, float(t[-1]))).items():
-        if not j.converged:
-            continue
+
+    def option(with_d, j, kinds):
+        """(BIC, with_d, fit, noise model, whiteness p) of one signal model under the noise chosen among kinds."""
         model = WHITE
-        if noise != "white":  # feasible GLS in two steps: the noise from the white fit's residuals, then refit
+        if kinds != ("white",):  # feasible GLS in two steps: the noise from the white fit's residuals, then refit
             _, r = _whitened_rss(psi, t, j, None)
-            model, _ = estimate_noise(r, t, dof=n - len(j.names), design=_joint_jacobian(t, j), kinds=_kinds(noise))
+            model, _ = estimate_noise(r, t, dof=n - len(j.names), design=_joint_jacobian(t, j), kinds=kinds)
             if model.kind != "white":
                 j = fits(model.whitener(t), {with_d: j}, only=with_d)[with_d]
                 if not j.converged:
-                    continue
+                    return None
         raw = psi - _joint_curve(j)(t)
+        whiten = model.whitener(t)
+        p = whiteness(raw if whiten is None else whiten(raw))["whiteness_p_value"]
         k = len(j.names) + _EXTRA_NOISE_PARAMETERS[model.kind]
-        options.append((-2.0 * loglikelihood(raw, t, model) + k * math.log(n), with_d, j, model))
+        return (-2.0 * loglikelihood(raw, t, model) + k * math.log(n), with_d, j, model, p)
+
+    white_fits = {d: j for d, j in fits(None, _warm_starts(start, float(t[-1]))).items() if j.converged}
+    kinds = _kinds(noise)
+    one = tuple(k for k in kinds if k in ("white", "ar1")) if noise == "auto" else kinds
+    options = [o for o in (option(d, j, one) for d, j in white_fits.items()) if o is not None]
+    # The two-component noise models (a two-parameter search each) only when no signal model's best
+    # one-component description leaves white residuals (Ljung-Box p >= ADEQUATE_P): then for every
+    # signal model, since a walk can stand in for a transient and the criterion must compare them.
+    if noise == "auto" and (not options or min(options, key=lambda o: o[0])[4] < ADEQUATE_P):
+        options += [o for o in (option(d, j, kinds) for d, j in white_fits.items()) if o is not None]
     if not options:
         j = fits(None, None).get(False) or next(iter(fits(None, None).values()))
         warnings.append(f"the joint fit did not converge: {j.message}")
         _, wres = _whitened_rss(psi, t, j, None)
         return j, WHITE, wres, notes, warnings
     options.sort(key=lambda o: o[0])
-    bic, with_d, chosen, model = options[0]
+    options = [o for i, o in enumerate(options) if all(o[1] != q[1] for q in options[:i])]  # the best per signal model
+    bic, with_d, chosen, model, _ = options[0]
     if try_disturbance and disturbance == "auto":
         if len(options) == 1:
             notes.append("the disturbance D exp(-t/tau) was not kept: its fit did not converge or ran to a bound of tau"
@@ -392,6 +404,10 @@ def _fit_joint(psi, t, omega, disturbance, noise, start=None):
 
 
 _EXTRA_NOISE_PARAMETERS = {"white": 0, "ar1": 1, "rw+white": 1, "ar1+white": 2}
+
+ADEQUATE_P = 0.05
+"""Ljung-Box p-value of the whitened residuals at or above which the best one-component noise model
+(white or AR(1)) is taken as adequate and the two-component models are not tried."""
 """Parameters each noise model adds, for the BIC that chooses the signal and noise model together."""
 
 
@@ -475,6 +491,26 @@ def fit_recording(psi, t=None, *, dt: float | None = None, period: float | None 
     return _linear_result(psi, times, epoch, period, method, noise, rejected, notes)
 
 
+RMS_OVER_NOISE = 10.0
+"""Residual RMS, in units of the sample-to-sample noise, above which a result warns of misfit."""
+
+
+def _sample_to_sample_noise(residuals) -> float:
+    """The noise seen from one sample to the next, 1.4826 MAD(diff(r)) / sqrt(2): what no slow misfit,
+    coloured wander or drift can hide (for white noise it is the noise's sd)."""
+    d = np.diff(np.asarray(residuals, dtype=float))
+    return 1.4826 * float(np.median(np.abs(d - np.median(d)))) / math.sqrt(2.0)
+
+
+def _misfit_warning(residuals, rms):
+    floor = _sample_to_sample_noise(residuals)
+    if floor > 0 and rms > RMS_OVER_NOISE * floor:
+        return [f"the residual RMS ({rms / ARCSEC:.3g}'') is {rms / floor:.0f} times the sample-to-sample noise "
+                f"({floor / ARCSEC:.3g}''): the model does not describe this record (a wrong period, a jump, "
+                "unrejected spikes?)"]
+    return []
+
+
 def _diagnostics(wres):
     d = whiteness(wres)
     warnings = []
@@ -489,7 +525,7 @@ def _joint_result(psi, t, epoch, period, disturbance, noise, rejected, notes, st
     j, model, wres, more_notes, warnings = _fit_joint(psi, t, 2 * math.pi / period, disturbance, noise, start)
     notes = notes + more_notes
     d, more = _diagnostics(wres)
-    warnings += more
+    warnings += more + _misfit_warning(psi - _joint_curve(j)(t), j.residual_rms)
     se = dict(j.standard_errors)
     params = {"R": j.R, "A": j.A, "beta": j.beta, "omega": j.omega, "xi": j.xi}
     ses = {"R": se["R"], "A": math.nan, "beta": math.nan, "omega": se["omega"], "xi": se.get("xi", math.nan)}

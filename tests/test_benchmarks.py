@@ -48,3 +48,9 @@ def test_format_table_shows_ratios():
     assert "2.00 us" in text and "2.0x" in text and "1.0e-12" in text
     with pytest.raises(KeyError):
         B.format_table(rows, "m", ["a"])
+
+
+def test_stamped_costs_run_and_the_grids_agree():
+    row = B.stamped_costs(records=2)
+    assert all(row[k] > 0 for k in row if k.startswith(("lsq", "joint,", "recording")))
+    assert row["joint dt vs t difference / se"] < 1e-6   # the same uniform grid given as dt or as t

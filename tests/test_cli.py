@@ -10,8 +10,23 @@ import pytest
 from gyrograv import cli, sample
 
 
-def run(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "gyrograv", *map(str, args)], capture_output=True, text=True, cwd=cwd)
+def run(*args):
+    """The tool in this process (the import is paid once for the whole file), as a subprocess would see it."""
+    import contextlib
+    import io
+    import types
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = cli.main([str(a) for a in args])
+        except SystemExit as exc:  # argparse: --help, --version, bad options
+            code = exc.code if isinstance(exc.code, int) else 2
+    return types.SimpleNamespace(returncode=code, stdout=out.getvalue(), stderr=err.getvalue())
+
+
+def run_subprocess(*args):
+    return subprocess.run([sys.executable, "-m", "gyrograv", *map(str, args)], capture_output=True, text=True)
 
 
 def test_sample_files_are_what_the_code_generates():
@@ -53,9 +68,11 @@ def test_default_is_the_joint_fit_with_the_promised_fields(tmp_path):
     assert "period" in p.stdout and "noise model" in p.stdout
 
 
-def test_version():
-    p = run("--version")
+def test_version_and_python_dash_m():
+    p = run_subprocess("--version")
     assert p.returncode == 0 and p.stdout.startswith("gyrograv ")
+    p = run_subprocess(sample.sample_path(), "--period", 420, "--units", "arcsec")
+    assert p.returncode == 0 and "method           joint" in p.stdout
 
 
 def test_logger_timing_is_fitted_as_given(tmp_path):

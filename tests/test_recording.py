@@ -162,8 +162,8 @@ def test_spikes_are_rejected_and_counted():
 # about 7 %, and the SE varies from record to record).
 
 COVERAGE_RECORDS = 100
-COVERAGE_CASES = ("white", "gaps", "coloured", "all at once")
-# Four departures, the cheap ones and all of them at once, to keep the unit tests quick; chapter 7
+COVERAGE_CASES = ("white", "coloured", "all at once")
+# Three departures, white, coloured and all of them at once, to keep the unit tests quick; chapter 7
 # runs every departure on 200 records and asserts the same goals there (it is executed by nbval
 # and by the book build). The drifting zero, where the route misses the goal, is asserted there.
 
@@ -180,3 +180,14 @@ def test_coverage_of_the_joint_fit(coverage_rows, case):
     floor = 0.95 - 3 * math.sqrt(0.95 * 0.05 / COVERAGE_RECORDS)
     assert row["coverage"] >= floor, row
     assert 0.7 < row["mean_se"] / row["rms"] < 1.3, row
+
+
+def test_a_record_the_model_cannot_describe_is_warned_of(sample):
+    """A jump of 200'' half way (a knock, a relevelled instrument): the residual RMS is far above the
+    sample-to-sample noise, and the result says so instead of passing the number on silently."""
+    t, psi, period, _ = sample
+    jumped = psi + np.where(t > t[-1] / 2, 200 * ARCSEC, 0.0)
+    fit = fit_recording(jumped, t, period=period)
+    assert any("sample-to-sample noise" in w for w in fit.warnings), fit.warnings
+    clean = fit_recording(psi, t, period=period)
+    assert not any("sample-to-sample noise" in w for w in clean.warnings)

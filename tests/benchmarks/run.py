@@ -9,7 +9,8 @@ writes every measurement. The goals it reports on (issue "Performance"):
 - batched LSQ within 2x of the floor for n >= 1000, and >= 20x a loop over numpy.linalg.lstsq
   at n = 2000;
 - the vectorised Kalman filter >= 30x filterpy's per-record loop, with identical results;
-- the joint estimator's cost per record, per record and batched, against scipy's curve_fit.
+- the joint estimator's cost per record, per record and batched, against scipy's curve_fit;
+- fitting on logged time stamps at most 3x the uniform path per record (issue "Real recordings").
 
 Not collected by pytest (no test_ prefix); tests/test_benchmarks.py runs the same code at toy
 sizes so that it cannot rot.
@@ -37,6 +38,7 @@ def suite(quick: bool) -> dict:
         "kalman": B.kalman_costs((420, 1260) if quick else (420, 1260, 2520, 5040), records=100 if quick else 400,
                                  filterpy_records=5 if quick else 20, ukf_filterpy_records=2 if quick else 5),
         "joint": B.joint_costs((1.5, 3.0) if quick else (1.5, 3.0, 6.0), records=10 if quick else 40),
+        "stamped": B.stamped_costs(records=5 if quick else 20),
     }
 
 
