@@ -71,6 +71,10 @@ MIN_PERIODS_DISTURBANCE = 2.0
 period its decay and the oscillation's damping trade off, and fits converge to false minima
 with standard errors far below the Cramer-Rao bound at the truth."""
 
+SOLVER_TOLERANCE = 1e-10
+"""xtol, ftol and gtol of the joint fits here: R within 1e-5 of a standard error of the tightest
+solution (tests/test_recording.py), in about a third of the solver's evaluations."""
+
 WHITENESS_ALPHA = 1e-3
 """A Ljung-Box p-value below this on the whitened residuals gives the 'still correlated' warning."""
 
@@ -347,9 +351,10 @@ def _fit_joint(psi, t, omega, disturbance, noise, start=None):
             j = None
             if start is not None:
                 j = fit_joint(psi, omega_guess=omega, t=t, disturbance=with_d, whiten=whiten, start=start,
-                              raise_on_failure=False)
+                              raise_on_failure=False, tolerance=SOLVER_TOLERANCE)
             if j is None or not j.converged:
-                j = fit_joint(psi, omega_guess=omega, t=t, disturbance=with_d, whiten=whiten, raise_on_failure=False)
+                j = fit_joint(psi, omega_guess=omega, t=t, disturbance=with_d, whiten=whiten, raise_on_failure=False,
+                              tolerance=SOLVER_TOLERANCE)
             out[with_d] = j
         return out
 

@@ -191,3 +191,20 @@ def test_a_record_the_model_cannot_describe_is_warned_of(sample):
     assert any("sample-to-sample noise" in w for w in fit.warnings), fit.warnings
     clean = fit_recording(psi, t, period=period)
     assert not any("sample-to-sample noise" in w for w in clean.warnings)
+
+
+def test_the_route_s_solver_tolerance_costs_nothing_in_R(sample):
+    """fit_recording stops its joint fits at 1e-10 (recording.SOLVER_TOLERANCE); the tight 1e-15
+    answer is within 1e-5 of a standard error of it."""
+    from gyrograv import recording
+
+    t, psi, period, _ = sample
+    loose = fit_recording(psi, t, period=period)
+    tight_value = recording.SOLVER_TOLERANCE
+    try:
+        recording.SOLVER_TOLERANCE = 1e-15
+        tight = fit_recording(psi, t, period=period)
+    finally:
+        recording.SOLVER_TOLERANCE = tight_value
+    assert abs(loose.R - tight.R) < 1e-5 * tight.standard_error
+    assert loose.standard_error == pytest.approx(tight.standard_error, rel=1e-6)
