@@ -216,6 +216,8 @@ def _crossing_period(psi, t):
 
 
 def _check(psi, t, period, method, disturbance):
+    """Refuse the mistakes of step 1 of the module docstring (all but the period check, which runs
+    after spikes are removed); returns the record's length in periods (NaN without a period)."""
     steps = np.diff(t)
     span = float(t[-1])
     if period is None:
@@ -224,7 +226,7 @@ def _check(psi, t, period, method, disturbance):
     if periods > MAX_PERIODS:
         raise ValueError(
             f"the record spans {periods:.3g} periods of {period:g} s ({span:g} s); more than {MAX_PERIODS:g} "
-            "suggests a unit mistake: is the time column in milliseconds (use seconds, or --time-units ms)?")
+            "suggests a unit mistake: is the time column in milliseconds? It must be in seconds.")
     step = float(np.median(steps))
     if period < MIN_SAMPLES_PER_PERIOD * step:
         raise ValueError(
@@ -469,13 +471,13 @@ def fit_recording(psi, t=None, *, dt: float | None = None, period: float | None 
         raise ValueError(f"period (the precession period T0, s) is required for method {method!r}")
     if period is not None:
         period = v.positive_finite(period, "period")
-    periods = _check(psi, times, period, method, disturbance)
+    _check(psi, times, period, method, disturbance)
     psi, times, rejected = _drop_spikes(psi, times, reject_spikes)
     _check_period(psi, times, period)
     if rejected:  # the record now starts at its first kept sample
         epoch += float(times[0])
         times = times - times[0]
-    warnings, notes = [], []
+    notes = []
     if rejected:
         notes.append(f"{rejected} sample(s) rejected as spikes (gyrograv.spikes.find_spikes) and fitted around as gaps")
     if method == "joint":
