@@ -22,9 +22,11 @@ $(STAMP): environment.txt pyproject.toml
 
 venv: $(STAMP)
 
+# One BLAS thread per process: the notebooks' matrices are small, and chapter 7 runs its study in one
+# process per core, which BLAS threads of their own would only oversubscribe.
 book: $(STAMP)
 	rm -rf book/_build
-	$(JB)
+	OPENBLAS_NUM_THREADS=1 $(JB)
 	@echo "The book is at file://$(CURDIR)/book/_build/html/index.html"
 
 chromium:
