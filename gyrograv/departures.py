@@ -171,15 +171,16 @@ def true_bound(case: str, t) -> float:
 
 def _lsq(t, psi, period):
     """The paper's LSQ at the told frequency, with its white-noise standard error (the residual RMS)."""
-    from .lsq import fit_lsq
+    from .lsq import stamped_operator
 
     omega = 2 * math.pi / period
-    est = fit_lsq(psi, omega=omega, t=t)
-    H = np.column_stack([np.ones(t.size), np.sin(omega * t), np.cos(omega * t)])
-    res = psi - np.asarray(est.state) @ H.T
+    W = stamped_operator(t - t[0], omega).weights[:3]      # x = W psi, for every record at once
+    est = psi @ W.T
+    H = np.column_stack([np.ones(t.size), np.sin(omega * (t - t[0])), np.cos(omega * (t - t[0]))])
+    res = psi - est @ H.T
     sigma = np.sqrt(np.einsum("mn,mn->m", res, res) / (t.size - 3))
-    se = sigma * math.sqrt(np.linalg.inv(H.T @ H)[0, 0])
-    return np.asarray(est.R), se, np.zeros(len(psi), bool)
+    se = sigma * math.sqrt(float(W[0] @ W[0]))             # (H^T H)^-1_00 = |row 0 of W|^2
+    return est[:, 0], se, np.zeros(len(psi), bool)
 
 
 def _ukf(t, psi, period):

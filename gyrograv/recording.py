@@ -570,7 +570,7 @@ def _sandwich_se(A_row, t, model):
 
 
 def _linear_result(psi, t, epoch, period, method, noise, rejected, notes):
-    from .lsq import fit_lsq
+    from .lsq import fit_lsq, stamped_operator
 
     omega = 2 * math.pi / period
     warnings = []
@@ -587,16 +587,16 @@ def _linear_result(psi, t, epoch, period, method, noise, rejected, notes):
         if method == "kalman":
             notes.append("the static Kalman filter of the paper is least squares computed recursively (chapter 4): "
                          "its R and standard error are those of method 'lsq'")
-    H = np.column_stack([np.ones(t.size), np.sin(omega * t), np.cos(omega * t)])
+    W = stamped_operator(t, omega).weights[:3]          # the estimator as a linear map: x = W psi
     curve = (lambda tt, e=est: e.R + e.Ac * np.sin(omega * tt) + e.As * np.cos(omega * tt))
     r = psi - curve(t)
     dof = psi.size - 3
     if noise == "white":
-        model = NoiseModel("white", 0.0, math.sqrt(float(r @ r) / dof))
+        model = NoiseModel("white", sd=math.sqrt(float(r @ r) / dof))
     else:
+        H = np.column_stack([np.ones(t.size), np.sin(omega * t), np.cos(omega * t)])
         model, _ = estimate_noise(r, t, dof=dof, design=H, kinds=_kinds(noise))
-    q, rr = np.linalg.qr(H)
-    A = np.linalg.solve(rr, q.T)
+    A = W
     se = _sandwich_se(A[0], t, model)
     whiten = model.whitener(t)
     d, more = _diagnostics(r if whiten is None else whiten(r))

@@ -208,3 +208,19 @@ def test_the_route_s_solver_tolerance_costs_nothing_in_R(sample):
         recording.SOLVER_TOLERANCE = tight_value
     assert abs(loose.R - tight.R) < 1e-5 * tight.standard_error
     assert loose.standard_error == pytest.approx(tight.standard_error, rel=1e-6)
+
+
+@pytest.mark.parametrize("noise", ["white", "ar1", "auto"])
+def test_linear_standard_error_under_each_noise_model(sample, noise):
+    """The paper's LSQ at the true frequency on white noise, no damping: its standard error under any
+    noise model is finite and, on white noise, sigma sqrt((H^T H)^-1)_00 as the classical formula has it."""
+    t, _, _, _ = sample
+    sc = NOMINAL
+    rng = np.random.default_rng(9)
+    psi = sc.R + sc.amplitude * np.sin(sc.omega0 * t + sc.phase) + rng.normal(0, sc.noise_sd, t.size)
+    fit = fit_recording(psi, t, period=sc.precession_period, method="lsq", noise=noise)
+    H = np.column_stack([np.ones(t.size), np.sin(sc.omega0 * t), np.cos(sc.omega0 * t)])
+    r = psi - fit.fitted(t)
+    classical = math.sqrt(float(r @ r) / (t.size - 3) * np.linalg.inv(H.T @ H)[0, 0])
+    assert math.isfinite(fit.standard_error)
+    assert fit.standard_error == pytest.approx(classical, rel=0.3 if noise == "ar1" else 1e-6)
