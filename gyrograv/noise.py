@@ -133,7 +133,7 @@ class NoiseModel:
         text = f"AR(1) on the actual steps, correlation time {self.correlation_time:.3g} s"
         if self.kind == "ar1":
             return text + ("" if not math.isfinite(self.sd) else f", sd {arcsec(self.sd)}")
-        text = "AR(1) plus white noise: " + text[0].lower() + text[1:]
+        text = "AR(1) plus white noise: the AR(1) part" + text[len("AR(1)"):]
         if math.isfinite(self.sd):
             text += f", AR(1) sd {arcsec(self.sd * math.sqrt(self.ratio))}, white sd {arcsec(self.sd)}"
         return text
