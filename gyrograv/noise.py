@@ -59,7 +59,7 @@ from scipy.stats import chi2
 
 from . import _validation as v
 
-__all__ = ["NoiseModel", "WHITE", "KINDS", "loglikelihood", "ar1_loglikelihood", "estimate_noise", "whiteness", "ljung_box",
+__all__ = ["NoiseModel", "WHITE", "KINDS", "loglikelihood", "estimate_noise", "whiteness", "ljung_box",
            "ESCALATE_ALPHA", "WALK_EVIDENCE"]
 
 
@@ -267,12 +267,6 @@ def loglikelihood(residuals, t, model: NoiseModel, design=None) -> float:
     p = Jw.shape[1]
     logdet_J = 2.0 * float(np.sum(np.log(np.diag(L)))) + 2.0 * float(np.sum(np.log(scale)))
     return -0.5 * (n - p) * math.log(rss / (n - p)) - half_logdet - 0.5 * logdet_J
-
-
-def ar1_loglikelihood(residuals, t, correlation_time: float, design=None) -> float:
-    """:func:`loglikelihood` of AR(1) noise with correlation time tau_c (0: white)."""
-    model = WHITE if correlation_time == 0.0 else NoiseModel("ar1", correlation_time)
-    return loglikelihood(residuals, t, model, design)
 
 
 def _fit_ar1(e, t, design, lo, hi):
