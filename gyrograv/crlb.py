@@ -14,7 +14,8 @@ and three cases differ in what is unknown:
 ``"frequency_damping_disturbance"``  theta = [R, Ac, As, omega, xi, D, tau], with the
                              exponential disturbance D e^{-t/tau} added to s
 
-The derivatives are taken by sympy from s itself (:func:`signal_jacobian`), and the bound is
+The derivatives are :func:`gyrograv.model.signal_gradient`, written out in closed form and held by
+the tests to sympy's derivatives of s itself (:func:`_symbolic`); the bound is
 evaluated through a QR factorisation of J, which does not square its condition number.
 """
 
@@ -24,12 +25,12 @@ import math
 from functools import lru_cache
 
 import numpy as np
-import sympy as sp
 from scipy.linalg import solve_triangular
 from scipy.optimize import least_squares
 
 from . import _validation as v
 from .lsq import fit_lsq
+from .model import signal_gradient
 
 __all__ = ["CASES", "signal_jacobian", "fisher_information", "cramer_rao_bound", "ml_estimate"]
 
@@ -43,6 +44,10 @@ CASES = {
 
 @lru_cache(maxsize=None)
 def _symbolic():
+    """s, its gradient and the gradient lambdified, by sympy: the independent route the tests hold
+    :func:`gyrograv.model.signal_gradient` to (imported here only, so a fit never pays for sympy)."""
+    import sympy as sp
+
     t, R, Ac, As, omega, xi, D, tau = sp.symbols("t R A_c A_s omega xi D tau", real=True)
     s = R + sp.exp(-xi * t) * (Ac * sp.sin(omega * t) + As * sp.cos(omega * t)) + D * sp.exp(-t / tau)
     params = {"R": R, "Ac": Ac, "As": As, "omega": omega, "xi": xi, "D": D, "tau": tau}
@@ -58,14 +63,12 @@ def signal_jacobian(t, *, R: float, A: float, beta: float, omega: float, xi: flo
     if case not in CASES:
         raise ValueError(f"case must be one of {list(CASES)}, got {case!r}")
     t = np.asarray(t, dtype=float)
-    _, _, functions = _symbolic()
     Ac, As = A * math.cos(beta), A * math.sin(beta)
     if case == "frequency_damping_disturbance" and not (math.isfinite(tau) and tau > 0):
         raise ValueError(f"case {case!r} needs a finite disturbance time constant tau > 0, got {tau!r}")
     tau_eval = tau if math.isfinite(tau) else 1.0  # D = 0 then: the disturbance columns are not used
-    with np.errstate(over="ignore"):
-        cols = [np.broadcast_to(functions[name](t, R, Ac, As, omega, xi, D, tau_eval), t.shape) for name in CASES[case]]
-    return np.column_stack(cols).astype(float)
+    gradient = signal_gradient(t, R, Ac, As, omega, xi, D, tau_eval)
+    return np.column_stack([gradient[name] for name in CASES[case]]).astype(float)
 
 
 def _checked(n, dt, omega, A, beta, xi, noise_sd):

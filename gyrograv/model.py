@@ -25,7 +25,6 @@ from __future__ import annotations
 from typing import Callable
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from . import _validation as v
 
@@ -35,6 +34,8 @@ __all__ = [
     "exponential_disturbance",
     "damped_frequency",
     "integrate_precession",
+    "signal_gradient",
+    "SIGNAL_PARAMETERS",
     "INTEGRATION_RTOL",
     "INTEGRATION_ATOL",
 ]
@@ -117,6 +118,34 @@ def exponential_disturbance(D: float, tau: float) -> Callable[[np.ndarray], np.n
     return delta
 
 
+SIGNAL_PARAMETERS = ("R", "Ac", "As", "omega", "xi", "D", "tau")
+"""The parameters of the fitted signal
+
+    s(t) = R + exp(-xi t) (Ac sin(omega t) + As cos(omega t)) + D exp(-t / tau),
+
+in the order of :func:`signal_gradient` (Ac = A cos beta, As = A sin beta)."""
+
+
+def signal_gradient(t, R: float, Ac: float, As: float, omega: float, xi: float = 0.0, D: float = 0.0,
+                    tau: float = 1.0) -> dict:
+    """The derivatives of s(t) by each of :data:`SIGNAL_PARAMETERS`, at the times ``t``, in closed form.
+
+    Returns a dict name -> array shaped like ``t``. Written out by hand so that a fit does not
+    import sympy; ``tests/test_crlb.py`` holds it to sympy's derivatives of s taken symbolically.
+    A ``tau`` of ``math.inf`` (no disturbance) gives zero columns for D and tau. Overflow of
+    exp(-xi t) for a negative ``xi`` is left to the caller (it gives inf, not an exception).
+    """
+    t = np.asarray(t, dtype=float)
+    with np.errstate(over="ignore"):
+        decay = np.exp(-xi * t)
+        sin, cos = np.sin(omega * t), np.cos(omega * t)
+        settle = np.exp(-t / tau) if np.isfinite(tau) else np.zeros_like(t)
+        oscillation = Ac * sin + As * cos
+        return {"R": np.ones_like(t), "Ac": decay * sin, "As": decay * cos,
+                "omega": t * decay * (Ac * cos - As * sin), "xi": -t * decay * oscillation,
+                "D": settle, "tau": D * t / tau**2 * settle if np.isfinite(tau) else np.zeros_like(t)}
+
+
 def _times(t) -> np.ndarray:
     try:
         t = np.asarray(t, dtype=float)
@@ -172,6 +201,8 @@ def integrate_precession(
     t_end = float(t[-1])
     if t_end == 0.0:
         return np.full_like(t, y0[0]), np.full_like(t, y0[1])
+    from scipy.integrate import solve_ivp  # here: a fit never needs the integrator
+
     # max_step bounds the step to a fraction of a period so that no
     # oscillation can be stepped over; DOP853's error control does the rest.
     period = 2.0 * np.pi / omega

@@ -55,7 +55,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import minimize_scalar
-from scipy.stats import chi2
+from scipy.special import chdtrc  # the chi-square survival function (scipy.stats costs 0.3 s to import)
 
 from . import _validation as v
 
@@ -387,7 +387,7 @@ def ljung_box(x, lags: int) -> float:
         return math.nan
     r = np.array([float(x[k:] @ x[:-k]) / denom for k in range(1, lags + 1)])
     q = n * (n + 2) * float(np.sum(r * r / (n - np.arange(1, lags + 1))))
-    return float(chi2.sf(q, lags))
+    return float(chdtrc(lags, q))
 
 
 def whiteness(residuals) -> dict:

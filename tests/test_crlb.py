@@ -86,3 +86,21 @@ def test_bad_input():
         crlb.cramer_rao_bound(100, 1.0, W0, A=0.02, beta=0.1, noise_sd=0.0)
     with pytest.raises(ValueError, match="n must be >= 3"):
         crlb.fisher_information(2, 1.0, W0, A=0.02, beta=0.1, noise_sd=1e-5)
+
+
+@pytest.mark.parametrize("tau", [S.disturbance_tau, np.inf])
+def test_closed_form_gradient_is_sympys(tau):
+    """model.signal_gradient (hand-written, so that a fit never imports sympy) equals the derivatives
+    sympy takes of s itself, column by column, to rounding."""
+    from gyrograv.model import SIGNAL_PARAMETERS, signal_gradient
+
+    t = np.linspace(0.0, 1500.0, 301)
+    p = dict(R=1e-4, Ac=3e-3, As=-2e-3, omega=W0 * 1.01, xi=2e-4, D=5e-4 if np.isfinite(tau) else 0.0, tau=tau)
+    _, _, functions = crlb._symbolic()
+    ours = signal_gradient(t, **p)
+    assert tuple(ours) == SIGNAL_PARAMETERS
+    for name in SIGNAL_PARAMETERS:
+        theirs = np.broadcast_to(functions[name](t, *[p[k] if np.isfinite(p[k]) else 1.0 for k in SIGNAL_PARAMETERS]), t.shape)
+        if not np.isfinite(tau) and name in ("D", "tau"):
+            theirs = np.zeros_like(t)  # no disturbance: its columns are not used
+        np.testing.assert_allclose(ours[name], theirs, rtol=1e-12, atol=1e-15 * np.max(np.abs(theirs), initial=1.0))
