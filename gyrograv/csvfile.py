@@ -1,0 +1,377 @@
+"""Reading a recording from a logger's text file: the dialects real files come in.
+
+:func:`read_recording` takes a delimited text file with a header row, a time column and an
+angle column, and returns the time stamps (s, as logged) and the angles (rad). It accepts what
+loggers and spreadsheets write:
+
+- any encoding (``encoding``, UTF-8 by default); a UTF-8 byte-order mark (Excel's "CSV UTF-8")
+  is dropped, a UTF-16 one (Excel's "Unicode text") is read as UTF-16;
+- comma, semicolon, tab or whitespace delimiters, found from the header when not given, with
+  whitespace after a delimiter tolerated;
+- decimal commas (``decimal=","``), found when the delimiter is not a comma and the numbers
+  carry commas and no points;
+- ``#`` comment lines and trailing ``#`` comments, and blank lines;
+- a time column of numbers in s, ms or min (``time_units``), or of ISO 8601 date-times
+  (``2026-12-15T10:00:00.25``, with or without a zone offset), converted to seconds from the
+  first stamp;
+- angles in rad, deg, arcmin or arcsec (``units``).
+
+It refuses, naming the line: a duplicated column name (which column would be meant?), a row
+whose number of fields differs from the header's (the sign of decimal commas in a
+comma-delimited file, which would otherwise be read as other numbers), a value that is not a
+finite number, and time stamps that repeat or go back. Every refusal is a
+:class:`RecordingFileError`, a ``ValueError``.
+
+The fields are split by ``pandas.read_csv`` (its C tokenizer: quoting, line endings and speed
+handled by a well-kept reader); this module decides the dialect and checks what it read.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import sys
+from dataclasses import dataclass, field
+from io import StringIO
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["read_recording", "Recording", "RecordingFileError", "ANGLE_UNITS", "TIME_UNITS", "DELIMITERS"]
+
+ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0, "arcmin": math.pi / (180.0 * 60.0),
+               "arcsec": math.pi / (180.0 * 3600.0)}
+"""Angle units of the file, in radians each."""
+
+TIME_UNITS = {"s": 1.0, "ms": 1e-3, "min": 60.0}
+"""Units of a numeric time column, in seconds each."""
+
+DELIMITERS = {",": ",", "comma": ",", ";": ";", "semicolon": ";", "\\t": "\t", "\t": "\t", "tab": "\t",
+              "space": r"\s+", "whitespace": r"\s+", " ": r"\s+"}
+"""The names a delimiter may be given by; whitespace means any run of spaces and tabs."""
+
+_DECIMAL_COMMA = re.compile(r"[-+]?\d*,\d+([eE][-+]?\d+)?")
+_DECIMAL_POINT = re.compile(r"[-+]?\d*\.\d+([eE][-+]?\d+)?")
+_SNIFF_LINES = 200
+
+
+class RecordingFileError(ValueError):
+    """The file cannot be read as a recording; the message says where and why."""
+
+
+@dataclass(frozen=True)
+class Recording:
+    """A recording as read: ``t`` (s as logged, or from the first stamp for date-times), ``psi`` (rad).
+
+    It unpacks as ``t, psi = read_recording(...)``. ``notes`` says how the file was read (the
+    dialect found, the units, a date-time origin).
+    """
+
+    t: np.ndarray
+    psi: np.ndarray
+    notes: tuple = ()
+    start: str | None = field(default=None)  # the first stamp, ISO 8601 in UTC, for a date-time column
+
+    def __iter__(self):
+        return iter((self.t, self.psi))
+
+
+def read_recording(path, *, time_column: str = "time", angle_column: str = "angle", units: str = "rad",
+                   time_units: str = "s", delimiter: str | None = None, decimal: str | None = None,
+                   encoding: str = "utf-8") -> Recording:
+    """Read and check a recording file (``"-"`` reads standard input).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    time_column, angle_column : str
+        Header names of the two columns (surrounding spaces and quotes ignored).
+    units : str
+        Unit of the angle column: one of ``ANGLE_UNITS`` (rad, deg, arcmin, arcsec).
+    time_units : str
+        Unit of a numeric time column: one of ``TIME_UNITS`` (s, ms, min; date-times are always seconds).
+    delimiter : str, optional
+        ``","``, ``";"``, ``"tab"``, ``"whitespace"`` (or any single character); found from the
+        header when None.
+    decimal : str, optional
+        ``"."`` or ``","``; found from the data when None.
+    encoding : str
+        The file's text encoding (``"cp1251"`` for a Russian Windows logger).
+
+    Returns
+    -------
+    Recording
+        Times in s and angles in rad; unpacks into ``(t, psi)``.
+
+    Raises
+    ------
+    RecordingFileError
+        With the file, the line and the reason.
+    """
+    if units not in ANGLE_UNITS:
+        raise RecordingFileError(f"units must be one of {list(ANGLE_UNITS)}, got {units!r}")
+    if time_units not in TIME_UNITS:
+        raise RecordingFileError(f"time units must be one of {list(TIME_UNITS)}, got {time_units!r}")
+    if decimal not in (None, ".", ","):
+        raise RecordingFileError(f"the decimal mark must be '.' or ',', got {decimal!r}")
+    sep = _delimiter(delimiter)
+    name = "standard input" if str(path) == "-" else str(path)
+    text = _decode(_read_bytes(path, name), encoding, name)
+    header_line, header_end, header = _header(text, name)
+    if sep is None:
+        sep = _sniff_delimiter(header)
+    names = _split_header(header, sep, name, header_line)
+    body = text[header_end:]
+    if decimal is None:
+        decimal = _sniff_decimal(body, sep)
+    if decimal == "," and sep == ",":
+        raise RecordingFileError(f"{name}: a comma cannot be both the delimiter and the decimal mark; "
+                                 "give the delimiter with --delimiter")
+    columns = {}
+    for wanted, role in ((time_column, "time"), (angle_column, "angle")):
+        if wanted not in names:
+            raise RecordingFileError(f"{name} has no column {wanted!r}; its columns are {names} "
+                                     f"(line {header_line}; choose with --{role}-column)")
+        columns[role] = names.index(wanted)
+    frame = _fields(body, sep, name, header_line, len(names))
+    line_of = _line_numbers(body, header_line)
+    psi = _numbers(frame[columns["angle"]], decimal, name, angle_column, line_of, len(names), sep, body) * ANGLE_UNITS[units]
+    notes = []
+    start = None
+    times = frame[columns["time"]]
+    first = times.iloc[0].strip() if len(times) else ""
+    if len(times) and _looks_like_datetime(first):
+        if time_units != "s":
+            raise RecordingFileError(f"{name}: the time column holds date-times; --time-units applies to a numeric one")
+        t, start = _datetimes(times, name, time_column, line_of)
+        notes.append(f"time column read as ISO 8601 date-times; t = 0 s at {start}")
+    else:
+        t = _numbers(times, decimal, name, time_column, line_of, len(names), sep, body) * TIME_UNITS[time_units]
+    if t.size < 3:
+        raise RecordingFileError(f"{name} has {t.size} samples; at least 3 are needed (the model has three unknowns)")
+    steps = np.diff(t)
+    if not np.all(steps > 0):
+        k = int(np.argmax(~(steps > 0)))
+        what = "repeats" if steps[k] == 0 else "goes back from"
+        raise RecordingFileError(
+            f"{name}, line {line_of(k + 1)}: the time stamp {_shown(times.iloc[k + 1], t[k + 1])} {what} "
+            f"{_shown(times.iloc[k], t[k])} on line {line_of(k)}; time stamps must be strictly increasing "
+            "(duplicated or decreasing times cannot be fitted)")
+    shown_sep = {",": "comma", ";": "semicolon", "\t": "tab", r"\s+": "whitespace"}.get(sep, repr(sep))
+    notes.insert(0, f"read as {shown_sep}-delimited with decimal {'commas' if decimal == ',' else 'points'}, "
+                    f"angles in {units}" + ("" if start else f", times in {time_units}"))
+    return Recording(t=t, psi=psi, notes=tuple(notes), start=start)
+
+
+def _delimiter(delimiter):
+    if delimiter is None:
+        return None
+    if delimiter in DELIMITERS:
+        return DELIMITERS[delimiter]
+    if len(delimiter) == 1 and delimiter not in "\"'.#\r\n" and not delimiter.isalnum():
+        return delimiter
+    raise RecordingFileError(f"the delimiter must be one of ',', ';', 'tab', 'whitespace' or another single "
+                             f"punctuation character, got {delimiter!r}")
+
+
+def _read_bytes(path, name) -> bytes:
+    if str(path) == "-":
+        return sys.stdin.buffer.read()
+    p = Path(path)
+    try:
+        if p.is_dir():
+            raise RecordingFileError(f"{name} is a directory, not a recording file")
+        with p.open("rb") as fh:
+            return fh.read()
+    except FileNotFoundError:
+        raise RecordingFileError(f"no such file: {name}") from None
+    except OSError as exc:
+        raise RecordingFileError(f"cannot read {name}: {exc.strerror or exc}") from None
+
+
+def _decode(data: bytes, encoding: str, name: str) -> str:
+    import codecs
+
+    try:
+        codec = codecs.lookup(encoding).name
+    except LookupError:
+        raise RecordingFileError(f"unknown encoding {encoding!r} (try utf-8, cp1251, latin-1)") from None
+    if data.startswith((codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE)):
+        codec = "utf-16"
+    elif codec == "utf-8":
+        codec = "utf-8-sig"  # drops Excel's byte-order mark
+    try:
+        return data.decode(codec)
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        hint = " (a Russian Windows logger writes cp1251: --encoding cp1251)" if codec.startswith("utf") else ""
+        raise RecordingFileError(f"{name}, line {line}: not valid {encoding} text{hint}") from None
+
+
+def _data_lines(text, first_line):
+    """(line number, line) of each line that holds data: not blank, not a # comment."""
+    for number, line in enumerate(text.splitlines(), start=first_line):
+        stripped = line.strip()
+        if stripped and not stripped.startswith("#"):
+            yield number, line
+
+
+def _header(text, name):
+    offset = 0
+    for number, line in enumerate(text.splitlines(keepends=True), start=1):
+        offset += len(line)
+        stripped = line.strip()
+        if stripped and not stripped.startswith("#"):
+            return number, offset, line.rstrip("\r\n")
+    raise RecordingFileError(f"{name} is empty: it needs a header row and data rows")
+
+
+def _sniff_delimiter(header):
+    for candidate in ("\t", ";", ","):
+        if candidate in header:
+            return candidate
+    return r"\s+"
+
+
+def _split_header(header, sep, name, line):
+    import pandas as pd
+
+    try:
+        row = pd.read_csv(StringIO(header), sep=sep, header=None, dtype=str, keep_default_na=False,
+                          skipinitialspace=True, engine="c").iloc[0].tolist()
+    except Exception as exc:  # the tokenizer's own message
+        raise RecordingFileError(f"{name}, line {line}: cannot read the header: {exc}") from None
+    names = [str(x).strip().strip("\"'").strip() for x in row]
+    seen = set()
+    for x in names:
+        if x in seen:
+            raise RecordingFileError(f"{name}, line {line}: the column name {x!r} appears twice in the header "
+                                     f"{names}; rename one so that it is clear which is meant")
+        seen.add(x)
+    return names
+
+
+def _sniff_decimal(body, sep):
+    """',' when, in the first lines, some fields are numbers with a decimal comma and none has a point."""
+    if sep == ",":
+        return "."
+    commas = points = 0
+    for _, (_, line) in zip(range(_SNIFF_LINES), _data_lines(body, 1)):
+        fields = line.split("#", 1)[0].split() if sep == r"\s+" else line.split("#", 1)[0].split(sep)
+        for f in fields:
+            f = f.strip().strip("\"'")
+            commas += bool(_DECIMAL_COMMA.fullmatch(f))
+            points += bool(_DECIMAL_POINT.fullmatch(f))
+    return "," if commas and not points else "."
+
+
+def _fields(body, sep, name, header_line, width):
+    import pandas as pd
+
+    try:
+        frame = pd.read_csv(StringIO(body), sep=sep, header=None, dtype=str, keep_default_na=False, na_filter=False,
+                            skipinitialspace=True, comment="#", skip_blank_lines=True, engine="c")
+    except pd.errors.EmptyDataError:
+        raise RecordingFileError(f"{name} has no data rows") from None
+    except pd.errors.ParserError as exc:
+        found = re.search(r"Expected (\d+) fields in line (\d+), saw (\d+)", str(exc))
+        if not found:
+            raise RecordingFileError(f"{name}: cannot split the rows into fields: {exc}") from None
+        line = header_line + int(found.group(2))
+        saw = int(found.group(3))
+        raise RecordingFileError(f"{name}, line {line}: {saw} fields where the header has {width}"
+                                 + _comma_hint(sep, saw, width)) from None
+    if frame.shape[0] == 0:
+        raise RecordingFileError(f"{name} has no data rows")
+    if frame.shape[1] != width:
+        first = next(_data_lines(body, header_line + 1))[0]
+        raise RecordingFileError(f"{name}, line {first}: {frame.shape[1]} fields where the header has {width}"
+                                 + _comma_hint(sep, frame.shape[1], width))
+    # A short row reads as empty trailing fields; an empty field written as such ("1,,3") is
+    # legitimate in a column that is not used. Count the fields of the raw line to tell them apart.
+    suspects = np.flatnonzero((frame.iloc[:, -1] == "").to_numpy())
+    if suspects.size:
+        line_of = _line_numbers(body, header_line)
+        lines = body.splitlines()
+        for k in suspects:
+            number = line_of(int(k))
+            raw = lines[number - header_line - 1]
+            count = _field_count(raw, sep)
+            if count < width:
+                raise RecordingFileError(f"{name}, line {number}: {count} field{'s' * (count != 1)} "
+                                         f"where the header has {width}")
+    return frame
+
+
+def _field_count(line, sep):
+    import csv
+
+    line = line.split("#", 1)[0]
+    if sep == r"\s+":
+        return len(line.split())
+    return len(next(csv.reader([line], delimiter=sep, skipinitialspace=True), []))
+
+
+def _comma_hint(sep, saw, width):
+    if sep == "," and saw > width:
+        return ("; if the numbers use decimal commas, a comma cannot also separate the fields: "
+                "the logger must use another delimiter (then --delimiter ';' --decimal ,)")
+    return ""
+
+
+def _line_numbers(body, header_line):
+    """A function: data row index -> its line in the file (computed only when a message needs it)."""
+    cache = []
+
+    def line_of(k):
+        if not cache:
+            cache.extend(number for number, _ in _data_lines(body, header_line + 1))
+        return cache[k] if k < len(cache) else header_line + 1 + k
+    return line_of
+
+
+def _numbers(column, decimal, name, label, line_of, width, sep, body):
+    import pandas as pd
+
+    text = column.str.strip()
+    if decimal == ",":
+        text = text.str.replace(",", ".", regex=False)
+    values = pd.to_numeric(text, errors="coerce").to_numpy(dtype=float)
+    bad = ~np.isfinite(values)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raw = column.iloc[k].strip()
+        line = line_of(k)
+        if raw == "":
+            raise RecordingFileError(f"{name}, line {line}: no value for {label!r} (an empty field, or fewer fields "
+                                     f"than the header's {width})")
+        if np.isnan(values[k]) and raw.lower() not in ("nan", "-nan", "+nan"):
+            hint = ""
+            if decimal == "." and re.fullmatch(r"[-+]?\d+,\d+", raw):
+                hint = " (decimal commas? give --decimal ,)"
+            raise RecordingFileError(f"{name}, line {line}: {label!r} is not a number: {raw!r}{hint}")
+        raise RecordingFileError(f"{name}, line {line}: {label!r} is {raw!r}; every value must be finite")
+    return values
+
+
+def _looks_like_datetime(text):
+    return re.match(r"^\d{4}-\d{2}-\d{2}([T ]\d{2}:\d{2}(:\d{2}(\.\d*)?)?)?", text) is not None
+
+
+def _datetimes(column, name, label, line_of):
+    import pandas as pd
+
+    text = column.str.strip()
+    stamps = pd.to_datetime(text, format="ISO8601", utc=True, errors="coerce")
+    bad = stamps.isna().to_numpy()
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise RecordingFileError(f"{name}, line {line_of(k)}: {label!r} is not an ISO 8601 date-time: {text.iloc[k]!r}")
+    seconds = (stamps - stamps.iloc[0]).dt.total_seconds().to_numpy(dtype=float)
+    return seconds, stamps.iloc[0].isoformat()
+
+
+def _shown(raw, value):
+    raw = str(raw).strip()
+    return raw if raw else f"{value:.10g}"
