@@ -11,37 +11,56 @@ The library behind the book. Modules follow the paper:
 - :mod:`gyrograv.errors`: the five first-order error terms (the lost (11)-(13)) and compensation;
 - :mod:`gyrograv.scenario`: the nominal parameters, each with its reason;
 - :mod:`gyrograv.kalman`: the Kalman filters (static, oscillator, unscented);
+- :mod:`gyrograv.joint`: the joint fit of R, the period and the damping (the recommended estimator);
+- :mod:`gyrograv.classical`: the turning-point and transit methods of the instrument's practice;
 - :mod:`gyrograv.crlb`: the Cramer-Rao bound, the yardstick;
+- :mod:`gyrograv.csvfile`: reading a logger's file, in the dialects real files come in;
 - :mod:`gyrograv.recording`: a real recording (stamps as logged, spikes, the noise model) fitted
-  by any method into one result type, :class:`Fit`; :mod:`gyrograv.noise` holds the noise models.
+  by any method into one result type, :class:`Fit`; :mod:`gyrograv.noise` holds the noise models,
+  :mod:`gyrograv.spikes` the spike finder.
+
+Every public estimator, result type and check is importable from the package itself
+(``gyrograv.fit_joint``, ``gyrograv.fit_kalman``, ...). They are imported on first use, so that
+``import gyrograv`` (and the command-line tool) does not pay for sympy or for modules it does not
+call.
 
 Units: radians and seconds.
 """
 
-from .cofactor import fit_lsq_cofactor
-from .crlb import cramer_rao_bound
-from .errors import error_terms
-from .kalman import KalmanResult, fit_kalman
-from .lsq import LSQEstimate, fit_lsq, is_solvable
-from .model import exponential_disturbance, sample_times, simulate
-from .recording import Fit, fit_recording
-from .sample import sample_path
-
-__all__ = [
-    "Fit",
-    "KalmanResult",
-    "LSQEstimate",
-    "cramer_rao_bound",
-    "error_terms",
-    "exponential_disturbance",
-    "fit_kalman",
-    "fit_lsq",
-    "fit_lsq_cofactor",
-    "fit_recording",
-    "is_solvable",
-    "sample_path",
-    "sample_times",
-    "simulate",
-]
+from importlib import import_module
 
 __version__ = "0.1.0"
+
+# name -> module that defines it (imported when the name is first used, PEP 562)
+_EXPORTS = {
+    "Fit": "recording", "fit_recording": "recording", "METHODS": "recording",
+    "read_recording": "csvfile", "Recording": "csvfile", "RecordingFileError": "csvfile",
+    "LSQEstimate": "lsq", "fit_lsq": "lsq", "is_solvable": "lsq",
+    "fit_lsq_cofactor": "cofactor",
+    "JointEstimate": "joint", "fit_joint": "joint", "fit_joint_batch": "joint",
+    "KalmanResult": "kalman", "fit_kalman": "kalman",
+    "ClassicalEstimate": "classical", "fit_turning_points": "classical", "fit_transit": "classical",
+    "turning_points": "classical",
+    "cramer_rao_bound": "crlb", "fisher_information": "crlb",
+    "error_terms": "errors", "fit_compensated": "errors",
+    "exponential_disturbance": "model", "sample_times": "model", "simulate": "model",
+    "NoiseModel": "noise", "estimate_noise": "noise",
+    "find_spikes": "spikes",
+    "sample_path": "sample", "sample_parameters": "sample",
+    "NOMINAL": "scenario", "Scenario": "scenario", "ARCSEC": "scenario",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'gyrograv' has no attribute {name!r}")
+    value = getattr(import_module(f".{module}", __name__), name)
+    globals()[name] = value  # later look-ups skip this function
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_EXPORTS))

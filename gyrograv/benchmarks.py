@@ -21,6 +21,7 @@ that a speed-up is never bought with a different result.
 
 from __future__ import annotations
 
+import os
 import time
 import tracemalloc
 
@@ -284,6 +285,44 @@ def stamped_costs(periods: float = 3.5, *, records: int = 20, seed: int = 5) -> 
     return out
 
 
+def cli_batch_costs(files: int = 200, *, separate: int = 10, method: str = "joint") -> dict:
+    """Seconds per file of the command-line tool: ``files`` files in one call against separate calls.
+
+    Writes ``files`` copies of the shipped sample (1471 samples each) to a temporary folder, runs
+    ``python -m gyrograv`` once on all of them, and ``separate`` times on one file each (the
+    separate calls are timed on fewer files: each costs the same start-up, so their mean per file
+    is what 200 separate calls would cost per file). The ratio is what a user gains by passing a
+    day's files to one call: the start-up (Python, numpy, scipy, pandas) is paid once.
+    """
+    import shutil
+    import subprocess
+    import sys
+    import tempfile
+
+    from .sample import sample_path
+
+    folder = tempfile.mkdtemp(prefix="gyrograv-bench-")
+    try:
+        paths = []
+        for k in range(files):
+            paths.append(os.path.join(folder, f"rec{k:04d}.csv"))
+            shutil.copyfile(sample_path(), paths[-1])
+        base = [sys.executable, "-m", "gyrograv", "--period", "420", "--units", "arcsec", "--method", method]
+        env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+
+        def run(args):
+            start = time.perf_counter()
+            subprocess.run(base + args, check=True, capture_output=True, env=env)
+            return time.perf_counter() - start
+
+        batch = run(paths)
+        one = [run([p]) for p in paths[:separate]]
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    return {"files": files, "method": method, "one call, per file": batch / files,
+            "separate calls, per file": float(np.mean(one)), "separate calls, min": float(np.min(one))}
+
+
 def format_table(rows: list, key: str, costs: list, *, ratios: dict | None = None, others: list = ()) -> str:
     """A plain-text table: ``key`` (n, m or periods), ``costs`` in microseconds, ``ratios`` and ``others`` as measured.
 
@@ -343,6 +382,10 @@ def report(results: dict) -> str:
             ("stamps / uniform, fit_recording per record", st["recording, t"] / st["recording, dt"], "<= 3"),
             ("fit_recording, coloured / white noise", st["recording, coloured"] / st["recording, dt"], ""),
         ]
+    cli = results.get("cli")
+    if cli:
+        ratios.append((f"CLI: {cli['files']} separate calls / one call ({cli['method']})",
+                       cli["separate calls, per file"] / cli["one call, per file"], ">= 10"))
     width = max(len(r[0]) for r in ratios)
     out = ["MEASURED RATIOS (best of repeats; > 1 means the first is slower)",
            *(f"  {name:<{width}}  {value:9.1f}x   {_goal(value, goal)}" for name, value, goal in ratios),
@@ -352,6 +395,8 @@ def report(results: dict) -> str:
            *([f"  per record on {st['n']} samples: fit_recording {st['recording, dt'] * 1e3:.1f} ms (white), "
               f"{st['recording, coloured'] * 1e3:.1f} ms (AR(1) noise); joint fit on dt and on the same uniform t differ by "
               f"{st['joint dt vs t difference / se']:.1e} SE"] if st else []),
+           *([f"  CLI per file: {cli['one call, per file'] * 1e3:.0f} ms in one call of {cli['files']} files, "
+              f"{cli['separate calls, per file'] * 1e3:.0f} ms as a call of its own (start-up included)"] if cli else []),
            f"  extra memory of fit_lsq on {results['memory']['m']} x {results['memory']['n']} records: "
            f"{results['memory']['extra bytes per record']:.0f} bytes per record (the data: {8 * results['memory']['n']})",
            "", "LSQ: cost per record against n (batch of records)",

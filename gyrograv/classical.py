@@ -31,7 +31,7 @@ parts share (:func:`band_mean_standard_error`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -73,6 +73,11 @@ class ClassicalEstimate:
         0 (and an infinite standard error) for fewer than three parts.
     rejected : int
         Samples dropped as spikes before the method ran.
+    part_times : numpy.ndarray
+        The time of each part (its middle reading), s from the first sample.
+    readings_t, readings : numpy.ndarray
+        What the method read off the record, s from the first sample and radians: the turning
+        points, or the zero crossings (whose values are 0).
     """
 
     R: float
@@ -81,6 +86,26 @@ class ClassicalEstimate:
     method: str
     dof: int
     rejected: int = 0
+    part_times: np.ndarray = field(default_factory=lambda: np.empty(0))
+    readings_t: np.ndarray = field(default_factory=lambda: np.empty(0))
+    readings: np.ndarray = field(default_factory=lambda: np.empty(0))
+
+    def _items(self):
+        from ._display import angle
+
+        return [("method", repr(self.method)), ("R", f"{angle(self.R)} +/- {angle(self.standard_error)}"),
+                ("parts", f"{np.size(self.parts)} ({self.dof} degrees of freedom)"), ("rejected", str(self.rejected))]
+
+    def __repr__(self) -> str:
+        from ._display import call
+
+        return call("ClassicalEstimate", self._items())
+
+    def summary(self) -> str:
+        """A readable report in arcseconds."""
+        from ._display import lines
+
+        return lines(self._items())
 
 
 def _crossings(psi, t, level):
@@ -313,12 +338,13 @@ def fit_turning_points(psi, dt=None, *, t=None, reject_spikes: bool = True) -> C
     """
     psi, grid, epoch, step = _record(psi, dt, t, "fit_turning_points")
     psi, grid, step, rejected = _without_spikes(psi, grid, step, reject_spikes)
-    _, u = _turning_points(psi, grid, step, epoch)
+    tp, u = _turning_points(psi, grid, step, epoch)
     if u.size < 3:
         raise ValueError(f"the turning-point method needs >= 3 turning points, the record has {u.size}; observe longer")
     schuler = (u[:-2] + 2 * u[1:-1] + u[2:]) / 4
     se, dof = band_mean_standard_error(schuler)
-    return ClassicalEstimate(float(np.mean(schuler)), se, schuler, "turning-points", dof, rejected)
+    return ClassicalEstimate(float(np.mean(schuler)), se, schuler, "turning-points", dof, rejected,
+                             part_times=tp[1:-1], readings_t=tp, readings=u)
 
 
 def fit_transit(psi, dt=None, *, t=None, reject_spikes: bool = True) -> ClassicalEstimate:
@@ -335,7 +361,7 @@ def fit_transit(psi, dt=None, *, t=None, reject_spikes: bool = True) -> Classica
         raise ValueError("the transit method needs >= 3 crossings of the sensor's zero (the zero must lie "
                          f"within the swing, |R| < amplitude); the record has {times.size}")
     _, u = _turning_points(psi, grid, step, epoch)
-    parts = []
+    parts, middles = [], []
     for j in range(times.size - 2):
         first, second = times[j + 1] - times[j], times[j + 2] - times[j + 1]
         above, below = (first, second) if direction[j] > 0 else (second, first)
@@ -346,8 +372,10 @@ def fit_transit(psi, dt=None, *, t=None, reject_spikes: bool = True) -> Classica
         if not np.isfinite(a) or a == 0:
             continue
         parts.append(a * np.sin(np.pi * (above - below) / (2 * period)))
+        middles.append(times[j + 1])
     if not parts:
         raise ValueError("no complete period of transits with a measured amplitude in the record")
     parts = np.array(parts)
     se, dof = band_mean_standard_error(parts)
-    return ClassicalEstimate(float(np.mean(parts)), se, parts, "transit", dof, rejected)
+    return ClassicalEstimate(float(np.mean(parts)), se, parts, "transit", dof, rejected,
+                             part_times=np.array(middles), readings_t=times, readings=np.zeros_like(times))

@@ -52,6 +52,33 @@ class JointEstimate:
     converged: bool
     message: str
 
+    def _items(self):
+        from ._display import angle, number
+
+        se = self.standard_errors
+        items = [("R", f"{angle(self.R)} +/- {angle(se.get('R', math.nan))}"),
+                 ("amplitude", angle(self.A)),
+                 ("period", f"{number(2 * math.pi / self.omega, ' s')} +/- "
+                            f"{number(2 * math.pi * se.get('omega', math.nan) / self.omega**2, ' s', 2)}"),
+                 ("xi", f"{number(self.xi, ' 1/s', 4)} +/- {number(se.get('xi', math.nan), ' 1/s', 2)}")]
+        if self.D != 0.0 or "D" in self.names:
+            items += [("D", f"{angle(self.D)} +/- {angle(se.get('D', math.nan))}"),
+                      ("tau", f"{number(self.tau, ' s', 4)} +/- {number(se.get('tau', math.nan), ' s', 2)}")]
+        return items
+
+    def __repr__(self) -> str:
+        from ._display import angle, call
+
+        return call("JointEstimate", self._items()[:1] + [(k, v.split(" +/- ")[0]) for k, v in self._items()[1:]]
+                    + [("residual_rms", angle(self.residual_rms)), ("converged", self.converged)])
+
+    def summary(self) -> str:
+        """A readable report: arcseconds, seconds, 1/s; the standard errors assume white noise."""
+        from ._display import angle, lines
+
+        return lines([("method", "joint fit" + ("" if self.converged else "  (NOT converged: " + self.message + ")"))]
+                     + self._items() + [("residual RMS", angle(self.residual_rms))])
+
 
 def joint_signal(t, *, R, Ac, As, omega, xi=0.0, D=0.0, tau=math.inf):
     """The joint model R + e^{-xi t} (Ac sin(omega t) + As cos(omega t)) + D e^{-t/tau} at times t (s)."""

@@ -92,6 +92,26 @@ class KalmanResult:
         """The final state (d,) or (m, d)."""
         return self.history[..., -1, :]
 
+    def _items(self):
+        from ._display import angle
+
+        sd = np.sqrt(np.maximum(np.asarray(self.covariance)[..., 0, 0], 0.0))
+        return [("variant", repr(self.variant)), ("R", f"{angle(self.R)} +/- {angle(sd)} (the filter's own covariance)"),
+                ("samples", str(np.shape(self.history)[-2]))]
+
+    def __repr__(self) -> str:
+        from ._display import call
+
+        items = self._items()
+        return call("KalmanResult", [items[0], ("R", items[1][1].split(" (")[0]), items[2]])
+
+    def summary(self) -> str:
+        """The final estimate in arcseconds with the filter's own standard deviation of R (which is
+        right only when the noise_sd given to the filter is)."""
+        from ._display import lines
+
+        return lines([("method", "Kalman filter")] + self._items())
+
 
 def oscillator_transition(omega, xi, dt):
     """Exact transition matrix of [phi, phi'] for phi'' + 2 xi phi' + omega0^2 phi = 0 over dt.

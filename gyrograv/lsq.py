@@ -90,6 +90,23 @@ class LSQEstimate:
         """The state vector [R, Ac, As] (shape (3,) or (m, 3))."""
         return np.stack([np.asarray(self.R), np.asarray(self.Ac), np.asarray(self.As)], axis=-1)
 
+    def _items(self):
+        from ._display import angle, number
+
+        return [("R", angle(self.R)), ("amplitude", angle(self.amplitude)), ("phase", number(self.phase, " rad", 4))]
+
+    def __repr__(self) -> str:
+        from ._display import call
+
+        return call("LSQEstimate", self._items())
+
+    def summary(self) -> str:
+        """The estimate in arcseconds (a batch as its mean and spread). It carries no standard
+        error: :func:`gyrograv.recording.fit_recording` gives one under a noise model chosen from the data."""
+        from ._display import lines
+
+        return lines([("method", "least squares, model (4)")] + self._items())
+
 
 def amplitude_phase(Ac, As):
     """Amplitude and initial phase from (Ac, As) by the paper's rule (below (8)).

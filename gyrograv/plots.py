@@ -60,6 +60,56 @@ def record_fit(t, psi, fitted, *, title: str, angle_scale: float = ARCSEC, angle
     return fig
 
 
+def recording_fit(t, psi, fit, *, title: str, angle_scale: float = ARCSEC, angle_unit: str = "arcsec"):
+    """One fitted recording, for the command-line tool: the data, the fit, R, and what is left.
+
+    ``fit`` is a :class:`gyrograv.recording.Fit`; ``t`` (s, as logged) and ``psi`` (rad) the
+    record it was fitted to. The top panel draws the samples, the fitted curve (for a method that
+    fits one), R as a line with its +/- standard error band, and for the turning-point and
+    transit methods the readings they took off the record. The bottom panel draws the residuals,
+    data minus fit, or for those two methods each averaged part (Schuler mean or per-period
+    transit value) minus R, with the +/- standard error band. Time runs from the first sample,
+    in s; the legend sits outside the axes so that it covers no data.
+    """
+    import matplotlib.pyplot as plt
+
+    t = np.asarray(t, dtype=float)
+    psi = np.asarray(psi, dtype=float)
+    origin = t[0]
+    x = t - origin
+    R, se = fit.R / angle_scale, fit.standard_error / angle_scale
+    band = np.isfinite(se)
+    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(8.0, 4.8), height_ratios=[2, 1],
+                                      layout="constrained")
+    top.plot(x, psi / angle_scale, ".", ms=2, color="0.6", label="samples")
+    curve = None
+    if not fit.marks:
+        curve = fit.fitted(t)
+        top.plot(x, curve / angle_scale, color="C0", lw=1.0, label="fitted model")
+    label = f"R = {R:.6g}" + (f" +/- {se:.2g}" if band else " (no standard error)") + f" {angle_unit}"
+    top.axhline(R, color="C1", lw=1.2, label=label)
+    if band:
+        top.axhspan(R - se, R + se, color="C1", alpha=0.25, lw=0, label="+/- 1 standard error")
+    if fit.marks:
+        rt, rv = fit.marks["readings"]
+        top.plot(rt - origin, rv / angle_scale, "o", ms=5, mfc="none", color="C3", label=fit.marks["readings_label"])
+        pt, pv = fit.marks["parts"]
+        bottom.plot(pt - origin, pv / angle_scale - R, "o", ms=4, color="C3", label=f"{fit.marks['parts_label']} - R")
+        bottom.set_ylabel(f"part - R [{angle_unit}]")
+    else:
+        bottom.plot(x, (psi - curve) / angle_scale, ".", ms=2, color="C3", label="data - fit")
+        bottom.set_ylabel(f"residual [{angle_unit}]")
+    if band and fit.marks:  # the parts scatter about R by about sqrt(K) SE; residuals of samples do not
+        bottom.axhspan(-se, se, color="C1", alpha=0.25, lw=0)
+    bottom.axhline(0.0, color="C1", lw=0.8)
+    top.set_ylabel(f"angle [{angle_unit}]")
+    top.set_title(title)
+    bottom.set_xlabel("time from the first sample [s]")
+    for ax in (top, bottom):
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False, borderaxespad=0.0)
+    return fig
+
+
 def determinant_curves(gamma, curves: dict, *, marks=()):
     """det c_{n,gamma} / n^3 against gamma/pi for several n, with vertical marks."""
     import matplotlib.pyplot as plt

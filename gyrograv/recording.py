@@ -111,6 +111,11 @@ class Fit:
         What was decided along the way (the disturbance test, the noise model test, ...).
     epoch : float
         The first time stamp: :meth:`fitted` takes times on the input's clock.
+    marks : dict
+        For a method that reads points off the record instead of fitting a curve: ``"readings"``
+        (times on the input's clock, values: the turning points or the zero crossings) and
+        ``"parts"`` (times, values: the Schuler means or the per-period transit values that are
+        averaged into R), with ``"readings_label"`` and ``"parts_label"``. Empty otherwise.
     """
 
     method: str
@@ -130,6 +135,7 @@ class Fit:
     warnings: tuple = ()
     notes: tuple = ()
     epoch: float = 0.0
+    marks: dict = field(default_factory=dict, compare=False, repr=False)
     _curve: object = field(default=None, compare=False)
 
     def fitted(self, t) -> np.ndarray:
@@ -140,10 +146,10 @@ class Fit:
 
     def summary(self) -> str:
         """A readable report in arcseconds (angles), seconds and 1/s."""
-        def angle(x):
-            return "n/a" if not math.isfinite(x) else f"{x / ARCSEC:.4g}''"
+        def angle(x, digits=4):
+            return "n/a" if not math.isfinite(x) else f"{x / ARCSEC:.{digits}g}''"
         lines = [f"method            {self.method}" + ("" if self.converged else "  (NOT converged)"),
-                 f"R                 {angle(self.R)} +/- {angle(self.standard_error)}",
+                 f"R                 {angle(self.R)} +/- {angle(self.standard_error, 2)}",
                  f"noise model       {self.noise_model}"]
         units = {"R": "''", "Ac": "''", "As": "''", "A": "''", "D": "''", "omega": " rad/s", "xi": " 1/s",
                  "tau": " s", "period": " s"}
@@ -152,13 +158,14 @@ class Fit:
                 continue
             se = self.standard_errors.get(name, math.nan)
             if units.get(name) == "''":
-                lines.append(f"{name:<17} {angle(value)} +/- {angle(se)}")
+                lines.append(f"{name:<17} {angle(value)} +/- {angle(se, 2)}")
             else:
                 lines.append(f"{name:<17} {value:.6g} +/- {se:.2g}{units.get(name, '')}")
         lines += [f"samples           {self.n} used" + (f", {self.rejected} rejected as spikes" if self.rejected else ""),
                   f"observation time  {self.observation_time:g} s" + (f" = {self.periods:.3g} periods" if math.isfinite(self.periods) else ""),
-                  f"residual RMS      {angle(self.residual_rms)}; lag-1 autocorrelation "
-                  f"{self.lag1_autocorrelation:.2f}; whiteness p = {self.whiteness_p_value:.2g}"]
+                  (f"residual RMS      {angle(self.residual_rms)}; lag-1 autocorrelation "
+                   f"{self.lag1_autocorrelation:.2f}; whiteness p = {self.whiteness_p_value:.2g}"
+                   if math.isfinite(self.residual_rms) else "residual RMS      n/a (the method fits no curve)")]
         lines += [f"note: {s}" for s in self.notes]
         lines += [f"WARNING: {s}" for s in self.warnings]
         return "\n".join(lines)
@@ -582,6 +589,8 @@ def _linear_result(psi, t, epoch, period, method, noise, rejected, notes):
         from .cofactor import fit_lsq_cofactor
 
         est = fit_lsq_cofactor(psi, float(t[1]), omega)
+        notes.append("the cofactor route is least squares solved in closed form (the paper's sums (8)): the same "
+                     "estimator as method 'lsq', so its R and standard error are lsq's to rounding, not a second opinion")
     else:
         est = fit_lsq(psi, omega=omega, t=t)
         if method == "kalman":
@@ -631,7 +640,7 @@ def _linear_result(psi, t, epoch, period, method, noise, rejected, notes):
 
 
 def _classical_result(psi, t, epoch, period, method, rejected, notes):
-    from scipy.stats import t as student
+    from scipy.special import stdtr  # Student's t distribution function (scipy.stats is slow to import)
 
     from .classical import fit_transit, fit_turning_points
 
@@ -643,15 +652,19 @@ def _classical_result(psi, t, epoch, period, method, rejected, notes):
         se = math.nan
     else:
         se = float(fit.standard_error)
-        coverage = 2 * student.cdf(2.0, dof) - 1
+        coverage = 2 * stdtr(dof, 2.0) - 1
         if dof < 10:
             warnings.append(f"the standard error rests on {len(fit.parts)} parts ({dof} degrees of freedom): "
                             f"+/-2 SE covers the truth with probability {coverage:.0%}, not 95 %")
     T = float(t[-1])
     what = "Schuler means" if method == "turning-points" else "per-period transit values"
+    origin = epoch + float(t[0])  # the classical routines count time from the first sample they get
+    marks = {"readings": (origin + fit.readings_t, fit.readings.copy()),
+             "readings_label": "turning points" if method == "turning-points" else "zero crossings",
+             "parts": (origin + fit.part_times, fit.parts.copy()), "parts_label": what}
     return Fit(method=method, R=float(fit.R), standard_error=se, converged=True,
                noise_model=f"scatter of the {what} (independent reading errors)",
                parameters={"R": float(fit.R)}, standard_errors={"R": se}, n=int(psi.size), rejected=rejected,
                observation_time=T, periods=T / period if period else math.nan, residual_rms=math.nan,
                lag1_autocorrelation=math.nan, whiteness_p_value=math.nan, warnings=tuple(warnings),
-               notes=tuple(notes), epoch=epoch, _curve=None)
+               notes=tuple(notes), epoch=epoch, marks=marks, _curve=None)

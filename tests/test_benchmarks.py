@@ -54,3 +54,8 @@ def test_stamped_costs_run_and_the_grids_agree():
     row = B.stamped_costs(records=2)
     assert all(row[k] > 0 for k in row if k.startswith(("lsq", "joint,", "recording")))
     assert row["joint dt vs t difference / se"] < 1e-6   # the same uniform grid given as dt or as t
+
+
+def test_cli_batch_costs_run():
+    row = B.cli_batch_costs(files=2, separate=1)
+    assert row["files"] == 2 and row["one call, per file"] > 0 and row["separate calls, per file"] > 0

@@ -10,7 +10,8 @@ writes every measurement. The goals it reports on (issue "Performance"):
   at n = 2000;
 - the vectorised Kalman filter >= 30x filterpy's per-record loop, with identical results;
 - the joint estimator's cost per record, per record and batched, against scipy's curve_fit;
-- fitting on logged time stamps at most 3x the uniform path per record (issue "Real recordings").
+- fitting on logged time stamps at most 3x the uniform path per record (issue "Real recordings");
+- the command-line tool on 200 files in one call >= 10x faster per file than 200 separate calls.
 
 Not collected by pytest (no test_ prefix); tests/test_benchmarks.py runs the same code at toy
 sizes so that it cannot rot.
@@ -39,6 +40,7 @@ def suite(quick: bool) -> dict:
                                  filterpy_records=5 if quick else 20, ukf_filterpy_records=2 if quick else 5),
         "joint": B.joint_costs((1.5, 3.0) if quick else (1.5, 3.0, 6.0), records=10 if quick else 40),
         "stamped": B.stamped_costs(records=5 if quick else 20),
+        "cli": B.cli_batch_costs(files=50 if quick else 200, separate=3 if quick else 10),
     }
 
 
