@@ -43,6 +43,8 @@ sphinx:
     gyrograv_bibstyle: _ext   # relative to this file
   extra_extensions:
     - sphinx-mathjax-offline   # the package installs under this hyphenated module name
+    - sphinx.ext.autodoc       # book/api.md: the API reference, from the docstrings
+    - sphinx.ext.napoleon      # their numpy-style Parameters/Returns/Attributes sections
   config:
     nb_execution_show_tb: true
     nb_merge_streams: true
@@ -56,3 +58,22 @@ sphinx:
     numfig: true
     math_numfig: true
     math_eqref_format: "({number})"
+    # The API reference (book/api.md). Signatures without annotations: the docstrings give the
+    # types, in words ("array_like, (n,)", "tuple of str"), which napoleon sets as plain text
+    # (no cross-reference to resolve); the Attributes of result types as a field list like the
+    # Parameters, not as separate attribute entries.
+    autodoc_typehints: none
+    autodoc_member_order: bysource
+    napoleon_numpy_docstring: true
+    napoleon_google_docstring: false
+    napoleon_use_param: false
+    napoleon_use_rtype: false
+    napoleon_preprocess_types: false
+    napoleon_custom_sections: [["Attributes", "params_style"]]
+    # Names the documented docstrings refer to that the API page does not document (helpers of
+    # the modules, a private one): shown as code, not as links. Regexes (fullmatch), because
+    # nitpick_ignore wants tuples and YAML gives lists.
+    nitpick_ignore_regex:
+      - ['py:func', 'lsq_operator|band_mean_standard_error|error_states|error_state_map|integrate_precession']
+      - ['py:func', 'gyrograv\._validation\.time_grid']
+      - ['py:data', 'gyrograv\.lsq\.MAX_CONDITION|SPIKE_SAMPLES_PER_PERIOD|ESCALATE_ALPHA']

@@ -17,4 +17,5 @@ parts:
       - file: notebooks/07-real-recordings
   - caption: Back matter
     chapters:
+      - file: book/api
       - file: book/references

@@ -248,14 +248,14 @@ def fit_lsq_cofactor(psi, dt: float, omega: float) -> LSQEstimate:
     precision so that the catastrophic cancellation of the closed forms does
     no harm (module docstring); the data sums are formed in double.
 
-    Parameters and return value as :func:`gyrograv.fit_lsq`.
+    Parameters and return value as :func:`gyrograv.fit_lsq <gyrograv.lsq.fit_lsq>`.
 
     Raises
     ------
     ValueError
-        Every case :func:`gyrograv.fit_lsq` rejects, and records for which the
+        Every case :func:`gyrograv.fit_lsq <gyrograv.lsq.fit_lsq>` rejects, and records for which the
         a priori rounding bound of the normal-equation route exceeds
-        ``COFACTOR_RTOL`` times max(|R|, |Ac|, |As|, max |psi_i|): the normal equations
+        ``COFACTOR_RTOL`` times ``max(|R|, |Ac|, |As|, max |psi_i|)``: the normal equations
         square the condition number, so where the problem is ill conditioned
         this route cannot be accurate and says so instead of answering.
     """

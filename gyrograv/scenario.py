@@ -85,7 +85,7 @@ class Scenario:
 
     @property
     def omega_used(self) -> float:
-        """Frequency the estimator assumes: omega0 - Delta omega, rad/s."""
+        """Frequency the estimator assumes, omega0 - Delta omega, rad/s."""
         return self.omega0 - self.frequency_mismatch
 
     def n_samples(self, observation_periods: float | None = None) -> int:

@@ -124,7 +124,7 @@ def find_spikes(psi, t, *, threshold: float = 5.0, false_alarm: float = FALSE_AL
 
     No model is fitted and nothing about the signal needs to be told; it must only be smooth on
     the scale of a dozen samples. For the nominal swing (420 s period) that holds for steps up
-    to 7 s, 60 samples per period (the largest |z| in clean records stays below 4.8 there, for
+    to 7 s, 60 samples per period (the largest ``|z|`` in clean records stays below 4.8 there, for
     swings up to 3 degrees and noise down to 1 arcsec); at 10 s steps the local quartic no
     longer follows the swing at the ends of the record and clean samples there are flagged.
 
@@ -135,7 +135,7 @@ def find_spikes(psi, t, *, threshold: float = 5.0, false_alarm: float = FALSE_AL
     t : array_like, shape (n,)
         Its sample times in seconds, strictly increasing; any epoch, jitter and gaps.
     threshold : float
-        Least flag level for |z| (step 5 below), > 0. Default 5.
+        Least flag level for ``|z|`` (step 5 below), > 0. Default 5.
     false_alarm : float
         In (0, 1): the flag level is raised above ``threshold`` so that a clean record of
         Gaussian noise has this chance of any flag at all (Bonferroni over its samples).
@@ -158,23 +158,23 @@ def find_spikes(psi, t, *, threshold: float = 5.0, false_alarm: float = FALSE_AL
        DEGREE + 2 = 6 allowed neighbours, or with 1 + h_i > ``MAX_VARIANCE_FACTOR`` = 10 (an
        extrapolation too far), is not judged in that pass.
     2. *Scale.* z_i = d_i / (s sqrt(1 + h_i)) with one scale s for the record:
-       s = 1.4826 median |d_i / sqrt(1 + h_i)| over the judged samples (the MAD about 0, which
+       s = 1.4826 median ``|d_i / sqrt(1 + h_i)|`` over the judged samples (the MAD about 0, which
        spikes hardly move); if that is 0, as when most samples of a quantized record repeat a
-       value exactly, s = sqrt(pi/2) mean |d_i / sqrt(1 + h_i)|; if that is 0 too, nothing is
-       flagged. (Scales below 1e-10 of max |psi| are float rounding and count as 0.)
+       value exactly, s = sqrt(pi/2) mean ``|d_i / sqrt(1 + h_i)|``; if that is 0 too, nothing is
+       flagged. (Scales below 1e-10 of max ``|psi|`` are float rounding and count as 0.)
     3. *Nomination* (repeated until it adds nothing, at most ``MAX_PASSES`` = 8 times). Each
        sample is predicted from non-suspect samples at least three samples away from it in
        index, so that no run of up to three spikes that contains it is in its own fit (where
        that prediction cannot be judged, in the first and last few samples, from the nearest
-       non-suspect samples instead). Each non-suspect sample with |z| > ``SUSPECT_LEVEL`` = 3.5
-       whose |z| is the largest among the non-suspect samples within 12 samples of it becomes
-       a suspect, and with it every sample within two of it that has |z| > 3.5 (the rest of
+       non-suspect samples instead). Each non-suspect sample with ``|z|`` > ``SUSPECT_LEVEL`` = 3.5
+       whose ``|z|`` is the largest among the non-suspect samples within 12 samples of it becomes
+       a suspect, and with it every sample within two of it that has ``|z|`` > 3.5 (the rest of
        its run). Only the worst of each neighbourhood is taken, because a spike also moves
        the predictions of the samples around it.
     4. *Release* (repeated until it releases nothing, at most 8 times). Each sample is
        predicted from its nearest non-suspect samples (itself left out); a suspect judged
-       with |z| <= 3.5 is cleared.
-    5. *Decision.* With the z of the last release pass, a sample is a spike if |z_i| > c,
+       with ``|z|`` <= 3.5 is cleared.
+    5. *Decision.* With the z of the last release pass, a sample is a spike if ``|z_i|`` > c,
        c = max(threshold, Phi^-1(1 - false_alarm / (2 m))) for m judged samples:
        c = 5.79 for m = 1471 at the default false_alarm = 1e-5.
 
@@ -185,7 +185,7 @@ def find_spikes(psi, t, *, threshold: float = 5.0, false_alarm: float = FALSE_AL
     Correlated noise (an AR(1) of 20 s correlation time at 1 s steps), a slow random walk,
     quantization to half the noise sd and jittered or gappy time stamps keep z close to normal,
     because s is the scatter of the same deviations: in 200 seeded clean records of each (and
-    of 5 s steps and a 3 degree swing) the largest |z| was 4.7, and no sample was flagged
+    of 5 s steps and a 3 degree swing) the largest ``|z|`` was 4.7, and no sample was flagged
     (``tests/test_classical.py``).
 
     Detection: isolated spikes of 15 noise sd or more, and runs of two or three adjacent ones,
