@@ -341,3 +341,21 @@ def test_the_library_face():
 def test_sample_option_prints_the_installed_sample():
     p = run("--sample")
     assert p.returncode == 0 and p.stdout.strip() == str(sample.sample_path())
+
+
+def test_a_progress_bar_on_a_terminal(tmp_path, monkeypatch):
+    import io
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    a = write(tmp_path, sample.sample_path().read_text(), "a.csv")
+    b = write(tmp_path, sample.sample_path().read_text(), "b.csv")
+    err = Terminal()
+    monkeypatch.setattr(sys, "stderr", err)
+    import contextlib
+
+    with contextlib.redirect_stdout(io.StringIO()):
+        assert cli.main([str(a), str(b), "--period", "420"]) == 0
+    assert "0/2" in err.getvalue() and "file" in err.getvalue(), repr(err.getvalue())
