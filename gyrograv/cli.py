@@ -29,7 +29,6 @@ import json
 import math
 import os
 import sys
-import tempfile
 from pathlib import Path
 
 __all__ = ["main", "read_recording", "METHODS", "UNITS"]
@@ -171,7 +170,7 @@ def _progress(paths):
 
 
 def _check_arguments(args) -> dict:
-    """Every argument that can be checked before reading a file: returns {kind: Path} of the outputs."""
+    """Every argument that can be checked before reading a file: returns {(kind, name): Target} of the outputs."""
     if args.period is not None and not (math.isfinite(args.period) and args.period > 0):
         raise InputError(f"--period must be a positive number of seconds, got {args.period!r}")
     if args.period is None and args.method not in ("turning-points", "transit"):
@@ -200,36 +199,22 @@ def _check_arguments(args) -> dict:
         except ImportError:
             raise InputError("--plot needs matplotlib, which is not installed: pip install 'gyrograv[plots]' "
                              "(or run without --plot)") from None
-    targets = []
-    for kind, value in outputs.items():
-        names = [value.replace("{stem}", Path(r).stem) for r in args.recordings] if kind == "plot" else [value]
-        for name in names:
-            targets.append((kind, Path(name)))
-    inputs = [Path(r) for r in args.recordings if r != "-"]
-    seen = {}
-    for kind, target in targets:
-        key = os.path.abspath(target)
-        if key in seen:
-            raise InputError(f"--{kind} and --{seen[key]} name the same file {str(target)!r}")
-        seen[key] = kind
-        for source in inputs:
-            if os.path.abspath(source) == key or (target.exists() and source.exists() and _same_file(source, target)):
-                raise InputError(f"--{kind} {str(target)!r} is one of the input recordings; it would be overwritten")
-        parent = target.parent
-        if target.is_dir():
-            raise InputError(f"--{kind} {str(target)!r} is a directory")
-        if not parent.is_dir():
-            raise InputError(f"--{kind}: the directory {str(parent)!r} does not exist")
-        if not os.access(parent, os.W_OK) and not (target.exists() and os.access(target, os.W_OK)):
-            raise InputError(f"--{kind}: cannot write in {str(parent)!r}")
-    return outputs
+    from ._outputs import OutputError, plan
 
-
-def _same_file(a, b):
+    inputs = [r for r in args.recordings if r != "-"]
+    targets, seen = {}, {}
     try:
-        return os.path.samefile(a, b)
-    except OSError:
-        return False
+        for kind, value in outputs.items():
+            names = [value.replace("{stem}", Path(r).stem) for r in args.recordings] if kind == "plot" else [value]
+            for name in names:
+                target = plan(name, f"--{kind}", inputs)
+                if target.real in seen:
+                    raise InputError(f"--{kind} and --{seen[target.real]} name the same file {name!r}")
+                seen[target.real] = kind
+                targets[(kind, name)] = target
+    except OutputError as exc:
+        raise InputError(str(exc)) from None
+    return targets
 
 
 def _one(path, args, version) -> dict:
@@ -367,60 +352,40 @@ def _payload(r, unit) -> dict:
     return {"file": r["file"], "tool": r["tool"], "units": unit, **d, "error": None}
 
 
-def _write_outputs(outputs, results, args) -> bool:
-    """Render every output to memory, then write them; False (and a message) if any cannot be written."""
+def _write_outputs(targets, results, args) -> bool:
+    """Render every output to memory, then write them all (:mod:`gyrograv._outputs`); False and a
+    message if any cannot be written, with no existing file replaced."""
+    from ._outputs import write_all
+
     rendered = []
     try:
-        if "json" in outputs:
+        if args.json is not None:
             payloads = [_payload(r, args.units) for r in results]
             body = payloads[0] if len(results) == 1 else payloads
-            rendered.append(("json", Path(outputs["json"]), (json.dumps(body, indent=2, allow_nan=False) + "\n").encode()))
-        if "table" in outputs:
+            text = json.dumps(body, indent=2, allow_nan=False) + "\n"
+            rendered.append((targets[("json", args.json)], text.encode()))
+        if args.table is not None:
             buffer = io.StringIO()
             writer = csv.DictWriter(buffer, fieldnames=TABLE_COLUMNS, lineterminator="\n")
             writer.writeheader()
             for r in results:
                 writer.writerow({k: ("" if v is None else v) for k, v in _row(r, args.units).items()})
-            rendered.append(("table", Path(outputs["table"]), buffer.getvalue().encode()))
-        if "plot" in outputs:
+            rendered.append((targets[("table", args.table)], buffer.getvalue().encode()))
+        if args.plot is not None:
             for r in results:
                 if r["fit"] is None:
                     continue
-                target = Path(outputs["plot"].replace("{stem}", Path(r["file"]).stem))
-                rendered.append(("plot", target, _figure(r, args.units, target.suffix.lower().lstrip("."))))
-    except ValueError as exc:  # e.g. a value that JSON cannot hold
+                name = args.plot.replace("{stem}", Path(r["file"]).stem)
+                rendered.append((targets[("plot", name)], _figure(r, args.units, Path(name).suffix.lower().lstrip("."))))
+    except ValueError as exc:  # e.g. a value that strict JSON cannot hold
         _error(f"cannot render the outputs: {exc}")
         return False
     try:
-        for _, target, data in rendered:
-            _write(target, data)
+        write_all(rendered)
     except OSError as exc:
-        _error(f"cannot write {exc.filename or 'an output'}: {exc.strerror or exc}")
+        _error(f"cannot write {exc.filename or 'an output'}: {exc.strerror or exc}; no existing output was replaced")
         return False
     return True
-
-
-def _write(path: Path, data: bytes) -> None:
-    """Write a regular file atomically (a temporary file renamed onto it), keeping an existing file's mode."""
-    mode = None
-    if path.exists():
-        mode = path.stat().st_mode & 0o7777
-    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.chmod(tmp, mode if mode is not None else 0o666 & ~_umask())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def _umask():
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def _figure(r, unit, fmt) -> bytes:
