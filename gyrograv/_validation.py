@@ -55,10 +55,7 @@ def record(psi, name: str = "psi") -> np.ndarray:
     Requires at least three samples per record, at least one record, and
     only finite values.
     """
-    try:
-        arr = np.asarray(psi, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be an array of real numbers: {exc}") from None
+    arr = real_array(psi, name, "an array of real numbers (radians)")
     if arr.ndim not in (1, 2):
         raise ValueError(
             f"{name} must be one record of shape (n,) or a batch of shape (m, n), "
@@ -81,13 +78,54 @@ def record(psi, name: str = "psi") -> np.ndarray:
     return arr
 
 
+def real_array(value, name: str, what: str) -> np.ndarray:
+    """``value`` as a float array, refusing what would be silently misread as numbers.
+
+    Refused with a ``ValueError`` naming ``name``: a masked array with masked entries (the mask
+    would be ignored: drop those samples, and give the others' times with ``t``); complex numbers
+    (the imaginary part would be dropped); booleans, date-times, time deltas and strings (they
+    convert to numbers that mean something else); anything that does not convert.
+    """
+    if isinstance(value, np.ma.MaskedArray):
+        masked = int(np.ma.count_masked(value))
+        if masked:
+            raise ValueError(f"{name} is a masked array with {masked} masked value(s): the mask would be ignored; "
+                             "drop those samples and pass the times of the others with t= (a gap is fitted as one)")
+        value = np.ma.getdata(value)
+    arr = np.asarray(value) if not isinstance(value, (list, tuple)) else None
+    if arr is None:
+        try:
+            arr = np.asarray(value)
+        except (TypeError, ValueError) as exc:  # ragged nesting
+            raise ValueError(f"{name} must be {what}: {exc}") from None
+    kind = arr.dtype.kind
+    if kind == "c":
+        raise ValueError(f"{name} is complex ({arr.dtype}); it must be {what} (the imaginary part would be dropped)")
+    if kind in "bMmUSV":
+        label = {"b": "booleans", "M": "date-times", "m": "time deltas", "U": "strings", "S": "bytes",
+                 "V": "structured records"}[kind]
+        raise ValueError(f"{name} holds {label} ({arr.dtype}); it must be {what}")
+    if kind == "O":
+        if any(isinstance(x, (bool, np.bool_, complex, str, bytes)) for x in arr.flat):
+            raise ValueError(f"{name} holds non-real objects; it must be {what}")
+    try:
+        with np.errstate(over="raise"):
+            return np.asarray(arr, dtype=float)
+    except (TypeError, ValueError, OverflowError, FloatingPointError) as exc:
+        raise ValueError(f"{name} must be {what}: {exc}") from None
+
+
 def _real_scalar(value, name: str) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        arr = np.asarray(value)
-        if arr.shape != () or not np.issubdtype(arr.dtype, np.number) or np.iscomplexobj(arr):
-            raise ValueError(f"{name} must be a real number, got {value!r}")
+        arr = np.asarray(value) if not isinstance(value, (str, bytes)) else None
+        if arr is None or arr.shape != () or not np.issubdtype(arr.dtype, np.number) or np.iscomplexobj(arr) \
+                or arr.dtype.kind == "b":
+            raise ValueError(f"{name} must be a real number, got {value!r:.80}")
         value = arr.item()
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:
+        raise ValueError(f"{name} must be finite, got an integer of {len(str(abs(int(value))))} digits") from None
     if not np.isfinite(x):
         raise ValueError(f"{name} must be finite, got {x!r}")
     return x
@@ -105,10 +143,7 @@ def times(t, n: int, name: str = "t") -> np.ndarray:
     decrease or repeat (a logger that wrote a line twice, or a clock that jumped back): those
     cannot be fitted. Gaps, jitter and any epoch are allowed.
     """
-    try:
-        arr = np.asarray(t, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be an array of real times in seconds: {exc}") from None
+    arr = real_array(t, name, "an array of real times in seconds")
     if arr.ndim != 1 or arr.size != n:
         raise ValueError(f"{name} must be one time per sample, shape ({n},), got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):

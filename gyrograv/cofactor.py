@@ -264,7 +264,10 @@ def fit_lsq_cofactor(psi, dt: float, omega: float) -> LSQEstimate:
     batch = np.ascontiguousarray(np.atleast_2d(psi))
     n = batch.shape[1]
     gamma = _check_gamma(n, dt, omega)
-    M = _accurate_inverse(n, gamma)
+    try:
+        M = _accurate_inverse(n, gamma)
+    except ZeroDivisionError:  # the normal matrix is singular even in multiple precision
+        require_conditioning(math.inf, n, gamma)
     # kappa(H)^2 = kappa_2(c) = ||c|| ||c^-1||, both norms accurate from the closed forms.
     C = np.array(normal_matrix(n, gamma, _START_DPS), dtype=float)
     require_conditioning(float(np.sqrt(np.linalg.norm(C, 2) * np.linalg.norm(M, 2))), n, gamma)

@@ -79,6 +79,8 @@ def _parameters(n, dt, omega, A, beta, xi, d_omega, D, tau):
     A = v.nonnegative_finite(A, "A")
     beta = v.finite_real(beta, "beta")
     xi = v.nonnegative_finite(xi, "xi")
+    if xi >= omega:
+        raise ValueError(f"xi must be < omega for an oscillation (the error terms assume one), got xi={xi!r}, omega={omega!r}")
     d_omega = v.finite_real(d_omega, "d_omega")
     D = v.finite_real(D, "D")
     if isinstance(tau, bool) or not isinstance(tau, (int, float, np.floating, np.integer)) or math.isnan(tau) or not tau > 0:
@@ -400,6 +402,8 @@ def whole_period_error(A: float, omega: float, xi: float = 0.0, d_omega: float =
     A = v.nonnegative_finite(A, "A")
     omega = v.positive_finite(omega, "omega")
     xi = v.nonnegative_finite(xi, "xi")
+    if xi >= omega:
+        raise ValueError(f"xi must be < omega for an oscillation (the error terms assume one), got xi={xi!r}, omega={omega!r}")
     d_omega = v.finite_real(d_omega, "d_omega")
     return A / omega * math.hypot(xi, d_omega)
 

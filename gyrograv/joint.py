@@ -18,6 +18,7 @@ raises ``ValueError`` (or, with ``raise_on_failure=False``, returns ``converged=
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -152,13 +153,30 @@ def _scan_omega(psi, t, omega_guess, omega_search, disturbance, tau0, whiten=Non
     """Coarse scan of omega (xi = 0) in steps of a tenth of the record's frequency resolution."""
     T = t[-1]
     step = 0.1 * 2 * np.pi / T
+    trials = 2 * omega_guess * omega_search / step
+    if not trials <= MAX_SCAN:
+        raise ValueError(f"the record spans {omega_guess * T / (2 * np.pi):.3g} periods of omega_guess, so the frequency "
+                         f"scan would need {trials:.3g} trial frequencies (at most {MAX_SCAN}): check the units of "
+                         "dt (or t) and omega_guess, or narrow omega_search")
     grid = np.arange(omega_guess * (1 - omega_search), omega_guess * (1 + omega_search) + step, step)
     grid = grid[grid > 0]
     Z = np.tile([0.0] + ([T / tau0] if disturbance else []), (grid.size, 1))
     Z[:, 0] = (grid - grid[0]) * T                      # every grid frequency as one row of a batch
-    res, _, _ = _batch_projection(np.broadcast_to(psi, (grid.size, psi.size)), t, float(grid[0]), False, disturbance, Z,
-                                  whiten=whiten)
-    return float(grid[int(np.argmin(np.einsum("mn,mn->m", res, res)))])
+    rows = max(1, SCAN_BYTES // (8 * 8 * psi.size))     # about 8 arrays of (rows, n) doubles at a time
+    cost = np.empty(grid.size)
+    for lo in range(0, grid.size, rows):
+        hi = min(grid.size, lo + rows)
+        res, _, _ = _batch_projection(np.broadcast_to(psi, (hi - lo, psi.size)), t, float(grid[0]), False, disturbance,
+                                      Z[lo:hi], whiten=whiten)
+        cost[lo:hi] = np.einsum("mn,mn->m", res, res)
+    return float(grid[int(np.argmin(cost))])
+
+
+MAX_SCAN = 100_000
+"""Most trial frequencies of the joint fit's scan: omega_search = 5 % over about 1000 periods."""
+
+SCAN_BYTES = 256 * 2**20
+"""About the most memory the frequency scan uses at a time (it goes in chunks of trial frequencies)."""
 
 
 def fit_joint(psi, dt: float | None = None, omega_guess: float | None = None, *, t=None, damping: bool = True,
@@ -220,6 +238,11 @@ def fit_joint(psi, dt: float | None = None, omega_guess: float | None = None, *,
     t, _, _ = v.time_grid(n, dt, t)
     T = t[-1]
     tau0 = T / 3 if tau_guess is None else v.positive_finite(tau_guess, "tau_guess")
+    # The solver's tolerances are absolute in parts of the cost: fit the record in units of its own
+    # largest value, so that the answer does not depend on the units of psi (radians, or psi * 1e-6).
+    level = float(np.max(np.abs(psi)))
+    level = level if level > 0 else 1.0
+    psi = psi / level
     target = psi if whiten is None else whiten(psi)
 
     if start is None:
@@ -242,9 +265,23 @@ def fit_joint(psi, dt: float | None = None, omega_guess: float | None = None, *,
     problem = "" if converged else f"the solver stopped without converging ({fit.message})"
     if converged and disturbance and (fit.active_mask[-1] != 0 or _at_bound(fit.x[-1])):
         converged, problem = False, _TAU_AT_BOUND
-    return _package(t, omega, xi, tau, coef, res, damping=damping, disturbance=disturbance, converged=converged,
-                    message=str(fit.message) if converged else problem, raise_on_failure=raise_on_failure,
-                    psi=psi, whiten=whiten)
+    est = _package(t, omega, xi, tau, coef, res, damping=damping, disturbance=disturbance, converged=converged,
+                   message=str(fit.message) if converged else problem, raise_on_failure=raise_on_failure,
+                   psi=psi, whiten=whiten)
+    return _rescaled(est, level) if level != 1.0 else est
+
+
+_ANGLE_PARAMETERS = ("R", "Ac", "As", "D")
+
+
+def _rescaled(est: JointEstimate, level: float) -> JointEstimate:
+    """The estimate of a record divided by ``level``, in the record's own units."""
+    f = np.array([level if name in _ANGLE_PARAMETERS else 1.0 for name in est.names])
+    with np.errstate(over="ignore", invalid="ignore"):
+        covariance = est.covariance * np.outer(f, f)
+    se = {name: float(value) * (level if name in _ANGLE_PARAMETERS else 1.0) for name, value in est.standard_errors.items()}
+    return dataclasses.replace(est, R=est.R * level, A=est.A * level, D=est.D * level, covariance=covariance,
+                               standard_errors=se, residual_rms=est.residual_rms * level)
 
 
 _TAU_LOWER, _TAU_UPPER = 1e-2, 1e3  # bounds of T / tau

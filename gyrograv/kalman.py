@@ -43,6 +43,7 @@ Units: radians, seconds.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -458,7 +459,10 @@ def fit_kalman(psi, dt: float | None = None, omega: float | None = None, *, t=No
         raise ValueError(f"engine must be 'numpy' or 'filterpy', got {engine!r}")
     if xi >= omega:
         raise ValueError(f"xi must be < omega for an oscillation, got xi={xi!r}, omega={omega!r}")
-    r = noise_sd**2
+    r = noise_sd * noise_sd
+    if not (math.isfinite(r) and r > 0.0) or (prior_sd is not None and not math.isfinite(prior_sd * prior_sd)):
+        raise ValueError(f"noise_sd = {noise_sd!r} (or prior_sd) squares to {r!r}: the filter's variances must be "
+                         "finite and > 0 in double precision")
     # the step the transitions span: the uniform one, or each step's own
     steps = step if step is not None else np.diff(times)
     H, F = _linear_setup("static" if variant == "static" else "oscillator", times, step, omega, xi)

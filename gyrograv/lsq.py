@@ -26,7 +26,8 @@ condition is implied by the first (see :func:`is_solvable`).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+import threading
+from collections import OrderedDict
 
 import numpy as np
 from scipy.linalg import solve_triangular
@@ -160,9 +161,10 @@ def _check_gamma(n: int, dt: float, omega: float) -> float:
     if not np.isfinite(gamma) or gamma == 0.0:
         raise ValueError(f"omega * dt = {gamma!r} must be a finite number > 0")
     if not is_solvable(n, gamma):
-        k = int(np.round(gamma / np.pi))
+        k = np.round(gamma / np.pi)
+        multiple = f"{int(k)}*pi" if k < 1e6 else f"numerically a multiple of pi ({gamma / np.pi:.3g} pi)"
         raise ValueError(
-            f"the normal matrix of (6) is singular: gamma = omega*dt = {gamma!r} is {k}*pi "
+            f"the normal matrix of (6) is singular: gamma = omega*dt = {gamma!r} is {multiple} "
             "(at a multiple of pi the samples of sin(omega t) are all zero or the sampling "
             "cannot tell sin from cos); choose dt so that omega*dt is not a multiple of pi"
         )
@@ -252,10 +254,7 @@ class LSQOperator:
         Raises ``ValueError`` for a record of another length, non-finite samples (located
         only when the one-pass check fails) and overflow of the estimate.
         """
-        try:
-            arr = np.asarray(psi, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"psi must be an array of real numbers: {exc}") from None
+        arr = v.real_array(psi, "psi", "an array of real numbers (radians)")
         if arr.ndim not in (1, 2) or arr.shape[-1] != self.n or arr.size == 0:
             raise ValueError(
                 f"psi must have shape ({self.n},) or (m, {self.n}) for this estimator, "
@@ -273,8 +272,32 @@ class LSQOperator:
         return _estimate(x[:, :3], single)
 
 
-@lru_cache(maxsize=32)
+OPERATOR_MEMO_BYTES = 64 * 2**20
+"""Most bytes of operator weights :func:`lsq_operator` keeps memoised (the least recently used go
+first; an operator larger than this is not kept): 64 MiB, about 2.8 million samples of grid."""
+
+_memo: "OrderedDict[tuple, LSQOperator]" = OrderedDict()
+_memo_lock = threading.Lock()
+
+
 def _operator(n: int, dt: float, omega: float) -> LSQOperator:
+    """The memoised operator: built once for each (n, dt, omega), kept within OPERATOR_MEMO_BYTES."""
+    key = (n, dt, omega)
+    with _memo_lock:
+        op = _memo.get(key)
+        if op is not None:
+            _memo.move_to_end(key)
+            return op
+    op = _build_operator(n, dt, omega)
+    if op.weights.nbytes <= OPERATOR_MEMO_BYTES:
+        with _memo_lock:
+            _memo[key] = op
+            while sum(o.weights.nbytes for o in _memo.values()) > OPERATOR_MEMO_BYTES:
+                _memo.popitem(last=False)
+    return op
+
+
+def _build_operator(n: int, dt: float, omega: float) -> LSQOperator:
     gamma = _check_gamma(n, dt, omega)
     H = design_matrix(n, gamma)
     q, r = np.linalg.qr(H)
@@ -292,9 +315,9 @@ def lsq_operator(n: int, dt: float, omega: float) -> LSQOperator:
     """The LSQ estimator of model (4) for n samples at step dt and frequency omega, as a linear map.
 
     Validates exactly as :func:`fit_lsq` (n >= 3, dt > 0, omega > 0, omega*dt not a multiple
-    of pi, condition number <= MAX_CONDITION). The last 32 operators are memoised: they are
-    immutable (their weights are read-only), so the memo changes no result, only the cost of
-    a repeated call.
+    of pi, condition number <= MAX_CONDITION). The operators last used are memoised, up to
+    :data:`OPERATOR_MEMO_BYTES` of weights: they are immutable (their weights are read-only), so
+    the memo changes no result, only the cost of a repeated call.
     """
     n = v.sample_count(n, "n")
     dt = v.positive_finite(dt, "dt")
@@ -339,10 +362,7 @@ def fit_lsq(psi, dt: float | None = None, omega: float | None = None, *, t=None)
         ill-conditioned (condition number > MAX_CONDITION) that no
         double-precision answer is meaningful.
     """
-    try:
-        arr = np.asarray(psi, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"psi must be an array of real numbers: {exc}") from None
+    arr = v.real_array(psi, "psi", "an array of real numbers (radians)")
     if arr.ndim not in (1, 2) or arr.size == 0 or arr.shape[-1] < v.MIN_SAMPLES:
         v.record(arr)  # raises the shape message
     if omega is None:

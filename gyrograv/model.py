@@ -22,6 +22,7 @@ Units: radians and seconds throughout.
 
 from __future__ import annotations
 
+import math
 from typing import Callable
 
 import numpy as np
@@ -36,9 +37,14 @@ __all__ = [
     "integrate_precession",
     "signal_gradient",
     "SIGNAL_PARAMETERS",
+    "MAX_SIMULATED_PERIODS",
     "INTEGRATION_RTOL",
     "INTEGRATION_ATOL",
 ]
+
+MAX_SIMULATED_PERIODS = 1e5
+"""Most periods of oscillation :func:`simulate` integrates (about a minute of work at the
+tolerances below); more is almost always a unit mistake (t in ms, omega0 in rad/ms)."""
 
 INTEGRATION_RTOL = 1e-12
 """Relative tolerance of the ODE integrator used by :func:`simulate`."""
@@ -147,10 +153,7 @@ def signal_gradient(t, R: float, Ac: float, As: float, omega: float, xi: float =
 
 
 def _times(t) -> np.ndarray:
-    try:
-        t = np.asarray(t, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"t must be an array of real times in seconds: {exc}") from None
+    t = v.real_array(t, "t", "an array of real times in seconds")
     if t.ndim != 1 or t.size == 0:
         raise ValueError(f"t must be a non-empty 1-D array of times, got shape {t.shape}")
     if not np.all(np.isfinite(t)):
@@ -188,6 +191,13 @@ def integrate_precession(
     omega = damped_frequency(omega0, xi)
     omega0 = float(omega0)
     xi = float(xi)
+    if not omega > 0.0 or not math.isfinite(2.0 * np.pi / omega):
+        raise ValueError(f"omega0 = {omega0!r} (with xi = {xi!r}) gives an oscillation frequency that underflows "
+                         "to zero in double precision")
+    if t.size and float(t[-1]) * omega / (2.0 * np.pi) > MAX_SIMULATED_PERIODS:
+        raise ValueError(f"t spans {float(t[-1]) * omega / (2.0 * np.pi):.3g} periods of the oscillation; the "
+                         f"integrator steps through every one (at least 8 steps a period), so simulate() refuses more "
+                         f"than {MAX_SIMULATED_PERIODS:.0e}: check the units of t and omega0")
     y0 = [A * np.sin(beta), A * (omega * np.cos(beta) - xi * np.sin(beta))]
     w2 = omega0 * omega0
     restoring = np.sin if nonlinear else (lambda x: x)

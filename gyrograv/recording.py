@@ -580,6 +580,10 @@ def _linear_result(psi, t, epoch, period, method, noise, rejected, notes):
     from .lsq import fit_lsq, stamped_operator
 
     omega = 2 * math.pi / period
+    if psi.size <= 3:
+        raise ValueError(f"the record has {psi.size} samples and the linear model 3 parameters: no residual is left "
+                         "to measure the noise by, so no standard error could be given; a record needs at least 4 "
+                         "samples (and a useful standard error many more)")
     warnings = []
     uniform = np.allclose(np.diff(t), t[1] if t.size > 1 else 0.0, rtol=v.UNIFORM_TOLERANCE, atol=0.0)
     if method == "cofactor":

@@ -231,3 +231,17 @@ def test_operator_accepts_non_contiguous_and_integer_batches():
         assert est.R[j] == pytest.approx(g.fit_lsq(np.ascontiguousarray(psi[j]), 1.0, 0.05).R, rel=1e-12, abs=1e-15)
     ints = g.fit_lsq(np.arange(30), 1.0, 0.4)
     assert ints.R == pytest.approx(g.fit_lsq(np.arange(30.0), 1.0, 0.4).R)
+
+
+def test_the_operator_memo_is_bounded_in_bytes():
+    from gyrograv import lsq
+
+    lsq._memo.clear()
+    n = 200_000  # 6.4 MB of weights each
+    for k in range(32):
+        lsq.lsq_operator(n, 1.0 + k * 1e-3, 2 * np.pi / 420)
+    held = sum(op.weights.nbytes for op in lsq._memo.values())
+    assert 0 < held <= lsq.OPERATOR_MEMO_BYTES and len(lsq._memo) < 32
+    again = lsq.lsq_operator(n, 1.0 + 31e-3, 2 * np.pi / 420)
+    assert again is lsq._memo[(n, 1.0 + 31e-3, 2 * np.pi / 420)]  # the most recent is kept
+    lsq._memo.clear()

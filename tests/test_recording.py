@@ -224,3 +224,10 @@ def test_linear_standard_error_under_each_noise_model(sample, noise):
     classical = math.sqrt(float(r @ r) / (t.size - 3) * np.linalg.inv(H.T @ H)[0, 0])
     assert math.isfinite(fit.standard_error)
     assert fit.standard_error == pytest.approx(classical, rel=0.3 if noise == "ar1" else 1e-6)
+
+
+@pytest.mark.parametrize("method", ["lsq", "cofactor", "kalman"])
+def test_no_standard_error_is_claimed_without_residual_degrees_of_freedom(method):
+    t = np.array([0.0, 100.0, 200.0])
+    with pytest.raises(ValueError, match="no residual is left"):
+        fit_recording(np.array([1.0, 2.0, 0.5]) * 1e-3, t, period=420, method=method)
