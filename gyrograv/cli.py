@@ -80,9 +80,9 @@ def _parser():
     g.add_argument("--decimal", choices=(".", ","), help="decimal mark (default: found from the data)")
     g.add_argument("--encoding", default="utf-8", help="text encoding, e.g. cp1251 (default: utf-8; a byte-order mark is handled)")
     g = p.add_argument_group("fitting")
-    g.add_argument("--disturbance", nargs="?", const="yes", default="auto", choices=("auto", "yes", "no"),
+    g.add_argument("--disturbance", nargs="?", const="yes", default=None, choices=("auto", "yes", "no"),
                    help="joint only: fit a settling transient D exp(-t/tau): auto (default: when the BIC supports it), yes, no")
-    g.add_argument("--noise", default="auto", choices=("auto", "white", "ar1", "rw+white", "ar1+white"),
+    g.add_argument("--noise", default=None, choices=("auto", "white", "ar1", "rw+white", "ar1+white"),
                    help="noise model of the standard error: auto (default: chosen by the BIC from the residuals), white, "
                         "ar1 (AR(1) on the actual steps), rw+white (a random walk plus white noise), ar1+white")
     g.add_argument("--keep-spikes", action="store_true", help="do not reject spikes")
@@ -175,6 +175,14 @@ def _check_arguments(args) -> dict:
         raise InputError(f"--period must be a positive number of seconds, got {args.period!r}")
     if args.period is None and args.method not in ("turning-points", "transit"):
         raise InputError(f"--period (the precession period T0 in seconds) is required for --method {args.method}")
+    if args.disturbance is not None and args.method != "joint":
+        raise InputError(f"--disturbance applies to --method joint only (the transient is part of the joint model); "
+                         f"--method {args.method} does not fit it")
+    if args.noise is not None and args.method in ("turning-points", "transit"):
+        raise InputError(f"--noise does not apply to --method {args.method}: its standard error comes from the scatter "
+                         "of the parts it averages, not from a noise model")
+    args.disturbance = args.disturbance or "auto"
+    args.noise = args.noise or "auto"
     if args.recordings.count("-") > 1:
         raise InputError("standard input ('-') can be read once")
     many = len(args.recordings) > 1
@@ -235,6 +243,9 @@ def _one(path, args, version) -> dict:
         return row
     except MemoryError:
         row["error"] = "not enough memory to fit this file"
+        return row
+    except Exception as exc:  # a bug: reported as one, without a traceback, and the batch goes on
+        row["error"] = f"internal error ({type(exc).__name__}: {exc}); please report it with the file"
         return row
     row["fit"], row["record"] = fit, record
     return row

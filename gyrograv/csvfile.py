@@ -134,29 +134,41 @@ def read_recording(path, *, time_column: str = "time", angle_column: str = "angl
             raise RecordingFileError(f"{name} has no column {wanted!r}; its columns are {names} "
                                      f"(line {header_line}; choose with --{role}-column)")
         columns[role] = names.index(wanted)
-    frame = _fields(body, sep, name, header_line, len(names))
+    width = len(names)
     line_of = _line_numbers(body, header_line)
-    psi = _numbers(frame[columns["angle"]], decimal, name, angle_column, line_of, len(names), sep, body) * ANGLE_UNITS[units]
+    ti, ai = columns["time"], columns["angle"]
+    times, angles, iso, offset = [], [], None, 0
+    for frame in _chunks(body, sep, name, header_line, width, line_of):
+        angles.append(_numbers(frame[ai], decimal, name, angle_column, line_of, width, offset))
+        if iso is None:
+            iso = _looks_like_datetime(frame[ti].iloc[0].strip())
+            if iso and time_units != "s":
+                raise RecordingFileError(f"{name}: the time column holds date-times; --time-units applies to a numeric one")
+        times.append(_datetimes(frame[ti], name, time_column, line_of, offset) if iso
+                     else _numbers(frame[ti], decimal, name, time_column, line_of, width, offset))
+        offset += len(frame)
+    psi = np.concatenate(angles) * ANGLE_UNITS[units]
+    logged = np.concatenate(times)
     notes = []
     start = None
-    times = frame[columns["time"]]
-    first = times.iloc[0].strip() if len(times) else ""
-    if len(times) and _looks_like_datetime(first):
-        if time_units != "s":
-            raise RecordingFileError(f"{name}: the time column holds date-times; --time-units applies to a numeric one")
-        t, start = _datetimes(times, name, time_column, line_of)
+    if iso:
+        start = str(np.datetime_as_string(logged[0].astype("datetime64[ns]"), unit="auto")) + "+00:00"
+        t = (logged - logged[0]).astype(float) / 1e9  # int64 nanoseconds: the differences are exact
         notes.append(f"time column read as ISO 8601 date-times; t = 0 s at {start}")
     else:
-        t = _numbers(times, decimal, name, time_column, line_of, len(names), sep, body) * TIME_UNITS[time_units]
+        t = logged * TIME_UNITS[time_units]
     if t.size < 3:
         raise RecordingFileError(f"{name} has {t.size} samples; at least 3 are needed (the model has three unknowns)")
-    steps = np.diff(t)
+    steps = np.diff(logged)
     if not np.all(steps > 0):
         k = int(np.argmax(~(steps > 0)))
         what = "repeats" if steps[k] == 0 else "goes back from"
+
+        def shown(x):
+            return str(np.datetime_as_string(x.astype("datetime64[ns]"), unit="auto")) if iso else f"{x:.10g}"
         raise RecordingFileError(
-            f"{name}, line {line_of(k + 1)}: the time stamp {_shown(times.iloc[k + 1], t[k + 1])} {what} "
-            f"{_shown(times.iloc[k], t[k])} on line {line_of(k)}; time stamps must be strictly increasing "
+            f"{name}, line {line_of(k + 1)}: the time stamp {shown(logged[k + 1])} {what} "
+            f"{shown(logged[k])} on line {line_of(k)}; time stamps must be strictly increasing "
             "(duplicated or decreasing times cannot be fitted)")
     shown_sep = {",": "comma", ";": "semicolon", "\t": "tab", r"\s+": "whitespace"}.get(sep, repr(sep))
     notes.insert(0, f"read as {shown_sep}-delimited with decimal {'commas' if decimal == ',' else 'points'}, "
@@ -266,42 +278,59 @@ def _sniff_decimal(body, sep):
     return "," if commas and not points else "."
 
 
-def _fields(body, sep, name, header_line, width):
-    import pandas as pd
+CHUNK_ROWS = 100_000
+"""Rows read at a time: the text of a chunk is converted to numbers before the next is read, so
+the memory of reading stays near the size of the numbers however long the file."""
 
+
+def _chunks(body, sep, name, header_line, width, line_of):
+    """The data rows as DataFrames of strings, CHUNK_ROWS at a time, each checked for its field count."""
+    import pandas as pd
+    from io import BytesIO
+
+    data = BytesIO(body.encode("utf-8"))  # one byte a character for pandas, not StringIO's four
+    del body
+    offset, any_rows = 0, False
     try:
-        frame = pd.read_csv(StringIO(body), sep=sep, header=None, dtype=str, keep_default_na=False, na_filter=False,
-                            skipinitialspace=True, comment="#", skip_blank_lines=True, engine="c")
+        reader = pd.read_csv(data, sep=sep, header=None, dtype=str, keep_default_na=False, na_filter=False,
+                             skipinitialspace=True, comment="#", skip_blank_lines=True, engine="c", encoding="utf-8",
+                             chunksize=CHUNK_ROWS)
+        for frame in reader:
+            if frame.shape[0] == 0:
+                continue
+            any_rows = True
+            if frame.shape[1] != width:
+                raise RecordingFileError(f"{name}, line {line_of(offset)}: {frame.shape[1]} fields where the header "
+                                         f"has {width}" + _comma_hint(sep, frame.shape[1], width))
+            _short_rows(frame, sep, name, width, line_of, offset, data, header_line + 1)
+            yield frame
+            offset += frame.shape[0]
     except pd.errors.EmptyDataError:
-        raise RecordingFileError(f"{name} has no data rows") from None
+        pass
     except pd.errors.ParserError as exc:
         found = re.search(r"Expected (\d+) fields in line (\d+), saw (\d+)", str(exc))
         if not found:
             raise RecordingFileError(f"{name}: cannot split the rows into fields: {exc}") from None
-        line = header_line + int(found.group(2))
         saw = int(found.group(3))
-        raise RecordingFileError(f"{name}, line {line}: {saw} fields where the header has {width}"
-                                 + _comma_hint(sep, saw, width)) from None
-    if frame.shape[0] == 0:
+        raise RecordingFileError(f"{name}, line {header_line + int(found.group(2))}: {saw} fields where the header "
+                                 f"has {width}" + _comma_hint(sep, saw, width)) from None
+    if not any_rows:
         raise RecordingFileError(f"{name} has no data rows")
-    if frame.shape[1] != width:
-        first = next(_data_lines(body, header_line + 1))[0]
-        raise RecordingFileError(f"{name}, line {first}: {frame.shape[1]} fields where the header has {width}"
-                                 + _comma_hint(sep, frame.shape[1], width))
-    # A short row reads as empty trailing fields; an empty field written as such ("1,,3") is
-    # legitimate in a column that is not used. Count the fields of the raw line to tell them apart.
+
+
+def _short_rows(frame, sep, name, width, line_of, offset, data, first):
+    """A short row reads as empty trailing fields; an empty field written as such ("1,,3") is
+    legitimate in a column that is not used. Count the fields of the raw line to tell them apart."""
     suspects = np.flatnonzero((frame.iloc[:, -1] == "").to_numpy())
-    if suspects.size:
-        line_of = _line_numbers(body, header_line)
-        lines = body.splitlines()
-        for k in suspects:
-            number = line_of(int(k))
-            raw = lines[number - header_line - 1]
-            count = _field_count(raw, sep)
-            if count < width:
-                raise RecordingFileError(f"{name}, line {number}: {count} field{'s' * (count != 1)} "
-                                         f"where the header has {width}")
-    return frame
+    if not suspects.size:
+        return
+    lines = data.getvalue().decode("utf-8").splitlines()  # body line 0 is file line `first`
+    for k in suspects:
+        number = line_of(offset + int(k))
+        count = _field_count(lines[number - first], sep)
+        if count < width:
+            raise RecordingFileError(f"{name}, line {number}: {count} field{'s' * (count != 1)} "
+                                     f"where the header has {width}")
 
 
 def _field_count(line, sep):
@@ -331,7 +360,7 @@ def _line_numbers(body, header_line):
     return line_of
 
 
-def _numbers(column, decimal, name, label, line_of, width, sep, body):
+def _numbers(column, decimal, name, label, line_of, width, offset=0):
     import pandas as pd
 
     text = column.str.strip()
@@ -342,7 +371,7 @@ def _numbers(column, decimal, name, label, line_of, width, sep, body):
     if bad.any():
         k = int(np.argmax(bad))
         raw = column.iloc[k].strip()
-        line = line_of(k)
+        line = line_of(offset + k)
         if raw == "":
             raise RecordingFileError(f"{name}, line {line}: no value for {label!r} (an empty field, or fewer fields "
                                      f"than the header's {width})")
@@ -359,7 +388,8 @@ def _looks_like_datetime(text):
     return re.match(r"^\d{4}-\d{2}-\d{2}([T ]\d{2}:\d{2}(:\d{2}(\.\d*)?)?)?", text) is not None
 
 
-def _datetimes(column, name, label, line_of):
+def _datetimes(column, name, label, line_of, offset=0):
+    """ISO 8601 date-times as int64 nanoseconds since 1970 in UTC (naive stamps are taken as UTC)."""
     import pandas as pd
 
     text = column.str.strip()
@@ -367,11 +397,6 @@ def _datetimes(column, name, label, line_of):
     bad = stamps.isna().to_numpy()
     if bad.any():
         k = int(np.argmax(bad))
-        raise RecordingFileError(f"{name}, line {line_of(k)}: {label!r} is not an ISO 8601 date-time: {text.iloc[k]!r}")
-    seconds = (stamps - stamps.iloc[0]).dt.total_seconds().to_numpy(dtype=float)
-    return seconds, stamps.iloc[0].isoformat()
-
-
-def _shown(raw, value):
-    raw = str(raw).strip()
-    return raw if raw else f"{value:.10g}"
+        raise RecordingFileError(f"{name}, line {line_of(offset + k)}: {label!r} is not an ISO 8601 date-time: "
+                                 f"{text.iloc[k]!r}")
+    return stamps.dt.tz_convert(None).to_numpy(dtype="datetime64[ns]").astype(np.int64)

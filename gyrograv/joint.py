@@ -149,8 +149,14 @@ class _Projection:
         return self.jac
 
 
-def _scan_omega(psi, t, omega_guess, omega_search, disturbance, tau0, whiten=None):
-    """Coarse scan of omega (xi = 0) in steps of a tenth of the record's frequency resolution."""
+def _scan_omega(psi, t, omega_guess, omega_search, disturbance, tau0, whiten=None, raw=None):
+    """Coarse scan of omega (xi = 0) in steps of a tenth of the record's frequency resolution.
+
+    ``psi`` is the record as fitted (whitened with ``whiten``), ``raw`` the record itself. A long
+    record (more than SCAN_SAMPLES samples) is scanned on every k-th raw sample, keeping at least
+    16 a period: the scan only has to land in the minimum's basin, which the refinement on every
+    sample then finds, and its cost would otherwise grow as n times the number of periods.
+    """
     T = t[-1]
     step = 0.1 * 2 * np.pi / T
     trials = 2 * omega_guess * omega_search / step
@@ -160,6 +166,10 @@ def _scan_omega(psi, t, omega_guess, omega_search, disturbance, tau0, whiten=Non
                          "dt (or t) and omega_guess, or narrow omega_search")
     grid = np.arange(omega_guess * (1 - omega_search), omega_guess * (1 + omega_search) + step, step)
     grid = grid[grid > 0]
+    per_period = psi.size * 2 * np.pi / (omega_guess * (1 + omega_search) * T)
+    k = int(min(psi.size // SCAN_SAMPLES, per_period // 16))
+    if k > 1 and raw is not None:
+        psi, t, whiten = raw[::k], t[::k], None
     Z = np.tile([0.0] + ([T / tau0] if disturbance else []), (grid.size, 1))
     Z[:, 0] = (grid - grid[0]) * T                      # every grid frequency as one row of a batch
     rows = max(1, SCAN_BYTES // (8 * 8 * psi.size))     # about 8 arrays of (rows, n) doubles at a time
@@ -174,6 +184,9 @@ def _scan_omega(psi, t, omega_guess, omega_search, disturbance, tau0, whiten=Non
 
 MAX_SCAN = 100_000
 """Most trial frequencies of the joint fit's scan: omega_search = 5 % over about 1000 periods."""
+
+SCAN_SAMPLES = 20_000
+"""Records longer than this are scanned on a subsample (see :func:`_scan_omega`)."""
 
 SCAN_BYTES = 256 * 2**20
 """About the most memory the frequency scan uses at a time (it goes in chunks of trial frequencies)."""
@@ -246,7 +259,7 @@ def fit_joint(psi, dt: float | None = None, omega_guess: float | None = None, *,
     target = psi if whiten is None else whiten(psi)
 
     if start is None:
-        omega0, xi0 = _scan_omega(target, t, omega_guess, omega_search, disturbance, tau0, whiten), 0.0
+        omega0, xi0 = _scan_omega(target, t, omega_guess, omega_search, disturbance, tau0, whiten, raw=psi), 0.0
     else:
         if not isinstance(start, JointEstimate) or not start.converged:
             raise ValueError("start must be a converged JointEstimate")

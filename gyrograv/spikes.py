@@ -24,7 +24,7 @@ from scipy.special import ndtri
 from . import _validation as v
 
 __all__ = ["find_spikes", "DEGREE", "NEIGHBOURS", "SUSPECT_LEVEL", "FALSE_ALARM", "MAX_PASSES",
-           "MAX_VARIANCE_FACTOR"]
+           "MAX_VARIANCE_FACTOR", "BLOCK", "BLOCK_PAD"]
 
 DEGREE = 4
 """Degree of the local polynomial that predicts each sample from its neighbours."""
@@ -209,15 +209,42 @@ def find_spikes(psi, t, *, threshold: float = 5.0, false_alarm: float = FALSE_AL
     flags = np.zeros(n, dtype=bool)
     if n < DEGREE + 3:
         return flags  # no sample can have DEGREE + 2 neighbours
-    z, judged, _ = _scores(psi, stamps - stamps[0])
+    z, judged = _blocked_scores(psi, stamps - stamps[0])
     if judged == 0:
         return flags
     level = max(threshold, float(-ndtri(false_alarm / (2 * judged))))
     return np.abs(z) > level
 
 
+BLOCK = 20_000
+"""Records longer than this are judged in blocks of this many samples (each with ``BLOCK_PAD``
+more on either side, whose scores are dropped), so that the memory of the search stays near
+60 MB however long the record: every step of the rule looks at most a few dozen samples away,
+and each block has its own scale s (step 2), the noise level of its own stretch of record."""
+
+BLOCK_PAD = 200
+"""Samples added on either side of a block and dropped from its scores (see :data:`BLOCK`)."""
+
+
+def _blocked_scores(psi, t):
+    """:func:`_scores` over the whole record, in blocks for a long one; returns (z, judged count)."""
+    n = psi.size
+    if n <= BLOCK + 2 * BLOCK_PAD:
+        z, judged, _ = _scores(psi, t)
+        return z, int(judged.sum())
+    z = np.zeros(n)
+    judged = 0
+    for start in range(0, n, BLOCK):
+        lo, hi = max(0, start - BLOCK_PAD), min(n, start + BLOCK + BLOCK_PAD)
+        zb, jb, _ = _scores(psi[lo:hi], t[lo:hi])
+        keep = slice(start - lo, min(start + BLOCK, n) - lo)
+        z[start:start + BLOCK] = zb[keep]
+        judged += int(jb[keep].sum())
+    return z, judged
+
+
 def _scores(psi, t):
-    """The decision's studentized deviations z, how many samples it judged, and the passes run."""
+    """The decision's studentized deviations z, which samples it judged (a mask), and the passes run."""
     n = psi.size
     nb, offset, usable, powers, moments_y = _design(t, psi)
     tiny = 1e-10 * float(np.max(np.abs(psi)))
@@ -255,4 +282,4 @@ def _scores(psi, t):
         suspects &= ~cleared
         passes += 1
         z, judged = fit(usable & ~suspects[nb])
-    return z, int(judged.sum()), passes
+    return z, judged, passes

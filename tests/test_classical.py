@@ -351,3 +351,21 @@ def test_the_alternation_damping_leaves_does_not_inflate_the_standard_error():
     r = fit.parts - (one @ G @ fit.parts) / (one @ G @ one)
     c = M.sum(axis=0) / (4 * K)
     assert np.sqrt(r @ G @ r / (K - 1) * (c @ c)) > 0.2 * ARCSEC
+
+
+def test_a_long_record_is_judged_in_blocks_as_it_would_be_whole(monkeypatch):
+    """Blocks bound the memory; the flags are those of the whole-record rule, spikes at block edges included."""
+    from gyrograv import spikes
+
+    rng = np.random.default_rng(21)
+    n = 45_000
+    t = np.arange(n) * 1.0 + rng.uniform(-0.01, 0.01, n)
+    psi = 0.026 * np.sin(2 * np.pi * t / 420 + 0.6) + rng.normal(0, 2 * ARCSEC, n)
+    # isolated spikes (17 or more samples apart), three of them at a block's edge
+    where = np.array([20, spikes.BLOCK - 1, spikes.BLOCK + 20, 2 * spikes.BLOCK, 31_337, n - 30])
+    psi[where] += 60 * ARCSEC * np.where(np.arange(where.size) % 2, 1, -1)
+    blocked = find_spikes(psi, t)
+    monkeypatch.setattr(spikes, "BLOCK", 10**9)
+    whole = find_spikes(psi, t)
+    np.testing.assert_array_equal(blocked, whole)
+    np.testing.assert_array_equal(np.flatnonzero(blocked), np.sort(where))

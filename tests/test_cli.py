@@ -359,3 +359,13 @@ def test_a_progress_bar_on_a_terminal(tmp_path, monkeypatch):
     with contextlib.redirect_stdout(io.StringIO()):
         assert cli.main([str(a), str(b), "--period", "420"]) == 0
     assert "0/2" in err.getvalue() and "file" in err.getvalue(), repr(err.getvalue())
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--method", "lsq", "--disturbance", "yes"], "--disturbance applies to --method joint only"),
+    (["--method", "kalman", "--disturbance"], "--disturbance applies to --method joint only"),
+    (["--method", "turning-points", "--noise", "ar1"], "--noise does not apply to --method turning-points"),
+])
+def test_options_a_method_would_ignore_are_refused(extra, message):
+    p = run(sample.sample_path(), "--period", 420, *extra)
+    assert p.returncode == 2 and message in p.stderr and p.stdout == ""
