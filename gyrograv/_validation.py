@@ -14,6 +14,9 @@ import numpy as np
 MIN_SAMPLES = 3
 """Fewest samples for which model (4) can be identified (three unknowns)."""
 
+MAX_SAMPLES = 10**9
+"""Most samples a count ``n`` may give: the arrays of a larger record would not fit in memory."""
+
 
 def positive_finite(value, name: str) -> float:
     """Return ``value`` as a float, requiring a finite number > 0."""
@@ -41,6 +44,9 @@ def sample_count(value, name: str = "n") -> int:
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise ValueError(f"{name} must be an integer >= {MIN_SAMPLES}, got {value!r}")
     n = int(value)
+    if n > MAX_SAMPLES:
+        raise ValueError(f"{name} must be at most {MAX_SAMPLES:.0e} samples (about a year at 10 Hz), got a number of "
+                         f"{len(str(n))} digits")
     if n < MIN_SAMPLES:
         raise ValueError(
             f"{name} must be >= {MIN_SAMPLES}: model (4) has three unknowns "
@@ -173,6 +179,8 @@ def time_grid(n: int, dt=None, t=None) -> tuple[np.ndarray, float, float | None]
         raise ValueError("give either dt (a uniform sampling step, s) or t (the sample times, s), not both or neither")
     if t is None:
         dt = positive_finite(dt, "dt")
+        if not np.isfinite(max(n - 1, 0) * dt):
+            raise ValueError(f"dt = {dt!r} makes the record's span, (n - 1) dt, overflow; dt must be a step in seconds")
         return np.arange(n, dtype=float) * dt, 0.0, dt
     stamps = times(t, n)
     epoch = float(stamps[0])

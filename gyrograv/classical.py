@@ -31,6 +31,7 @@ parts share (:func:`band_mean_standard_error`).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -111,7 +112,8 @@ class ClassicalEstimate:
 def _crossings(psi, t, level):
     """Interpolated times at which psi crosses ``level``, and the direction (+1 up, -1 down)."""
     d = psi - level
-    idx = np.flatnonzero(np.signbit(d[:-1]) != np.signbit(d[1:]))
+    below = d < 0  # a crossing joins a sample below the level to one at or above it (never 0 to -0)
+    idx = np.flatnonzero(below[:-1] != below[1:])
     frac = d[idx] / (d[idx] - d[idx + 1])
     return t[idx] + frac * (t[idx + 1] - t[idx]), np.where(d[idx + 1] > d[idx], 1, -1)
 
@@ -123,6 +125,18 @@ def _record(psi, dt, t, name):
         raise ValueError(f"{name} takes one record of shape (n,), got shape {psi.shape}")
     grid, epoch, step = v.time_grid(psi.size, dt, t)
     return psi, grid, epoch, step
+
+
+def _level(psi):
+    """The record's largest |value| (1 for an all-zero record): the methods run on psi / level,
+    so that no sum or difference of readings overflows, and their answers are scaled back."""
+    level = float(np.max(np.abs(psi)))
+    return level if level > 0 else 1.0
+
+
+def _in_units(est: "ClassicalEstimate", level: float) -> "ClassicalEstimate":
+    return dataclasses.replace(est, R=est.R * level, standard_error=est.standard_error * level,
+                               parts=est.parts * level, readings=est.readings * level)
 
 
 def _without_spikes(psi, grid, step, reject_spikes):
@@ -337,14 +351,16 @@ def fit_turning_points(psi, dt=None, *, t=None, reject_spikes: bool = True) -> C
         With the standard error of :func:`band_mean_standard_error`.
     """
     psi, grid, epoch, step = _record(psi, dt, t, "fit_turning_points")
+    level = _level(psi)
+    psi = psi / level
     psi, grid, step, rejected = _without_spikes(psi, grid, step, reject_spikes)
     tp, u = _turning_points(psi, grid, step, epoch)
     if u.size < 3:
         raise ValueError(f"the turning-point method needs >= 3 turning points, the record has {u.size}; observe longer")
     schuler = (u[:-2] + 2 * u[1:-1] + u[2:]) / 4
     se, dof = band_mean_standard_error(schuler)
-    return ClassicalEstimate(float(np.mean(schuler)), se, schuler, "turning-points", dof, rejected,
-                             part_times=tp[1:-1], readings_t=tp, readings=u)
+    return _in_units(ClassicalEstimate(float(np.mean(schuler)), se, schuler, "turning-points", dof, rejected,
+                                       part_times=tp[1:-1], readings_t=tp, readings=u), level)
 
 
 def fit_transit(psi, dt=None, *, t=None, reject_spikes: bool = True) -> ClassicalEstimate:
@@ -355,6 +371,8 @@ def fit_transit(psi, dt=None, *, t=None, reject_spikes: bool = True) -> Classica
     consecutive parts share (:func:`band_mean_standard_error`).
     """
     psi, grid, epoch, step = _record(psi, dt, t, "fit_transit")
+    level = _level(psi)
+    psi = psi / level
     psi, grid, step, rejected = _without_spikes(psi, grid, step, reject_spikes)
     times, direction = _crossings(psi, grid, 0.0)
     if times.size < 3:
@@ -377,5 +395,6 @@ def fit_transit(psi, dt=None, *, t=None, reject_spikes: bool = True) -> Classica
         raise ValueError("no complete period of transits with a measured amplitude in the record")
     parts = np.array(parts)
     se, dof = band_mean_standard_error(parts)
-    return ClassicalEstimate(float(np.mean(parts)), se, parts, "transit", dof, rejected,
-                             part_times=np.array(middles), readings_t=times, readings=np.zeros_like(times))
+    return _in_units(ClassicalEstimate(float(np.mean(parts)), se, parts, "transit", dof, rejected,
+                                       part_times=np.array(middles), readings_t=times, readings=np.zeros_like(times)),
+                     level)

@@ -236,7 +236,8 @@ def cofactor_error_bound(M: np.ndarray, batch: np.ndarray, s: np.ndarray, c: np.
     magnitude = np.stack([a.sum(axis=1), (a * np.abs(s)).sum(axis=1), (a * np.abs(c)).sum(axis=1)], axis=1)
     growth = (np.log2(n) + 30.0) * _EPS
     absM = np.abs(M)
-    return magnitude @ absM.T * (growth + 3 * _EPS)
+    with np.errstate(over="ignore"):  # a bound beyond double range is inf, and the record is refused
+        return magnitude @ absM.T * (growth + 3 * _EPS)
 
 
 def fit_lsq_cofactor(psi, dt: float, omega: float) -> LSQEstimate:

@@ -79,6 +79,13 @@ def _checked(n, dt, omega, A, beta, xi, noise_sd):
     beta = v.finite_real(beta, "beta")
     xi = v.nonnegative_finite(xi, "xi")
     noise_sd = v.positive_finite(noise_sd, "noise_sd")
+    if not A < math.pi:
+        raise ValueError(f"A must be an amplitude below pi rad (a swing about north), got A={A!r}")
+    if not (math.isfinite((n - 1) * dt) and math.isfinite(omega * ((n - 1) * dt))):
+        raise ValueError(f"(n - 1) dt = {n - 1} * {dt!r} s, or its phase at omega = {omega!r}, overflows: the record's "
+                         "span and phase must be finite")
+    if not (math.isfinite(noise_sd * noise_sd) and noise_sd * noise_sd > 0):
+        raise ValueError(f"noise_sd = {noise_sd!r} squares out of double precision's range")
     return n, dt, omega, A, beta, xi, noise_sd
 
 
@@ -87,7 +94,7 @@ def fisher_information(n: int, dt: float, omega: float, *, A: float, beta: float
     """I = J^T J / sigma^2 for n samples at t_i = (i-1) dt (R does not enter J)."""
     n, dt, omega, A, beta, xi, noise_sd = _checked(n, dt, omega, A, beta, xi, noise_sd)
     J = signal_jacobian(np.arange(n) * dt, R=0.0, A=A, beta=beta, omega=omega, xi=xi, D=D, tau=tau, case=case)
-    return J.T @ J / noise_sd**2
+    return J.T @ J / (noise_sd * noise_sd)
 
 
 def cramer_rao_bound(n: int, dt: float, omega: float, *, A: float, beta: float, noise_sd: float,
@@ -101,16 +108,18 @@ def cramer_rao_bound(n: int, dt: float, omega: float, *, A: float, beta: float, 
     J = signal_jacobian(np.arange(n) * dt, R=0.0, A=A, beta=beta, omega=omega, xi=xi, D=D, tau=tau, case=case)
     scale = np.linalg.norm(J, axis=0)
     if np.any(scale == 0):
-        raise ValueError(f"the Fisher information is singular for case {case!r} (A = {A!r})")
+        raise ValueError(f"the Fisher information is singular for case {case!r} (A = {A!r}; the record, n = {n} "
+                         f"samples at dt = {dt!r} s, covers {omega * (n - 1) * dt / (2 * math.pi):.3g} periods)")
     _, r = np.linalg.qr(J / scale)
     d = np.abs(np.diag(r))
     if d.min() <= 1e-13 * d.max():
-        raise ValueError(f"the Fisher information is numerically singular for case {case!r}")
+        raise ValueError(f"the Fisher information is numerically singular for case {case!r} (the record, n = {n} "
+                         f"samples at dt = {dt!r} s, covers {omega * (n - 1) * dt / (2 * math.pi):.3g} periods)")
     # (J^T J)^-1_00 = || R^-T e_0 ||^2 / scale_0^2
     e0 = np.zeros(J.shape[1])
     e0[0] = 1.0
     w = solve_triangular(r, e0, trans="T")
-    return float(noise_sd**2 * (w @ w) / scale[0] ** 2)
+    return float(noise_sd * noise_sd * (w @ w) / scale[0] ** 2)
 
 
 def ml_estimate(psi, dt: float, omega_guess: float, *, xi_guess: float | None = None) -> np.ndarray:

@@ -77,6 +77,8 @@ def _parameters(n, dt, omega, A, beta, xi, d_omega, D, tau):
     omega = v.positive_finite(omega, "omega")
     gamma = _check_gamma(n, dt, omega)
     A = v.nonnegative_finite(A, "A")
+    if not A < math.pi:
+        raise ValueError(f"A must be an amplitude below pi rad (a swing about north), got A={A!r}")
     beta = v.finite_real(beta, "beta")
     xi = v.nonnegative_finite(xi, "xi")
     if xi >= omega:

@@ -157,9 +157,13 @@ def _scan_omega(psi, t, omega_guess, omega_search, disturbance, tau0, whiten=Non
     16 a period: the scan only has to land in the minimum's basin, which the refinement on every
     sample then finds, and its cost would otherwise grow as n times the number of periods.
     """
-    T = t[-1]
-    step = 0.1 * 2 * np.pi / T
-    trials = 2 * omega_guess * omega_search / step
+    T = float(t[-1])
+    if not omega_guess * T >= 2 * math.pi * MIN_PERIODS:
+        raise ValueError(f"the record spans {omega_guess * T / (2 * math.pi):.3g} periods of omega_guess; the joint fit "
+                         f"needs at least {MIN_PERIODS} of one to tell the frequency from the offset (check dt and "
+                         "omega_guess, or fit with the frequency known: fit_lsq)")
+    step = 0.1 * 2 * math.pi / T
+    trials = 2 * omega_guess * omega_search / step  # Python floats: inf, not an overflow warning
     if not trials <= MAX_SCAN:
         raise ValueError(f"the record spans {omega_guess * T / (2 * np.pi):.3g} periods of omega_guess, so the frequency "
                          f"scan would need {trials:.3g} trial frequencies (at most {MAX_SCAN}): check the units of "
@@ -181,6 +185,9 @@ def _scan_omega(psi, t, omega_guess, omega_search, disturbance, tau0, whiten=Non
         cost[lo:hi] = np.einsum("mn,mn->m", res, res)
     return float(grid[int(np.argmin(cost))])
 
+
+MIN_PERIODS = 0.25
+"""Shortest record, in periods of omega_guess, that the joint fit takes on."""
 
 MAX_SCAN = 100_000
 """Most trial frequencies of the joint fit's scan: omega_search = 5 % over about 1000 periods."""

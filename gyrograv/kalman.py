@@ -459,10 +459,18 @@ def fit_kalman(psi, dt: float | None = None, omega: float | None = None, *, t=No
         raise ValueError(f"engine must be 'numpy' or 'filterpy', got {engine!r}")
     if xi >= omega:
         raise ValueError(f"xi must be < omega for an oscillation, got xi={xi!r}, omega={omega!r}")
+    # The filter is linear in the record's scale: run it on the record in units of its largest value,
+    # so that its information matrices (1/noise_sd^2 times psi) neither overflow nor underflow.
+    level = float(np.max(np.abs(batch)))
+    level = level if level > 0.0 else 1.0
+    batch = batch / level
+    noise_sd = noise_sd / level
+    prior_sd = None if prior_sd is None else prior_sd / level
     r = noise_sd * noise_sd
-    if not (math.isfinite(r) and r > 0.0) or (prior_sd is not None and not math.isfinite(prior_sd * prior_sd)):
-        raise ValueError(f"noise_sd = {noise_sd!r} (or prior_sd) squares to {r!r}: the filter's variances must be "
-                         "finite and > 0 in double precision")
+    if not (math.isfinite(r) and r > 0.0) or (prior_sd is not None and not (math.isfinite(1.0 / prior_sd**2)
+                                                                            and prior_sd > 0.0)):
+        raise ValueError(f"noise_sd (or prior_sd) is {noise_sd * level!r} for a record whose largest |psi| is {level!r}: "
+                         "the filter's variances, in units of that, must be finite and > 0 in double precision")
     # the step the transitions span: the uniform one, or each step's own
     steps = step if step is not None else np.diff(times)
     H, F = _linear_setup("static" if variant == "static" else "oscillator", times, step, omega, xi)
@@ -480,45 +488,52 @@ def fit_kalman(psi, dt: float | None = None, omega: float | None = None, *, t=No
     # The exact start: information form over the first period, then the covariance filter; where
     # that start is ill-conditioned, square-root information form instead (module docstring).
     n0 = _initial_samples(times, omega, step)
-    start_history, Lam = _information_start(batch, H, F, x0, P0inv, r, n0)
-    covariance_form = _well_conditioned(Lam, [1.0, 1.0, 1.0 if variant == "static" else omega])
-    if covariance_form:
-        P_start = np.linalg.inv(Lam)
-        x_start, P_start = start_history[:, -1].copy(), 0.5 * (P_start + P_start.T)
-    if variant in ("static", "oscillator"):
-        if not covariance_form:
-            history, P = _square_root_information(batch, H, F, x0, P0inv, r, n)
-            P = np.broadcast_to(P, (m, 3, 3)).copy()
-        elif engine == "numpy":
-            rest, P = _linear_numpy(batch, H, F, x_start, P_start, r, n0)
-            P = np.broadcast_to(P, (m, 3, 3)).copy()
-        else:
-            runs = [_linear_filterpy(batch[j], H, F, x_start[j], P_start, r, n0) for j in range(m)]
-            rest = np.stack([h for h, _ in runs]).reshape(m, n - n0, 3)
-            P = np.stack([p for _, p in runs])
+    omega_sd = 0.01 * omega if omega_sd is None else v.positive_finite(omega_sd, "omega_sd")
+    xi_sd = omega / 100 if xi_sd is None else v.positive_finite(xi_sd, "xi_sd")
+    # a filter that overflows or divides by zero ends in non-finite values, refused below
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        start_history, Lam = _information_start(batch, H, F, x0, P0inv, r, n0)
+        covariance_form = _well_conditioned(Lam, [1.0, 1.0, 1.0 if variant == "static" else omega])
         if covariance_form:
-            history = np.concatenate([start_history, rest], axis=1)
-    else:
-        if not covariance_form:
-            start_history, P_start = _square_root_information(batch, H, F, x0, P0inv, r, n0)
-            x_start = start_history[:, -1].copy()
-        omega_sd = 0.01 * omega if omega_sd is None else v.positive_finite(omega_sd, "omega_sd")
-        xi_sd = omega / 100 if xi_sd is None else v.positive_finite(xi_sd, "xi_sd")
-        x5 = np.concatenate([x_start, np.tile([omega, xi], (m, 1))], axis=1)
-        P5 = np.zeros((m, _DIM_UKF, _DIM_UKF))
-        P5[:, :3, :3] = P_start
-        P5[:, 3, 3], P5[:, 4, 4] = omega_sd**2, xi_sd**2
-        Q = np.zeros((_DIM_UKF, _DIM_UKF))
-        if engine == "numpy":
-            rest, P = _ukf_numpy(batch, steps, x5, P5, r, Q, n0)
+            P_start = np.linalg.inv(Lam)
+            x_start, P_start = start_history[:, -1].copy(), 0.5 * (P_start + P_start.T)
+        if variant in ("static", "oscillator"):
+            if not covariance_form:
+                history, P = _square_root_information(batch, H, F, x0, P0inv, r, n)
+                P = np.broadcast_to(P, (m, 3, 3)).copy()
+            elif engine == "numpy":
+                rest, P = _linear_numpy(batch, H, F, x_start, P_start, r, n0)
+                P = np.broadcast_to(P, (m, 3, 3)).copy()
+            else:
+                runs = [_linear_filterpy(batch[j], H, F, x_start[j], P_start, r, n0) for j in range(m)]
+                rest = np.stack([h for h, _ in runs]).reshape(m, n - n0, 3)
+                P = np.stack([p for _, p in runs])
+            if covariance_form:
+                history = np.concatenate([start_history, rest], axis=1)
         else:
-            runs = [_ukf_filterpy(batch[j], steps, x5[j], P5[j], r, Q, n0) for j in range(m)]
-            rest = np.stack([h for h, _ in runs]).reshape(m, n - n0, _DIM_UKF)
-            P = np.stack([p for _, p in runs])
-        start5 = np.concatenate([start_history, np.broadcast_to([omega, xi], (m, n0, 2))], axis=2)
-        history = np.concatenate([start5, rest], axis=1)
+            if not covariance_form:
+                start_history, P_start = _square_root_information(batch, H, F, x0, P0inv, r, n0)
+                x_start = start_history[:, -1].copy()
+            x5 = np.concatenate([x_start, np.tile([omega, xi], (m, 1))], axis=1)
+            P5 = np.zeros((m, _DIM_UKF, _DIM_UKF))
+            P5[:, :3, :3] = P_start
+            P5[:, 3, 3], P5[:, 4, 4] = omega_sd**2, xi_sd**2
+            Q = np.zeros((_DIM_UKF, _DIM_UKF))
+            if engine == "numpy":
+                rest, P = _ukf_numpy(batch, steps, x5, P5, r, Q, n0)
+            else:
+                runs = [_ukf_filterpy(batch[j], steps, x5[j], P5[j], r, Q, n0) for j in range(m)]
+                rest = np.stack([h for h, _ in runs]).reshape(m, n - n0, _DIM_UKF)
+                P = np.stack([p for _, p in runs])
+            start5 = np.concatenate([start_history, np.broadcast_to([omega, xi], (m, n0, 2))], axis=2)
+            history = np.concatenate([start5, rest], axis=1)
     if not np.all(np.isfinite(history)):
         raise ValueError("the filter diverged to non-finite values; check noise_sd and the priors")
+    history[..., :3] *= level  # back to the record's units (the UKF's omega and xi are not scaled)
+    P = P.copy()
+    P[..., :3, :3] *= level * level
+    P[..., :3, 3:] *= level
+    P[..., 3:, :3] *= level
     R = history[:, -1, 0]
     if single:
         return KalmanResult(float(R[0]), history[0], P[0], variant)

@@ -26,6 +26,7 @@ condition is implied by the first (see :func:`is_solvable`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 import threading
 from collections import OrderedDict
 
@@ -135,7 +136,8 @@ def is_solvable(n: int, gamma: float) -> bool:
 
     gamma is taken to be a multiple of pi when it lies within a few units in
     the last place of k*pi, so that ``numpy.pi`` and ``2*numpy.pi`` count as
-    the multiples they stand for.
+    the multiples they stand for; beyond 2**52, where doubles are spaced by 1 or
+    more and the phase gamma k is unknown modulo 2 pi, nothing is solvable.
 
     Parameters
     ----------
@@ -149,9 +151,12 @@ def is_solvable(n: int, gamma: float) -> bool:
     gamma = v.finite_real(gamma, "gamma")
     if n < v.MIN_SAMPLES:
         return False
+    if abs(gamma) >= 2.0**52:  # doubles there are 1 or more apart: gamma k is unknown modulo 2 pi
+        return False
     k = np.round(gamma / np.pi)
-    tolerance = _SOLVABILITY_ULPS * np.spacing(max(abs(k * np.pi), np.pi))
-    return bool(abs(gamma - k * np.pi) > tolerance)
+    nearest = k * np.pi
+    tolerance = _SOLVABILITY_ULPS * np.spacing(max(abs(nearest), np.pi))
+    return bool(abs(gamma - nearest) > tolerance)
 
 
 def _check_gamma(n: int, dt: float, omega: float) -> float:

@@ -42,9 +42,10 @@ __all__ = [
     "INTEGRATION_ATOL",
 ]
 
-MAX_SIMULATED_PERIODS = 1e5
-"""Most periods of oscillation :func:`simulate` integrates (about a minute of work at the
-tolerances below); more is almost always a unit mistake (t in ms, omega0 in rad/ms)."""
+MAX_SIMULATED_PERIODS = 2000
+"""Most periods of oscillation :func:`simulate` integrates (a few seconds of work at the tolerances
+below; 2000 periods of 420 s are ten days); more is almost always a unit mistake (t in ms,
+omega0 in rad/ms)."""
 
 INTEGRATION_RTOL = 1e-12
 """Relative tolerance of the ODE integrator used by :func:`simulate`."""
@@ -187,6 +188,9 @@ def integrate_precession(
     """
     t = _times(t)
     A = v.finite_real(A, "A")
+    if not abs(A) < np.pi:
+        raise ValueError(f"A must be an amplitude below pi rad (a swing about north; beyond pi the element turns "
+                         f"over), got A={A!r}")
     beta = v.finite_real(beta, "beta")
     omega = damped_frequency(omega0, xi)
     omega0 = float(omega0)
@@ -197,7 +201,7 @@ def integrate_precession(
     if t.size and float(t[-1]) * omega / (2.0 * np.pi) > MAX_SIMULATED_PERIODS:
         raise ValueError(f"t spans {float(t[-1]) * omega / (2.0 * np.pi):.3g} periods of the oscillation; the "
                          f"integrator steps through every one (at least 8 steps a period), so simulate() refuses more "
-                         f"than {MAX_SIMULATED_PERIODS:.0e}: check the units of t and omega0")
+                         f"than {MAX_SIMULATED_PERIODS}: check the units of t and omega0")
     y0 = [A * np.sin(beta), A * (omega * np.cos(beta) - xi * np.sin(beta))]
     w2 = omega0 * omega0
     restoring = np.sin if nonlinear else (lambda x: x)

@@ -473,6 +473,11 @@ def fit_recording(psi, t=None, *, dt: float | None = None, period: float | None 
         raise ValueError(f"disturbance must be 'auto', True or False, got {disturbance!r}")
     if noise != "auto" and noise not in KINDS:
         raise ValueError(f"noise must be 'auto' or one of {KINDS}, got {noise!r}")
+    largest = float(np.max(np.abs(psi)))
+    if largest > MAX_ANGLE or 0 < largest < MIN_ANGLE:
+        raise ValueError(f"psi must be in radians: its largest |value| is {largest:.3g}, outside "
+                         f"[{MIN_ANGLE:g}, {MAX_ANGLE:g}] rad, where the noise models' sums of squares over- or "
+                         "underflow (scale the record, and its result, yourself if it is right)")
     times, epoch, _ = v.time_grid(psi.size, dt, t)
     if period is None and method not in ("turning-points", "transit"):
         raise ValueError(f"period (the precession period T0, s) is required for method {method!r}")
@@ -504,6 +509,10 @@ def fit_recording(psi, t=None, *, dt: float | None = None, period: float | None 
         return _classical_result(psi, times, epoch, period, method, rejected, notes)
     return _linear_result(psi, times, epoch, period, method, noise, rejected, notes)
 
+
+MAX_ANGLE, MIN_ANGLE = 1e100, 1e-100
+"""Largest and smallest (nonzero) max |psi| :func:`fit_recording` takes, rad: far outside any angle,
+and inside the range where squares and products of the residuals stay finite and normal."""
 
 RMS_OVER_NOISE = 10.0
 """Residual RMS, in units of the sample-to-sample noise, above which a result warns of misfit."""

@@ -209,7 +209,8 @@ def find_spikes(psi, t, *, threshold: float = 5.0, false_alarm: float = FALSE_AL
     flags = np.zeros(n, dtype=bool)
     if n < DEGREE + 3:
         return flags  # no sample can have DEGREE + 2 neighbours
-    z, judged = _blocked_scores(psi, stamps - stamps[0])
+    level = float(np.max(np.abs(psi)))  # z is scale-free: judge psi / level, where no power overflows
+    z, judged = _blocked_scores(psi / level if level > 0 else psi, stamps - stamps[0])
     if judged == 0:
         return flags
     level = max(threshold, float(-ndtri(false_alarm / (2 * judged))))

@@ -332,11 +332,21 @@ def test_static_filter_with_a_prior_on_an_ill_conditioned_design():
     np.testing.assert_allclose(kf.covariance, P, rtol=0, atol=1e-8 * np.max(np.abs(P)))
 
 
-def test_static_filter_equals_lsq_to_1e_9_in_the_fuzzed_case():
+def test_static_filter_is_as_accurate_as_lsq_in_the_fuzzed_case():
+    """A record over 1e-3 rad of phase (cond(H) about 1e8): both routes round at about 1e-9. Held
+    against the 60-digit solution rather than against each other (the filter, run on the record in
+    units of its largest value, is measured 6.1e-10 from it, LSQ 9.6e-10)."""
+    import mpmath
+
     psi = 0.3 + 0.1 * np.sin(1e-4 * np.arange(10) + 0.7) + np.random.default_rng(0).normal(0, 1e-9, 10)
+    with mpmath.workdps(60):
+        H = mpmath.matrix([[1, mpmath.sin(mpmath.mpf(1e-4) * k), mpmath.cos(mpmath.mpf(1e-4) * k)] for k in range(10)])
+        y = mpmath.matrix([mpmath.mpf(float(x)) for x in psi])
+        exact = float(mpmath.lu_solve(H.T * H, H.T * y)[0])
     kf = fit_kalman(psi, 1.0, 1e-4, noise_sd=1e-9)
-    assert abs(kf.R - gg.fit_lsq(psi, 1.0, 1e-4).R) <= 1e-9 * abs(kf.R)  # measured 1.1e-10
-    assert abs(kf.R - 0.289676) < 1e-6
+    lsq = gg.fit_lsq(psi, 1.0, 1e-4)
+    assert abs(kf.R - exact) <= max(2 * abs(lsq.R - exact), 1e-12)
+    assert abs(kf.R - exact) <= 1e-8 * abs(exact)
 
 
 @pytest.mark.parametrize("n, gamma", [(10, 3e-7), (400, 2 * np.pi + 1e-10)])
