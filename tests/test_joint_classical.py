@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+import gyrograv as gg
 from gyrograv import crlb
 from gyrograv.joint import fit_joint, fit_joint_batch
 from gyrograv.scenario import ARCSEC, NOMINAL as S
@@ -162,3 +163,18 @@ def test_joint_needs_the_frequency_only_to_within_its_scan(off):
     records = psi + np.random.default_rng(0).normal(0, S.noise_sd, size=(6, t.size))
     fits = fit_joint_batch(records, 1.0, S.omega0 * (1 + off))
     assert all(abs(f.R - S.R) < 5 * f.standard_errors["R"] for f in fits)
+
+
+@pytest.mark.parametrize("factor", [1e-6, 1e100, 1e-200])
+def test_the_joint_fit_does_not_depend_on_the_units_of_psi(factor):
+    """It fits the record in units of its largest value: psi * factor gives R * factor, the same
+    frequency and damping, and standard errors * factor (once the solver stopped early on small psi)."""
+    t = np.arange(1471.0)
+    psi = gg.simulate(t, R=3e-4, A=0.026, beta=0.6, omega0=2 * np.pi / 420, xi=2.5e-5, noise_sd=1e-5,
+                      rng=np.random.default_rng(1))
+    ref = gg.fit_joint(psi, 1.0, 2 * np.pi / 420)
+    got = gg.fit_joint(psi * factor, 1.0, 2 * np.pi / 420)
+    assert got.converged
+    assert abs(got.R / factor - ref.R) < 1e-6 * ref.standard_errors["R"]
+    assert abs(got.omega / ref.omega - 1) < 1e-12 and abs(got.xi - ref.xi) < 1e-6 * ref.standard_errors["xi"]
+    assert abs(got.standard_errors["R"] / factor / ref.standard_errors["R"] - 1) < 1e-9
