@@ -139,10 +139,10 @@ def main(argv=None) -> int:
             print(f"{len(results) - failed} of {len(results)} files fitted" + (f", {failed} failed" if failed else ""))
         sys.stdout.flush()
     except BrokenPipeError:  # `gyrograv ... | head`: the reader left; the outputs are still written
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
+        _silence_stdout()
         failed = sum(r["error"] is not None for r in results)
-    except OSError as exc:  # e.g. a full disk behind stdout
+    except OSError as exc:  # e.g. a full disk behind stdout: say so, and nothing more at exit
+        _silence_stdout()
         _error(f"cannot print the results: {exc.strerror or exc}")
         return 2
     # A batch writes its outputs with a row for each file that failed; a single file that failed
@@ -150,6 +150,15 @@ def main(argv=None) -> int:
     if outputs and (many or not failed) and not _write_outputs(outputs, results, args):
         return 2
     return 2 if failed else 0
+
+
+def _silence_stdout():
+    """Point stdout at /dev/null, so that the interpreter's flush at exit does not fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, io.UnsupportedOperation):  # no real file descriptor (a test's StringIO)
+        pass
 
 
 def _error(message):

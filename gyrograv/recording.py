@@ -464,6 +464,16 @@ def fit_recording(psi, t=None, *, dt: float | None = None, period: float | None 
     ValueError
         For input that cannot be fitted or is almost certainly a mistake (module docstring).
     """
+    try:
+        return _fit_recording(psi, t, dt=dt, period=period, method=method, disturbance=disturbance, noise=noise,
+                              reject_spikes=reject_spikes, start=start)
+    except np.linalg.LinAlgError as exc:  # numpy's own words ("SVD did not converge") say nothing about the record
+        raise ValueError(f"the fit failed numerically ({exc}): the record is degenerate for method {method!r} "
+                         "(a constant, too few distinct samples, or values far out of scale)") from None
+
+
+def _fit_recording(psi, t=None, *, dt: float | None = None, period: float | None = None, method: str = "joint",
+                   disturbance="auto", noise: str = "auto", reject_spikes: bool = True, start: Fit | None = None) -> Fit:
     psi = v.record(psi)
     if psi.ndim != 1:
         raise ValueError("fit_recording takes one record of shape (n,); fit a batch with the estimators' batch paths")

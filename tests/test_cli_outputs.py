@@ -149,3 +149,19 @@ def test_a_plot_that_cannot_be_written_replaces_no_earlier_output(tmp_path):
     p = run(REC, *ARGS, "--json", pre, "--plot", tmp_path / "nodir" / "p.png")
     assert p.returncode == 2 and "does not exist" in p.stderr
     assert pre.read_text() == PRE
+
+
+def test_a_full_standard_output_is_a_message_not_a_traceback(tmp_path):
+    """`gyrograv ... > /dev/full`: ENOSPC when the report is printed; exit 2, one line, no traceback."""
+    with open("/dev/full", "w") as full:
+        p = subprocess.run([sys.executable, "-m", "gyrograv", str(REC), *ARGS], stdout=full, stderr=subprocess.PIPE,
+                           text=True)
+    assert p.returncode == 2
+    assert p.stderr.strip() == "gyrograv: error: cannot print the results: No space left on device", p.stderr
+
+
+def test_an_input_name_too_long_and_a_directory_are_messages(tmp_path):
+    p = run(tmp_path / ("y" * 300 + ".csv"), *ARGS)
+    assert p.returncode == 2 and "File name too long" in p.stderr
+    p = run(tmp_path, *ARGS)
+    assert p.returncode == 2 and "is a directory" in p.stderr
