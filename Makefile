@@ -13,13 +13,14 @@ export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
 .PHONY: book test venv unit nbval browser chromium bench clean
 
-# --no-compile: pip byte-compiles every module it installs (20 s here, most of it for modules no
-# command imports); Python compiles the ones that are imported, once, when they are first imported.
+# pip byte-compiles what it installs one file at a time (20 s of the set-up here); compileall does
+# the same work on every core.
 $(STAMP): environment.txt pyproject.toml
 	@$(PYTHON) -c 'import sys; v = sys.version_info[:2]; sys.exit(0 if v == (3, 11) else "gyrograv pins its environment for Python 3.11, found %d.%d (set PYTHON=...)" % v)'
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-compile -r environment.txt
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-compile --no-deps --no-build-isolation -e .
+	$(BIN)/python -m compileall -q -j 0 $(VENV)/lib > /dev/null || true  # as pip, ignore files that do not compile
 	touch $(STAMP)
 
 venv: $(STAMP)
