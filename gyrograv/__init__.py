@@ -38,6 +38,7 @@ _EXPORTS = {
     "LSQEstimate": "lsq", "fit_lsq": "lsq", "is_solvable": "lsq",
     "fit_lsq_cofactor": "cofactor",
     "JointEstimate": "joint", "fit_joint": "joint", "fit_joint_batch": "joint",
+    "JointBatch": "joint", "fit_joint_linearised": "joint",
     "KalmanResult": "kalman", "fit_kalman": "kalman",
     "ClassicalEstimate": "classical", "fit_turning_points": "classical", "fit_transit": "classical",
     "turning_points": "classical",

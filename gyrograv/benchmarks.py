@@ -244,6 +244,38 @@ def joint_costs(periods=(1.5, 3.0, 6.0), *, records: int = 30, seed: int = 3) ->
     return rows
 
 
+def linearised_costs(records: int = 1000, *, periods: float = 3.0, compare: int = 40, seed: int = 4) -> dict:
+    """Seconds per record of the linearised batch joint fit (:func:`gyrograv.joint.fit_joint_linearised`)
+    on ``records`` nominal records, against curve_fit and fit_joint per record (timed on ``compare``
+    of them), and the largest difference from fit_joint in standard errors over those."""
+    from scipy.optimize import curve_fit
+
+    from .joint import fit_joint, fit_joint_linearised
+    from .lsq import fit_lsq
+    from .scenario import NOMINAL as sc
+
+    t, clean, omega = sc.record(periods)
+    psi = clean + np.random.default_rng(seed).normal(0.0, sc.noise_sd, size=(records, t.size))
+    dt = sc.sampling_step
+
+    def model(t, R, Ac, As, w, xi):
+        return R + np.exp(-xi * t) * (Ac * np.sin(w * t) + As * np.cos(w * t))
+
+    def by_curve_fit(r):
+        start = fit_lsq(r, dt, omega)
+        return curve_fit(model, t, r, p0=(start.R, start.Ac, start.As, omega, 0.0))[0]
+
+    batch = fit_joint_linearised(psi, dt, omega)
+    some = psi[:compare]
+    cold = [fit_joint(r, dt, omega) for r in some]
+    diff = max(abs(batch.R[i] - f.R) / f.standard_errors["R"] for i, f in enumerate(cold))
+    return {"records": records, "n": t.size,
+            "linearised batch": best_time(lambda: fit_joint_linearised(psi, dt, omega), repeat=3, min_seconds=0.0) / records,
+            "curve_fit": best_time(lambda: [by_curve_fit(r) for r in some], repeat=2, min_seconds=0.0) / compare,
+            "joint cold": best_time(lambda: [fit_joint(r, dt, omega) for r in some], repeat=2, min_seconds=0.0) / compare,
+            "linearised share": float(batch.linearised.mean()), "difference / se": float(diff)}
+
+
 def stamped_costs(periods: float = 3.5, *, records: int = 20, seed: int = 5) -> dict:
     """Seconds per record of each route on a uniform grid (``dt``) and on logged stamps (``t``, 2 ms jitter).
 
@@ -382,6 +414,11 @@ def report(results: dict) -> str:
             ("stamps / uniform, fit_recording per record", st["recording, t"] / st["recording, dt"], "<= 3"),
             ("fit_recording, coloured / white noise", st["recording, coloured"] / st["recording, dt"], ""),
         ]
+    lin = results.get("linearised")
+    if lin:
+        ratios += [(f"curve_fit / linearised batch joint, {lin['records']} records", lin["curve_fit"] / lin["linearised batch"],
+                    ">= 100"),
+                   (f"per-record joint / linearised batch joint", lin["joint cold"] / lin["linearised batch"], "")]
     cli = results.get("cli")
     if cli:
         ratios.append((f"CLI: {cli['files']} separate calls / one call ({cli['method']})",
@@ -395,6 +432,9 @@ def report(results: dict) -> str:
            *([f"  per record on {st['n']} samples: fit_recording {st['recording, dt'] * 1e3:.1f} ms (white), "
               f"{st['recording, coloured'] * 1e3:.1f} ms (AR(1) noise); joint fit on dt and on the same uniform t differ by "
               f"{st['joint dt vs t difference / se']:.1e} SE"] if st else []),
+           *([f"  linearised batch joint fit: {lin['linearised batch'] * 1e6:.1f} us a record, "
+              f"{lin['linearised share']:.1%} of records answered by the batch step, R within "
+              f"{lin['difference / se']:.1e} SE of fit_joint"] if lin else []),
            *([f"  CLI per file: {cli['one call, per file'] * 1e3:.0f} ms in one call of {cli['files']} files, "
               f"{cli['separate calls, per file'] * 1e3:.0f} ms as a call of its own (start-up included)"] if cli else []),
            f"  extra memory of fit_lsq on {results['memory']['m']} x {results['memory']['n']} records: "

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -28,7 +28,8 @@ from scipy.optimize import least_squares
 from . import _validation as v
 from .crlb import signal_jacobian
 
-__all__ = ["JointEstimate", "fit_joint", "fit_joint_batch", "joint_signal"]
+__all__ = ["JointEstimate", "JointBatch", "fit_joint", "fit_joint_batch", "fit_joint_linearised", "joint_signal",
+           "LINEARISED_TOLERANCE"]
 
 
 @dataclass(frozen=True)
@@ -505,3 +506,196 @@ def fit_joint_batch(records, dt: float | None = None, omega_guess: float | None 
                                 converged=converged, message="converged (batched Levenberg-Marquardt)" if converged else _TAU_AT_BOUND,
                                 raise_on_failure=raise_on_failure))
     return out
+
+
+# --- the linearised batch path ---------------------------------------------------------------
+
+LINEARISED_TOLERANCE = 0.05
+"""Largest second-order correction, in standard errors of each parameter, with which a record's
+linearised answer is kept; above it the record is fitted on its own (:func:`fit_joint_linearised`)."""
+
+
+@dataclass(frozen=True)
+class JointBatch:
+    """The joint fit of a batch of records (:func:`fit_joint_linearised`): arrays over the records.
+
+    ``values`` and ``standard_errors`` have shape (m, p) over ``names`` (R, Ac, As, omega, then xi,
+    D, tau as fitted; radians, rad/s, 1/s, s); ``residual_rms`` (m,); ``linearised`` (m,) marks
+    the records answered by the batch step (the others were fitted one by one); ``converged``
+    (m,). :meth:`estimate` gives one record as a :class:`JointEstimate`.
+    """
+
+    names: tuple
+    values: np.ndarray
+    standard_errors: np.ndarray
+    residual_rms: np.ndarray
+    linearised: np.ndarray
+    converged: np.ndarray
+    covariance_unit: np.ndarray = field(repr=False)  # (m, p, p): covariance over the records' sigma^2
+
+    def column(self, name: str) -> np.ndarray:
+        """One parameter over the records."""
+        return self.values[:, self.names.index(name)]
+
+    @property
+    def R(self) -> np.ndarray:
+        return self.column("R")
+
+    def estimate(self, i: int) -> JointEstimate:
+        """Record ``i`` as a :class:`JointEstimate`."""
+        x = dict(zip(self.names, self.values[i]))
+        sigma2 = float(self.standard_errors[i, 0] ** 2 / self.covariance_unit[i, 0, 0])  # the record's sigma^2
+        covariance = sigma2 * self.covariance_unit[i]
+        return JointEstimate(R=float(x["R"]), A=math.hypot(x["Ac"], x["As"]), beta=math.atan2(x["As"], x["Ac"]),
+                             omega=float(x["omega"]), xi=float(x.get("xi", 0.0)), D=float(x.get("D", 0.0)),
+                             tau=float(x.get("tau", math.inf)), covariance=covariance, names=self.names,
+                             standard_errors=dict(zip(self.names, self.standard_errors[i])),
+                             residual_rms=float(self.residual_rms[i]), converged=bool(self.converged[i]),
+                             message="linearised batch step" if self.linearised[i] else "fitted on its own")
+
+    def __repr__(self) -> str:
+        from ._display import angle, call
+
+        return call("JointBatch", [("records", str(self.values.shape[0])), ("R", angle(self.R)),
+                                   ("linearised", f"{int(self.linearised.sum())} of {self.linearised.size}")])
+
+    def summary(self) -> str:
+        from ._display import angle, lines, number
+
+        items = [("method", "joint fit, linearised batch"), ("records", str(self.values.shape[0])),
+                 ("linearised", f"{int(self.linearised.sum())} (the rest fitted one by one)"),
+                 ("R", angle(self.R)), ("standard error", angle(self.standard_errors[:, 0])),
+                 ("period", number(2 * math.pi / self.column("omega"), " s"))]
+        return lines(items)
+
+
+def fit_joint_linearised(records, dt: float | None = None, omega_guess: float | None = None, *, t=None,
+                         damping: bool = True, disturbance: bool = False, tau_guess: float | None = None,
+                         omega_search: float = 0.05, nonnegative_damping: bool = True,
+                         tolerance: float = LINEARISED_TOLERANCE) -> JointBatch:
+    """The joint fit of m records of one motion at the cost of a few matrix products over the batch.
+
+    Records of one motion differ only by noise, so their parameters lie within a few standard
+    errors of the fit of a typical one. From the fit theta_0 of a reference record (``fit_joint`` on
+    the sample-by-sample median of up to 31 records spread over the batch, which a minority of
+    outlying records does not move) each record's least-squares answer is theta_0 + delta with
+
+        delta_1 = J^+ (psi - s(theta_0))                         (one product over the batch)
+        delta   = delta_1 + (J'J)^-1 [ sum_l delta_l H_.l' r_1 - 1/2 J' H(delta_1, delta_1) ]
+
+    the Gauss-Newton step with the Jacobian J fixed at theta_0, corrected to second order: H are
+    the second derivatives of the signal (``gyrograv.model.signal_hessian``), r_1 the residual
+    of the linear step. The second-order term is the check: a record whose correction exceeds
+    ``tolerance`` standard errors in any parameter, or whose damping or time constant leaves the
+    bounds of :func:`fit_joint`, is fitted on its own by :func:`fit_joint` (warm-started at theta_0),
+    and ``linearised`` says which. The neglected third-order term is then of the order of the
+    correction squared over the step, far below 0.01 standard error (tested record by record
+    against :func:`fit_joint`, with outlying records in the batch). Standard errors assume white
+    noise, as :func:`fit_joint`'s, with J'J taken at each record's own parameters to first order.
+
+    Parameters as :func:`fit_joint_batch`; ``tolerance`` > 0 (default ``LINEARISED_TOLERANCE`` = 0.05).
+    """
+    from scipy.linalg import solve_triangular
+
+    from .model import signal_gradient, signal_hessian
+
+    batch = v.real_array(records, "records", "an array of real numbers (radians)")
+    if batch.ndim != 2 or batch.shape[0] < 1 or batch.shape[1] < v.MIN_SAMPLES:
+        raise ValueError(f"records must have shape (m, n) with m >= 1 and n >= {v.MIN_SAMPLES}, got {batch.shape}")
+    tolerance = v.positive_finite(tolerance, "tolerance")
+    t, _, _ = v.time_grid(batch.shape[1], dt, t)
+    model = dict(damping=damping, disturbance=disturbance, tau_guess=tau_guess, omega_search=omega_search,
+                 nonnegative_damping=nonnegative_damping)
+    m, n = batch.shape
+    if not np.all(np.isfinite(np.einsum("mn->m", batch))):  # one pass: a NaN or inf anywhere makes its row's sum one
+        v.record(batch, "records")                           # raises, naming the first NaN or infinite sample
+    # The reference record: the sample-by-sample median of up to 31 records spread over the batch, which
+    # a minority of outlying records (another motion, a jump) does not move as they would move a mean.
+    reference = np.median(batch[np.linspace(0, m - 1, min(m, 31)).astype(int)], axis=0)
+    # 1e-8: the reference fit is only the point the step starts from; the step and its correction land
+    # on each record's own minimum (the answers agree with fit_joint's to 0.01 SE and better, tested)
+    shared = fit_joint(reference, omega_guess=omega_guess, t=t, raise_on_failure=False, tolerance=1e-8, **model)
+    names = list(shared.names)
+    p = len(names)
+    if not shared.converged:
+        raise ValueError(f"the fit of the batch's mean record did not converge ({shared.message}); the records do "
+                         "not share one motion closely enough for a linearised batch: fit them one by one")
+    theta = {"R": shared.R, "Ac": shared.A * math.cos(shared.beta), "As": shared.A * math.sin(shared.beta),
+             "omega": shared.omega, "xi": shared.xi, "D": shared.D, "tau": shared.tau}
+    tau_eval = shared.tau if disturbance else math.inf
+    g = signal_gradient(t, *(theta[k] for k in ("R", "Ac", "As", "omega", "xi", "D")), tau_eval)
+    J = np.column_stack([g[k] for k in names])
+    scale = np.linalg.norm(J, axis=0)
+    scale[scale == 0] = 1.0
+    q, r = np.linalg.qr(J / scale)
+    rinv = solve_triangular(r, np.eye(p))
+    pinv = (q @ rinv.T) / scale                          # n x p: delta = residual @ pinv
+    normal_inv = (rinv @ rinv.T) / np.outer(scale, scale)  # (J'J)^-1
+    mean_curve = joint_signal(t, R=theta["R"], Ac=theta["Ac"], As=theta["As"], omega=theta["omega"], xi=theta["xi"],
+                              D=theta["D"], tau=tau_eval)
+    hess = {k: h for k, h in signal_hessian(t, *(theta[k] for k in ("R", "Ac", "As", "omega", "xi", "D")),
+                                            tau_eval).items() if k[0] in names and k[1] in names}
+    pairs = list(hess)
+    Hmat = np.column_stack([hess[k] for k in pairs])     # n x (pairs)
+    C = pinv.T @ Hmat                                    # p x pairs: (J'J)^-1 J' H_jl
+    index = {name: i for i, name in enumerate(names)}
+    X = np.column_stack([pinv, Hmat])
+    products = np.empty((m, X.shape[1]))
+    squares = np.empty(m)
+    rows = max(1, 2**17 // n)  # records whose residuals stay in cache between their two uses
+    for lo in range(0, m, rows):
+        residual = batch[lo:lo + rows] - mean_curve
+        products[lo:lo + rows] = residual @ X            # the one product over the batch
+        squares[lo:lo + rows] = np.einsum("mn,mn->m", residual, residual)
+    delta1 = products[:, :p]
+    W = products[:, p:] - delta1 @ (J.T @ Hmat)          # m x pairs: H_jl' r_1, r_1 = residual - J delta_1
+    r1_squared = np.maximum(squares - np.einsum("mp,pq,mq->m", delta1, J.T @ J, delta1), 0.0)
+    quad = np.zeros((m, p))
+    coupling = np.zeros((m, p))
+    for c, (a, b) in enumerate(pairs):
+        ia, ib = index[a], index[b]
+        weight = 1.0 if a == b else 2.0                  # H(d, d) counts an off-diagonal pair twice
+        quad += weight * (delta1[:, ia] * delta1[:, ib])[:, None] * C[:, c]
+        coupling[:, ia] += W[:, c] * delta1[:, ib]       # (sum_l delta_l H_jl' r_1)_j
+        if a != b:
+            coupling[:, ib] += W[:, c] * delta1[:, ia]
+    correction = coupling @ normal_inv - 0.5 * quad
+    values = np.array([theta[k] for k in names]) + delta1 + correction
+    dof = n - p
+    sigma = np.sqrt(r1_squared / dof)
+    # J'J at each record's own parameters, to first order: J_k(theta) = J_k + sum_l delta_l H_kl, so
+    # d(J'J)_jk = sum_l delta_l (H_jl' J_k + J_j' H_kl)
+    T = Hmat.T @ J                                       # pairs x p: H_jl' J_k
+    gram = np.broadcast_to(J.T @ J, (m, p, p)).copy()
+    for c, (a, b) in enumerate(pairs):
+        ia, ib = index[a], index[b]
+        for j, l in (((ia, ib), (ib, ia)) if a != b else ((ia, ib),)):
+            update = delta1[:, l, None] * T[c][None, :]  # delta_l H_jl' J_k over k
+            gram[:, j, :] += update
+            gram[:, :, j] += update
+    with np.errstate(all="ignore"):
+        cov_unit = np.linalg.inv(gram)
+    se = sigma[:, None] * np.sqrt(np.abs(np.diagonal(cov_unit, axis1=1, axis2=2)))
+    rms = np.sqrt(r1_squared / n)
+    keep = np.all(np.abs(correction) <= tolerance * se, axis=1) & np.all(np.isfinite(values), axis=1) \
+        & np.all(np.isfinite(se), axis=1)
+    if damping and nonnegative_damping:
+        keep &= values[:, index["xi"]] >= 0
+    if disturbance:
+        T = float(t[-1])
+        ratio = T / values[:, index["tau"]]
+        keep &= (ratio > 1.02 * _TAU_LOWER) & (ratio < 0.98 * _TAU_UPPER)
+    converged = np.ones(m, dtype=bool)
+    for i in np.flatnonzero(~keep):
+        j = fit_joint(batch[i], omega_guess=omega_guess, t=t, raise_on_failure=False, start=shared, **model)
+        if not j.converged:
+            j = fit_joint(batch[i], omega_guess=omega_guess, t=t, raise_on_failure=False, **model)
+        values[i] = [j.R, j.A * math.cos(j.beta), j.A * math.sin(j.beta), j.omega] + \
+            ([j.xi] if damping else []) + ([j.D, j.tau] if disturbance else [])
+        se[i] = [j.standard_errors[k] for k in names]
+        rms[i] = j.residual_rms
+        converged[i] = j.converged
+        s2 = se[i, 0] ** 2 / j.covariance[0, 0] if j.converged and j.covariance[0, 0] > 0 else 1.0
+        cov_unit[i] = j.covariance / s2
+    return JointBatch(names=tuple(names), values=values, standard_errors=se, residual_rms=rms, linearised=keep,
+                      converged=converged, covariance_unit=cov_unit)

@@ -36,6 +36,7 @@ __all__ = [
     "damped_frequency",
     "integrate_precession",
     "signal_gradient",
+    "signal_hessian",
     "SIGNAL_PARAMETERS",
     "MAX_SIMULATED_PERIODS",
     "INTEGRATION_RTOL",
@@ -151,6 +152,33 @@ def signal_gradient(t, R: float, Ac: float, As: float, omega: float, xi: float =
         return {"R": np.ones_like(t), "Ac": decay * sin, "As": decay * cos,
                 "omega": t * decay * (Ac * cos - As * sin), "xi": -t * decay * oscillation,
                 "D": settle, "tau": D * t / tau**2 * settle if np.isfinite(tau) else np.zeros_like(t)}
+
+
+def signal_hessian(t, R: float, Ac: float, As: float, omega: float, xi: float = 0.0, D: float = 0.0,
+                   tau: float = 1.0) -> dict:
+    """The second derivatives of s(t) (:data:`SIGNAL_PARAMETERS`) that are not zero, in closed form.
+
+    Returns a dict (name, name) -> array shaped like ``t``, each pair once, in the order of
+    :data:`SIGNAL_PARAMETERS` (s is linear in R, Ac, As and D, so only pairs with omega, xi or tau
+    appear). ``tests/test_crlb.py`` holds them to sympy's. A ``tau`` of ``math.inf`` leaves out the
+    disturbance's pairs.
+    """
+    t = np.asarray(t, dtype=float)
+    with np.errstate(over="ignore"):
+        decay = np.exp(-xi * t)
+        sin, cos = np.sin(omega * t), np.cos(omega * t)
+        swing = Ac * sin + As * cos         # its omega-derivative over t is Ac cos - As sin
+        turn = Ac * cos - As * sin
+        tt = t * t
+        out = {("Ac", "omega"): t * decay * cos, ("Ac", "xi"): -t * decay * sin,
+               ("As", "omega"): -t * decay * sin, ("As", "xi"): -t * decay * cos,
+               ("omega", "omega"): -tt * decay * swing, ("omega", "xi"): -tt * decay * turn,
+               ("xi", "xi"): tt * decay * swing}
+        if np.isfinite(tau):
+            settle = np.exp(-t / tau)
+            out[("D", "tau")] = t / tau**2 * settle
+            out[("tau", "tau")] = D * (t * t / tau**4 - 2.0 * t / tau**3) * settle
+    return out
 
 
 def _times(t) -> np.ndarray:

@@ -104,3 +104,30 @@ def test_closed_form_gradient_is_sympys(tau):
         if not np.isfinite(tau) and name in ("D", "tau"):
             theirs = np.zeros_like(t)  # no disturbance: its columns are not used
         np.testing.assert_allclose(ours[name], theirs, rtol=1e-12, atol=1e-15 * np.max(np.abs(theirs), initial=1.0))
+
+
+def test_closed_form_hessian_is_sympys():
+    """model.signal_hessian: every second derivative of s, sympy's to rounding, and no nonzero pair left out."""
+    import itertools
+
+    import sympy as sp
+
+    from gyrograv.model import SIGNAL_PARAMETERS, signal_hessian
+
+    s, _, _ = crlb._symbolic()
+    names = {"R": "R", "Ac": "A_c", "As": "A_s", "omega": "omega", "xi": "xi", "D": "D", "tau": "tau"}
+    sym = {k: next(x for x in s.free_symbols if str(x) == v) for k, v in names.items()}
+    tsym = next(x for x in s.free_symbols if str(x) == "t")
+    t = np.linspace(0.0, 1500.0, 301)
+    p = dict(R=1e-4, Ac=3e-3, As=-2e-3, omega=W0 * 1.01, xi=2e-4, D=5e-4, tau=S.disturbance_tau)
+    ours = signal_hessian(t, **p)
+    order = {name: i for i, name in enumerate(SIGNAL_PARAMETERS)}
+    for a, b in itertools.combinations_with_replacement(SIGNAL_PARAMETERS, 2):
+        expr = sp.diff(s, sym[a], sym[b])
+        f = sp.lambdify((tsym, *[sym[k] for k in SIGNAL_PARAMETERS]), expr, "numpy")
+        theirs = np.broadcast_to(f(t, *[p[k] for k in SIGNAL_PARAMETERS]), t.shape)
+        key = (a, b) if order[a] <= order[b] else (b, a)
+        if expr == 0:
+            assert key not in ours
+            continue
+        np.testing.assert_allclose(ours[key], theirs, rtol=1e-12, atol=1e-15 * np.max(np.abs(theirs)))

@@ -178,3 +178,85 @@ def test_the_joint_fit_does_not_depend_on_the_units_of_psi(factor):
     assert abs(got.R / factor - ref.R) < 1e-6 * ref.standard_errors["R"]
     assert abs(got.omega / ref.omega - 1) < 1e-12 and abs(got.xi - ref.xi) < 1e-6 * ref.standard_errors["xi"]
     assert abs(got.standard_errors["R"] / factor / ref.standard_errors["R"] - 1) < 1e-9
+
+
+# --- the linearised batch path -----------------------------------------------------------------
+
+def _as_vector(j, names):
+    x = {"R": j.R, "Ac": j.A * np.cos(j.beta), "As": j.A * np.sin(j.beta), "omega": j.omega, "xi": j.xi,
+         "D": j.D, "tau": j.tau}
+    return np.array([x[k] for k in names])
+
+
+def _records(m, seed, periods=3.0):
+    from gyrograv.joint import fit_joint_linearised  # noqa: F401 (the module under test)
+
+    t, clean, omega = S.record(periods)
+    return t, clean + np.random.default_rng(seed).normal(0.0, S.noise_sd, size=(m, t.size)), omega
+
+
+def _check_record_by_record(batch, psi, t, omega, se_rtol=1e-3, **model):
+    """Every record's parameters within 0.01 of its standard error of fit_joint's, and its standard
+    errors within se_rtol of fit_joint's (a standard error is itself uncertain by about 2 % here,
+    1 / sqrt(2 dof), so 1e-3 is far inside what matters)."""
+    for i, record in enumerate(psi):
+        ref = fit_joint(record, omega_guess=omega, t=t, **model)
+        se = np.array([ref.standard_errors[k] for k in batch.names])
+        gap = np.abs(batch.values[i] - _as_vector(ref, batch.names)) / se
+        assert np.all(gap < 0.01), (i, batch.linearised[i], dict(zip(batch.names, gap)))
+        np.testing.assert_allclose(batch.standard_errors[i], se, rtol=se_rtol)
+
+
+def test_linearised_batch_equals_the_per_record_fits():
+    from gyrograv.joint import fit_joint_linearised
+
+    t, psi, omega = _records(60, seed=11)
+    batch = fit_joint_linearised(psi, omega_guess=omega, t=t)
+    assert batch.linearised.all() and batch.converged.all()
+    _check_record_by_record(batch, psi, t, omega)
+    one = batch.estimate(3)
+    assert one.converged and abs(one.R - batch.R[3]) == 0 and one.standard_errors["R"] == batch.standard_errors[3, 0]
+
+
+def test_outlying_records_are_fitted_on_their_own_and_still_agree():
+    """A record of another motion (the period 2 % off, another swing) fails the second-order check
+    and goes through fit_joint; the batch's other records keep the linearised answer."""
+    from gyrograv.joint import fit_joint_linearised
+    from gyrograv.model import simulate
+
+    t, psi, omega = _records(30, seed=12)
+    rng = np.random.default_rng(5)
+    for i, (factor, amplitude) in enumerate([(1.02, S.amplitude), (1.0, 0.5 * S.amplitude), (0.985, 1.3 * S.amplitude)]):
+        psi[7 * i + 2] = simulate(t, R=S.R + 20 * ARCSEC, A=amplitude, beta=S.phase + 0.4, omega0=S.omega0 * factor,
+                                  xi=S.damping, noise_sd=S.noise_sd, rng=rng)
+    batch = fit_joint_linearised(psi, omega_guess=omega, t=t)
+    outliers = [2, 9, 16]
+    assert not batch.linearised[outliers].any()
+    assert batch.linearised[[k for k in range(30) if k not in outliers]].all()
+    _check_record_by_record(batch, psi, t, omega)
+
+
+def test_linearised_batch_with_the_disturbance():
+    from gyrograv.joint import fit_joint_linearised
+
+    t, psi, omega = _records(20, seed=13, periods=3.5)
+    batch = fit_joint_linearised(psi, omega_guess=omega, t=t, disturbance=True)
+    # tau is the least well determined and most nonlinear parameter: about half the records need a
+    # second-order correction above LINEARISED_TOLERANCE in it and are fitted on their own (measured 11 of 20)
+    assert batch.names[-2:] == ("D", "tau") and batch.linearised.any()
+    # tau's standard error moves with tau to second order, which the first-order J'J leaves out:
+    # measured 0.24 % off fit_joint's on a linearised record, hence 1 % here
+    _check_record_by_record(batch, psi, t, omega, se_rtol=1e-2, disturbance=True)
+
+
+def test_linearised_batch_refuses_bad_records():
+    from gyrograv.joint import fit_joint_linearised
+
+    t, psi, omega = _records(4, seed=14)
+    psi[2, 100] = np.nan
+    with pytest.raises(ValueError, match=r"records contains 1 NaN or infinite sample\(s\), first at index \(2, 100\)"):
+        fit_joint_linearised(psi, omega_guess=omega, t=t)
+    with pytest.raises(ValueError, match="records must have shape"):
+        fit_joint_linearised(psi[0], omega_guess=omega, t=t)
+    with pytest.raises(ValueError, match="tolerance must be > 0"):
+        fit_joint_linearised(psi[:2, :], omega_guess=omega, t=t, tolerance=0.0)

@@ -40,6 +40,7 @@ def suite(quick: bool) -> dict:
                                  filterpy_records=5 if quick else 20, ukf_filterpy_records=2 if quick else 5),
         "joint": B.joint_costs((1.5, 3.0) if quick else (1.5, 3.0, 6.0), records=10 if quick else 40),
         "stamped": B.stamped_costs(records=5 if quick else 20),
+        "linearised": B.linearised_costs(records=200 if quick else 1000, compare=10 if quick else 40),
         "cli": B.cli_batch_costs(files=50 if quick else 200, separate=3 if quick else 10),
     }
 
