@@ -578,7 +578,7 @@ def fit_joint_linearised(records, dt: float | None = None, omega_guess: float | 
     Records of one motion differ only by noise, so their parameters lie within a few standard
     errors of the fit of a typical one. From the fit theta_0 of a reference record (``fit_joint`` on
     the sample-by-sample median of up to 31 records spread over the batch, which a minority of
-    outlying records does not move) each record's least-squares answer is theta_0 + delta with
+    outlying records does not move) each record's least-squares answer is theta_0 + delta with::
 
         delta_1 = J^+ (psi - s(theta_0))                         (one product over the batch)
         delta   = delta_1 + (J'J)^-1 [ sum_l delta_l H_.l' r_1 - 1/2 J' H(delta_1, delta_1) ]
