@@ -13,8 +13,8 @@ strings, None. The outcome must be one of
   least-squares solution (40-digit mpmath) within the rounding least squares allows at that
   condition number (``agrees_with_lstsq``).
 
-Profiles: ``GYROGRAV_FUZZ=ci`` (the default, used by ``make test``: about 3,800 generated calls
-in about 30 s on one core, derandomised so that CI is repeatable) and ``GYROGRAV_FUZZ=long``
+Profiles: ``GYROGRAV_FUZZ=ci`` (the default, used by ``make test``: 3,180 generated calls
+in about 15 s on one core, derandomised so that CI is repeatable) and ``GYROGRAV_FUZZ=long``
 (25 times as many, randomised; the README says how to run it). The command-line tool's hostile
 files and paths are in ``tests/test_cli_outputs.py`` and ``tests/test_cli_fuzz.py``.
 """
