@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-ARCSEC = math.pi / 648000.0
+from .scenario import ARCSEC
 
 
 def angle(x, digits: int = 4) -> str:

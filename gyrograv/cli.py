@@ -36,8 +36,9 @@ __all__ = ["main", "read_recording", "METHODS", "UNITS"]
 # The estimators, joint first (the default); kept in step with gyrograv.recording.METHODS by a test,
 # and written out here so that --help does not import the fitting code.
 METHODS = ("joint", "lsq", "cofactor", "kalman", "turning-points", "transit")
-UNITS = ("rad", "deg", "arcmin", "arcsec")
-_UNIT_RAD = {"rad": 1.0, "deg": math.pi / 180.0, "arcmin": math.pi / 10800.0, "arcsec": math.pi / 648000.0}
+from .csvfile import ANGLE_UNITS as _UNIT_RAD  # noqa: E402 (numpy only: the reader imports pandas when it reads)
+
+UNITS = tuple(_UNIT_RAD)
 _PLOT_FORMATS = ("png", "pdf", "svg", "svgz", "ps", "eps", "jpg", "jpeg", "tif", "tiff", "webp")
 _SAME_ESTIMATOR = {"kalman": "lsq", "cofactor": "lsq"}
 TABLE_COLUMNS = ("file", "method", "R", "standard_error", "units", "converged", "periods", "residual_rms",
