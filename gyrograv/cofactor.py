@@ -232,12 +232,11 @@ def cofactor_error_bound(M: np.ndarray, batch: np.ndarray, s: np.ndarray, c: np.
     constant). Then |dx| <= |M| |dz| + 3 eps |M| |z|.
     """
     n = batch.shape[1]
-    a = np.abs(batch)
-    magnitude = np.stack([a.sum(axis=1), (a * np.abs(s)).sum(axis=1), (a * np.abs(c)).sum(axis=1)], axis=1)
-    growth = (np.log2(n) + 30.0) * _EPS
-    absM = np.abs(M)
     with np.errstate(over="ignore"):  # a bound beyond double range is inf, and the record is refused
-        return magnitude @ absM.T * (growth + 3 * _EPS)
+        a = np.abs(batch)
+        magnitude = np.stack([a.sum(axis=1), (a * np.abs(s)).sum(axis=1), (a * np.abs(c)).sum(axis=1)], axis=1)
+        growth = (np.log2(n) + 30.0) * _EPS
+        return magnitude @ np.abs(M).T * (growth + 3 * _EPS)
 
 
 def fit_lsq_cofactor(psi, dt: float, omega: float) -> LSQEstimate:

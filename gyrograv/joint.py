@@ -339,7 +339,10 @@ def _package(t, omega, xi, tau, coef, res, *, damping, disturbance, converged, m
     sigma2 = float(res @ res) / dof
     scale = np.linalg.norm(J, axis=0)
     scale[scale == 0] = 1.0
-    sv = np.linalg.svd(J / scale, compute_uv=False)
+    finite = bool(np.all(np.isfinite(J))) and all(math.isfinite(float(x)) for x in (*coef, omega, xi))
+    sv = np.linalg.svd(J / scale, compute_uv=False) if finite else np.array([1.0, 0.0])
+    if converged and not finite:
+        converged, problem = False, "the fit ran to non-finite parameters (the record is far out of scale or degenerate)"
     if not converged:
         covariance = np.full((len(names), len(names)), np.inf)
     elif sv[-1] <= 1e-10 * sv[0]:
@@ -350,6 +353,10 @@ def _package(t, omega, xi, tau, coef, res, *, damping, disturbance, converged, m
     else:
         Js = J / scale
         covariance = sigma2 * np.linalg.inv(Js.T @ Js) / np.outer(scale, scale)
+        if not (np.all(np.isfinite(covariance)) and np.all(np.diag(covariance) >= 0)):
+            converged = False
+            problem = "the covariance of the parameters came out non-finite or negative: they are not identifiable"
+            covariance = np.full((len(names), len(names)), np.inf)
     if not converged and raise_on_failure:
         raise ValueError(f"the joint fit failed: {problem}")
     se = dict(zip(names, np.sqrt(np.diag(covariance))))

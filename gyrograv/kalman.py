@@ -491,42 +491,46 @@ def fit_kalman(psi, dt: float | None = None, omega: float | None = None, *, t=No
     omega_sd = 0.01 * omega if omega_sd is None else v.positive_finite(omega_sd, "omega_sd")
     xi_sd = omega / 100 if xi_sd is None else v.positive_finite(xi_sd, "xi_sd")
     # a filter that overflows or divides by zero ends in non-finite values, refused below
-    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        start_history, Lam = _information_start(batch, H, F, x0, P0inv, r, n0)
-        covariance_form = _well_conditioned(Lam, [1.0, 1.0, 1.0 if variant == "static" else omega])
-        if covariance_form:
-            P_start = np.linalg.inv(Lam)
-            x_start, P_start = start_history[:, -1].copy(), 0.5 * (P_start + P_start.T)
-        if variant in ("static", "oscillator"):
-            if not covariance_form:
-                history, P = _square_root_information(batch, H, F, x0, P0inv, r, n)
-                P = np.broadcast_to(P, (m, 3, 3)).copy()
-            elif engine == "numpy":
-                rest, P = _linear_numpy(batch, H, F, x_start, P_start, r, n0)
-                P = np.broadcast_to(P, (m, 3, 3)).copy()
-            else:
-                runs = [_linear_filterpy(batch[j], H, F, x_start[j], P_start, r, n0) for j in range(m)]
-                rest = np.stack([h for h, _ in runs]).reshape(m, n - n0, 3)
-                P = np.stack([p for _, p in runs])
+    try:
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            start_history, Lam = _information_start(batch, H, F, x0, P0inv, r, n0)
+            covariance_form = _well_conditioned(Lam, [1.0, 1.0, 1.0 if variant == "static" else omega])
             if covariance_form:
-                history = np.concatenate([start_history, rest], axis=1)
-        else:
-            if not covariance_form:
-                start_history, P_start = _square_root_information(batch, H, F, x0, P0inv, r, n0)
-                x_start = start_history[:, -1].copy()
-            x5 = np.concatenate([x_start, np.tile([omega, xi], (m, 1))], axis=1)
-            P5 = np.zeros((m, _DIM_UKF, _DIM_UKF))
-            P5[:, :3, :3] = P_start
-            P5[:, 3, 3], P5[:, 4, 4] = omega_sd**2, xi_sd**2
-            Q = np.zeros((_DIM_UKF, _DIM_UKF))
-            if engine == "numpy":
-                rest, P = _ukf_numpy(batch, steps, x5, P5, r, Q, n0)
+                P_start = np.linalg.inv(Lam)
+                x_start, P_start = start_history[:, -1].copy(), 0.5 * (P_start + P_start.T)
+            if variant in ("static", "oscillator"):
+                if not covariance_form:
+                    history, P = _square_root_information(batch, H, F, x0, P0inv, r, n)
+                    P = np.broadcast_to(P, (m, 3, 3)).copy()
+                elif engine == "numpy":
+                    rest, P = _linear_numpy(batch, H, F, x_start, P_start, r, n0)
+                    P = np.broadcast_to(P, (m, 3, 3)).copy()
+                else:
+                    runs = [_linear_filterpy(batch[j], H, F, x_start[j], P_start, r, n0) for j in range(m)]
+                    rest = np.stack([h for h, _ in runs]).reshape(m, n - n0, 3)
+                    P = np.stack([p for _, p in runs])
+                if covariance_form:
+                    history = np.concatenate([start_history, rest], axis=1)
             else:
-                runs = [_ukf_filterpy(batch[j], steps, x5[j], P5[j], r, Q, n0) for j in range(m)]
-                rest = np.stack([h for h, _ in runs]).reshape(m, n - n0, _DIM_UKF)
-                P = np.stack([p for _, p in runs])
-            start5 = np.concatenate([start_history, np.broadcast_to([omega, xi], (m, n0, 2))], axis=2)
-            history = np.concatenate([start5, rest], axis=1)
+                if not covariance_form:
+                    start_history, P_start = _square_root_information(batch, H, F, x0, P0inv, r, n0)
+                    x_start = start_history[:, -1].copy()
+                x5 = np.concatenate([x_start, np.tile([omega, xi], (m, 1))], axis=1)
+                P5 = np.zeros((m, _DIM_UKF, _DIM_UKF))
+                P5[:, :3, :3] = P_start
+                P5[:, 3, 3], P5[:, 4, 4] = omega_sd**2, xi_sd**2
+                Q = np.zeros((_DIM_UKF, _DIM_UKF))
+                if engine == "numpy":
+                    rest, P = _ukf_numpy(batch, steps, x5, P5, r, Q, n0)
+                else:
+                    runs = [_ukf_filterpy(batch[j], steps, x5[j], P5[j], r, Q, n0) for j in range(m)]
+                    rest = np.stack([h for h, _ in runs]).reshape(m, n - n0, _DIM_UKF)
+                    P = np.stack([p for _, p in runs])
+                start5 = np.concatenate([start_history, np.broadcast_to([omega, xi], (m, n0, 2))], axis=2)
+                history = np.concatenate([start5, rest], axis=1)
+    except np.linalg.LinAlgError as exc:  # numpy's words ("Eigenvalues did not converge") say nothing of the cause
+        raise ValueError(f"the filter's matrices are numerically degenerate ({exc}): check noise_sd = {noise_sd * level!r} "
+                         f"and prior_sd against the record's scale (largest |psi| {level!r})") from None
     if not np.all(np.isfinite(history)):
         raise ValueError("the filter diverged to non-finite values; check noise_sd and the priors")
     history[..., :3] *= level  # back to the record's units (the UKF's omega and xi are not scaled)

@@ -329,5 +329,9 @@ def simulate(
             raise ValueError("disturbance(t) returned NaN or infinite values")
         psi = psi + d
     if noise_sd > 0.0:
-        psi = psi + rng.normal(0.0, noise_sd, size=t.shape)
+        with np.errstate(over="ignore"):
+            psi = psi + rng.normal(0.0, noise_sd, size=t.shape)
+    if not np.all(np.isfinite(psi)):
+        raise ValueError(f"the simulated record overflows double precision (R = {R!r}, noise_sd = {noise_sd!r}): "
+                         "R and noise_sd must be angles in radians")
     return psi

@@ -210,7 +210,9 @@ def find_spikes(psi, t, *, threshold: float = 5.0, false_alarm: float = FALSE_AL
     if n < DEGREE + 3:
         return flags  # no sample can have DEGREE + 2 neighbours
     level = float(np.max(np.abs(psi)))  # z is scale-free: judge psi / level, where no power overflows
-    z, judged = _blocked_scores(psi / level if level > 0 else psi, stamps - stamps[0])
+    with np.errstate(all="ignore"):  # time lags far out of scale: those samples cannot be judged (below)
+        z, judged = _blocked_scores(psi / level if level > 0 else psi, stamps - stamps[0])
+    z = np.where(np.isfinite(z), z, 0.0)
     if judged == 0:
         return flags
     level = max(threshold, float(-ndtri(false_alarm / (2 * judged))))

@@ -226,7 +226,10 @@ def agrees_with_lstsq(name, result, kwargs):
         |R - R_exact| <= c eps kappa (|x| + kappa |r| / |H|) (1 + the largest phase),
 
     kappa = cond(H), x = [R, Ac, As], r the exact residual, c = 100, and n times that for the
-    Kalman filter, whose recursion rounds at every one of its n steps; the factor of the phase
+    Kalman filter, whose recursion rounds at every one of its n steps; plus c eps kappa |psi| /
+    sigma_min(H), the rounding of applying the estimator as an explicit linear map x = H^+ psi,
+    which fit_lsq does (the randomised profile found a record on logged stamps 1.06 times over the
+    bound without this term, the CI profile none); the factor of the phase
     is the rounding of forming a phase that large in double precision. (numpy.linalg.lstsq was
     the first reference; on ill-conditioned records its own error, of the same bound, was larger
     than the term without kappa^2, so the exact solution replaced it.)"""
@@ -256,7 +259,10 @@ def agrees_with_lstsq(name, result, kwargs):
     exact, residual = np.array(exact), np.array(residual)
     kappa = np.linalg.cond(Hf)
     with np.errstate(over="ignore"):  # records near 1e150: a bound beyond double range bounds nothing
-        bound = 100 * np.finfo(float).eps * kappa * (np.max(np.abs(exact), axis=1) + kappa * residual / np.linalg.norm(Hf, 2))
+        sv = np.linalg.svd(Hf, compute_uv=False)
+        norm_psi = np.linalg.norm(records, axis=1)
+        bound = 100 * np.finfo(float).eps * kappa * (np.max(np.abs(exact), axis=1) + kappa * residual / sv[0]
+                                                     + norm_psi / sv[-1])
         bound = bound * (1 + largest) * (n if name == "fit_kalman" else 1)
     error = np.abs(np.atleast_1d(result.R) - exact[:, 0])
     assert np.all(error <= bound + 1e-300), (name, result.R, exact[:, 0], bound)
@@ -300,4 +306,5 @@ def test_the_ci_profile_generated_enough_calls():
     test runs last in the file; it is skipped when only some of the fuzz tests were selected)."""
     if set(MADE) != set(CALLS):
         pytest.skip("only some of the fuzz tests ran")
-    assert sum(MADE.values()) >= 3000 * FACTOR, dict(MADE)
+    assert sum(MADE.values()) >= 3000, dict(MADE)  # the goal per run (a long profile may end early where
+    # Hypothesis exhausts a small argument space)
