@@ -165,7 +165,11 @@ def error_terms(n: int, dt: float, omega: float, *, A: float, beta: float, xi: f
     ``"disturbance"``, each a float in radians. To first order the error of R-hat on a signal
     with all sources present is the sum of the five.
     """
-    states = error_states(n, dt, omega, A=A, beta=beta, xi=xi, d_omega=d_omega, D=D, tau=tau)
+    try:
+        states = error_states(n, dt, omega, A=A, beta=beta, xi=xi, d_omega=d_omega, D=D, tau=tau)
+    except ZeroDivisionError:  # the normal matrix is singular even in multiple precision
+        raise ValueError(f"the normal matrix of (6) is numerically singular at n = {n!r}, gamma = omega*dt = "
+                         f"{omega * dt!r}: the record covers too small a fraction of a period") from None
     return {name: float(states[name][0]) for name in SOURCES}
 
 

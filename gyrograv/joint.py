@@ -301,6 +301,8 @@ def _rescaled(est: JointEstimate, level: float) -> JointEstimate:
     with np.errstate(over="ignore", invalid="ignore"):
         covariance = est.covariance * np.outer(f, f)
     se = {name: float(value) * (level if name in _ANGLE_PARAMETERS else 1.0) for name, value in est.standard_errors.items()}
+    if est.converged and not all(math.isfinite(x) for x in (est.R * level, est.A * level, est.D * level)):
+        raise ValueError(f"psi reaches {level!r}: the fitted offset and amplitude overflow double precision in its units")
     return dataclasses.replace(est, R=est.R * level, A=est.A * level, D=est.D * level, covariance=covariance,
                                standard_errors=se, residual_rms=est.residual_rms * level)
 

@@ -43,10 +43,14 @@ __all__ = [
     "INTEGRATION_ATOL",
 ]
 
-MAX_SIMULATED_PERIODS = 2000
-"""Most periods of oscillation :func:`simulate` integrates (a few seconds of work at the tolerances
-below; 2000 periods of 420 s are ten days); more is almost always a unit mistake (t in ms,
-omega0 in rad/ms)."""
+LINEAR_AMPLITUDE = 1e-8
+"""Amplitudes (rad) below which :func:`simulate` returns the small-oscillation solution (2) itself:
+the pendulum's nonlinearity there is below double precision."""
+
+MAX_SIMULATED_PERIODS = 1000
+"""Most periods of oscillation :func:`simulate` integrates (two or three seconds of work at the
+tolerances below; 1000 periods of 420 s are five days); more is almost always a unit mistake
+(t in ms, omega0 in rad/ms)."""
 
 INTEGRATION_RTOL = 1e-12
 """Relative tolerance of the ODE integrator used by :func:`simulate`."""
@@ -240,6 +244,12 @@ def integrate_precession(
     if A == 0.0:
         zeros = np.zeros_like(t)
         return zeros, zeros.copy()
+    if abs(A) < LINEAR_AMPLITUDE:
+        # sin(phi) = phi to within A^2 / 6 < 1e-17 of itself: equation (2) is the exact solution in double
+        # precision (and integrating amplitudes near the underflow would divide by zero in the error norm)
+        decay = np.exp(-xi * t)
+        phase = omega * t + beta
+        return A * decay * np.sin(phase), A * decay * (omega * np.cos(phase) - xi * np.sin(phase))
     t_end = float(t[-1])
     if t_end == 0.0:
         return np.full_like(t, y0[0]), np.full_like(t, y0[1])
