@@ -26,7 +26,6 @@ import os
 import stat
 import tempfile
 from dataclasses import dataclass
-from pathlib import Path
 
 __all__ = ["OutputError", "Target", "plan", "write_all"]
 

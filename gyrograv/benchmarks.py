@@ -418,7 +418,7 @@ def report(results: dict) -> str:
     if lin:
         ratios += [(f"curve_fit / linearised batch joint, {lin['records']} records", lin["curve_fit"] / lin["linearised batch"],
                     ">= 100"),
-                   (f"per-record joint / linearised batch joint", lin["joint cold"] / lin["linearised batch"], "")]
+                   ("per-record joint / linearised batch joint", lin["joint cold"] / lin["linearised batch"], "")]
     cli = results.get("cli")
     if cli:
         ratios.append((f"CLI: {cli['files']} separate calls / one call ({cli['method']})",

@@ -26,7 +26,6 @@ condition is implied by the first (see :func:`is_solvable`).
 from __future__ import annotations
 
 from dataclasses import dataclass
-import math
 import threading
 from collections import OrderedDict
 

@@ -1,7 +1,6 @@
 """The cost measurements run (at toy sizes, so that they cannot rot) and their fast routes give the
 reference routes' answers. No timing is asserted: times belong to the machine (see tests/benchmarks)."""
 
-import numpy as np
 import pytest
 
 from gyrograv import benchmarks as B

@@ -189,8 +189,6 @@ def _as_vector(j, names):
 
 
 def _records(m, seed, periods=3.0):
-    from gyrograv.joint import fit_joint_linearised  # noqa: F401 (the module under test)
-
     t, clean, omega = S.record(periods)
     return t, clean + np.random.default_rng(seed).normal(0.0, S.noise_sd, size=(m, t.size)), omega
 
