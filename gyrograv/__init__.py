@@ -51,7 +51,7 @@ _EXPORTS = {
     "NOMINAL": "scenario", "Scenario": "scenario", "ARCSEC": "scenario",
 }
 
-__all__ = sorted(_EXPORTS)
+__all__ = sorted(_EXPORTS)  # noqa: PLE0605 - built from the one table of exports above
 
 
 def __getattr__(name):

@@ -134,7 +134,7 @@ def _level(psi):
     return level if level > 0 else 1.0
 
 
-def _in_units(est: "ClassicalEstimate", level: float) -> "ClassicalEstimate":
+def _in_units(est: ClassicalEstimate, level: float) -> ClassicalEstimate:
     return dataclasses.replace(est, R=est.R * level, standard_error=est.standard_error * level,
                                parts=est.parts * level, readings=est.readings * level)
 

@@ -22,7 +22,7 @@ evaluated through a QR factorisation of J, which does not square its condition n
 from __future__ import annotations
 
 import math
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 from scipy.linalg import solve_triangular
@@ -42,7 +42,7 @@ CASES = {
 }
 
 
-@lru_cache(maxsize=None)
+@cache
 def _symbolic():
     """s, its gradient and the gradient lambdified, by sympy: the independent route the tests hold
     :func:`gyrograv.model.signal_gradient` to (imported here only, so a fit never pays for sympy)."""

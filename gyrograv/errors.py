@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from functools import lru_cache
+from functools import lru_cache, cache
 from types import MappingProxyType
 
 import mpmath
@@ -90,7 +90,7 @@ def _parameters(n, dt, omega, A, beta, xi, d_omega, D, tau):
     return n, dt, gamma, dict(A=A, beta=beta, xi=xi, d_omega=d_omega, D=D, tau=float(tau))
 
 
-@lru_cache(maxsize=None)
+@cache
 def _rhs_functions():
     s, e = S.symbols(), S.error_symbols()
     args = (s.n, s.gamma, s.A, s.beta, s.xi, e["dt"], e["d_omega"], e["D"], e["tau"])
@@ -98,7 +98,7 @@ def _rhs_functions():
             for name, exprs in S.error_right_hand_sides().items()}
 
 
-@lru_cache(maxsize=None)
+@cache
 def _perturbation_functions():
     s, e = S.symbols(), S.error_symbols()
     _, terms = S.first_order_perturbations()
@@ -343,7 +343,7 @@ def one_source_check(source: str, size: float, *, scenario, observation_periods:
     Other parameters (T0, beta, dt, R) come from ``scenario``; for the two nonlinear sources the
     amplitude and phase of the Lindstedt form are matched to the simulation's initial conditions.
     """
-    from .model import simulate  # noqa: F401 (local: model imports nothing from here)
+    from .model import simulate
     from .pendulum import exact_frequency, lindstedt_frequency, match_initial_conditions, turning_amplitude
 
     if source not in SOURCES:

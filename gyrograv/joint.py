@@ -202,7 +202,7 @@ SCAN_BYTES = 256 * 2**20
 
 def fit_joint(psi, dt: float | None = None, omega_guess: float | None = None, *, t=None, damping: bool = True,
               disturbance: bool = False, tau_guess: float | None = None, omega_search: float = 0.05,
-              raise_on_failure: bool = True, start: "JointEstimate | None" = None, nonnegative_damping: bool = True,
+              raise_on_failure: bool = True, start: JointEstimate | None = None, nonnegative_damping: bool = True,
               whiten=None, tolerance: float = 1e-15) -> JointEstimate:
     """Estimate R, A, beta, omega and xi (optionally D, tau) of one record by variable projection.
 
@@ -678,8 +678,8 @@ def fit_joint_linearised(records, dt: float | None = None, omega_guess: float | 
     gram = np.broadcast_to(J.T @ J, (m, p, p)).copy()
     for c, (a, b) in enumerate(pairs):
         ia, ib = index[a], index[b]
-        for j, l in (((ia, ib), (ib, ia)) if a != b else ((ia, ib),)):
-            update = delta1[:, l, None] * T[c][None, :]  # delta_l H_jl' J_k over k
+        for j, col in (((ia, ib), (ib, ia)) if a != b else ((ia, ib),)):
+            update = delta1[:, col, None] * T[c][None, :]  # delta_l H_jl' J_k over k
             gram[:, j, :] += update
             gram[:, :, j] += update
     with np.errstate(all="ignore"):

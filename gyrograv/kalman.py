@@ -273,7 +273,7 @@ def _linear_numpy(batch, H, F, x, P, r, start):
     """Vectorised covariance-form KF from sample ``start`` on (Joseph form, as filterpy): the gains
     do not depend on the data, so one covariance recursion serves every record."""
     m, n = batch.shape
-    I = np.eye(3)
+    eye = np.eye(3)
     history = np.empty((m, n - start, 3))
     for k in range(start, n):
         Fk = _step(F, k)
@@ -284,7 +284,7 @@ def _linear_numpy(batch, H, F, x, P, r, start):
         S = h @ PHT + r
         K = PHT / S
         x = x + np.outer(batch[:, k] - x @ h, K)
-        IKH = I - np.outer(K, h)
+        IKH = eye - np.outer(K, h)
         P = IKH @ P @ IKH.T + r * np.outer(K, K)
         history[:, k - start] = x
     return history, P

@@ -280,7 +280,7 @@ OPERATOR_MEMO_BYTES = 64 * 2**20
 """Most bytes of operator weights :func:`lsq_operator` keeps memoised (the least recently used go
 first; an operator larger than this is not kept): 64 MiB, about 2.8 million samples of grid."""
 
-_memo: "OrderedDict[tuple, LSQOperator]" = OrderedDict()
+_memo: OrderedDict[tuple, LSQOperator] = OrderedDict()
 _memo_lock = threading.Lock()
 
 

@@ -23,7 +23,7 @@ Units: radians and seconds throughout.
 from __future__ import annotations
 
 import math
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

@@ -620,7 +620,8 @@ def _linear_result(psi, t, epoch, period, method, noise, rejected, notes):
             notes.append("the static Kalman filter of the paper is least squares computed recursively (chapter 4): "
                          "its R and standard error are those of method 'lsq'")
     W = stamped_operator(t, omega).weights[:3]          # the estimator as a linear map: x = W psi
-    curve = (lambda tt, e=est: e.R + e.Ac * np.sin(omega * tt) + e.As * np.cos(omega * tt))
+    def curve(tt, e=est):
+        return e.R + e.Ac * np.sin(omega * tt) + e.As * np.cos(omega * tt)
     r = psi - curve(t)
     dof = psi.size - 3
     if noise == "white":

@@ -16,7 +16,7 @@ the sample index from 0), ``R``, ``Ac``, ``As`` (the state of (4)),
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 
 import sympy as sp
 
@@ -59,7 +59,7 @@ class Symbols:
     S3: sp.Symbol
 
 
-@lru_cache(maxsize=None)
+@cache
 def symbols() -> Symbols:
     """The symbols every derivation here shares."""
     return Symbols(
@@ -328,7 +328,7 @@ SOURCES = ("nonlinearity", "damping", "nonisochronism", "frequency_mismatch", "d
 """The five error sources of the paper, in its order, as keys of every mapping here."""
 
 
-@lru_cache(maxsize=None)
+@cache
 def error_symbols():
     """Symbols of the error analysis: dt, xi (damping), d_omega, D, tau, and the sum base w."""
     return {
@@ -420,7 +420,7 @@ def first_order_perturbations():
     return phi, terms
 
 
-@lru_cache(maxsize=None)
+@cache
 def error_right_hand_sides():
     """For each source, f = [sum e, sum e sin(gamma k), sum e cos(gamma k)] in closed form.
 

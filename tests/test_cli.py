@@ -335,7 +335,7 @@ def test_the_library_face():
         for text in (repr(result), result.summary()):
             assert "''" in text and "np.float64" not in text and "array(" not in text, text
     with pytest.raises(AttributeError, match="no attribute 'fit_everything'"):
-        gg.fit_everything
+        gg.fit_everything  # noqa: B018 - the failing attribute access is what is tested
 
 
 def test_sample_option_prints_the_installed_sample():

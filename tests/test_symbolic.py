@@ -59,7 +59,8 @@ def test_normal_equations_numerically_against_fit_lsq():
     rng = np.random.default_rng(3)
     psi = rng.normal(size=n)
     values = {s.gamma: gamma, s.n: n}
-    explicit = lambda e: float(sum(e.function.subs({**values, s.i: i}).subs(s.psi[i], psi[i - 1]) for i in range(1, n + 1)))
+    def explicit(e):
+        return float(sum(e.function.subs({**values, s.i: i}).subs(s.psi[i], psi[i - 1]) for i in range(1, n + 1)))
     C = np.array([[explicit(c[a, b]) for b in range(3)] for a in range(3)])
     Z = np.array([explicit(z[a]) for a in range(3)])
     x = np.linalg.solve(C, Z)
