@@ -5,11 +5,11 @@ go wrong: math left as raw TeX, missing images, error output or tracebacks, remo
 
 prints one line per problem and exits 1, or prints "N pages checked, no problems" and exits 0.
 
-Only the standard library is used.  Chromium is driven through the DevTools protocol over
-``--remote-debugging-pipe``: the browser reads NUL-terminated JSON commands from its fd 3 and
-writes NUL-terminated JSON replies and events to its fd 4.  One browser serves all pages; every
-page gets a fresh target (tab), so its network log is its own.  All name resolution is mapped to
-NOTFOUND, so a page that reaches for the network is reported and never actually reaches it.
+Chromium is driven with Playwright's synchronous API (playwright, pinned in environment.txt), which
+launches Debian's chromium executable: Playwright's own browser downloads are never used.  One
+browser serves all pages; every page gets a fresh tab, so its network log is its own.  All name
+resolution is mapped to NOTFOUND, so a page that reaches for the network is reported and never
+actually reaches it.
 
 A page fails if, once it has loaded and MathJax 3 has finished typesetting:
 
@@ -26,30 +26,31 @@ A page fails if, once it has loaded and MathJax 3 has finished typesetting:
 * remote request: any request whose scheme is not file:, data:, blob:, about:, chrome:, devtools:
   (hyperlinks are not requests and are fine);
 * failed resource: any other local resource (script, stylesheet, font, ...) that failed to load;
-* timeout: the page did not load, or MathJax did not finish, within the timeout.
+* timeout: the page did not load, or MathJax did not finish, within the timeout, or the page
+  stopped answering (a script stuck in a loop).
 
 With --js-errors (js_errors=True) uncaught JavaScript exceptions are problems too; they are not by
 default, since every page of a Jupyter Book 1.x build currently declares THEBE_JS_URL twice.
-The page checked stays the file asked for: a later navigation of the main frame (Sphinx's
-index.html is a meta refresh) is blocked, the page it leads to is checked on its own.
+The page checked stays the file asked for: a navigation its document starts (Sphinx's index.html
+is a meta refresh) is cancelled, the page it leads to is checked on its own (a remote one is a
+remote request).
 """
 
 from __future__ import annotations
 
 import argparse
-import fcntl
-import json
 import os
-import select
+import re
 import shutil
-import signal
-import subprocess
 import sys
-import tempfile
 import time
 import urllib.parse
 import urllib.request
 from pathlib import Path
+
+from playwright.sync_api import Page, Request, sync_playwright
+from playwright.sync_api import Error as PlaywrightError
+from playwright.sync_api import TimeoutError as PlaywrightTimeoutError
 
 DEFAULT_TIMEOUT = 20.0  # seconds, for loading a page and, separately, for MathJax
 MAX_PER_KIND = 10  # problem lines of one kind per page; the rest are counted
@@ -59,30 +60,16 @@ INSTALL_HINT = (
     "install Debian's chromium package (as root: apt-get update && "
     "apt-get install -y --no-install-recommends chromium; or run .ci/ensure-chromium)"
 )
-CHROMIUM_FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--disable-default-apps",
-    "--disable-extensions",
-    "--disable-dev-shm-usage",
-    "--disable-background-timer-throttling",
-    "--disable-renderer-backgrounding",
-    "--disable-backgrounding-occluded-windows",
-    "--mute-audio",
-    "--window-size=1280,1024",
-    "--host-resolver-rules=MAP * ~NOTFOUND",
-    "--remote-debugging-pipe",
-]
+# Playwright already passes --headless, --no-sandbox (chromium_sandbox=False), --no-first-run,
+# --disable-background-networking, --disable-component-update, --disable-extensions, ... (see
+# chromiumSwitches in playwright-core); these are the switches it does not add.
+CHROMIUM_ARGS = ["--disable-gpu", "--disable-quic", "--host-resolver-rules=MAP * ~NOTFOUND"]
+VIEWPORT = {"width": 1280, "height": 1024}  # decides which lazy images start loading by themselves
+ANSWER_GRACE = 2.0  # seconds an in-page check may overrun its own time limit before the page counts as hung
 
 
 class BrowserError(RuntimeError):
-    """Chromium could not be started, died, or stopped answering."""
+    """Chromium could not be started, or died."""
 
 
 # --------------------------------------------------------------------------- in-page checks
@@ -112,15 +99,32 @@ WAIT_MATHJAX_JS = r"""
 })
 """
 
-# Inspects the typeset DOM; returns a JSON-able dict of findings.
+# Run in the checked tab's documents before their own scripts: cancels every navigation the
+# top-level document starts (a meta refresh, a script setting location, a form, a link clicked),
+# through the Navigation API, and notes where it led.  The navigation that loads the page is the
+# browser's own, which no document sees.  (Going back in history cannot be cancelled.)
+STAY_JS = r"""
+if (window === window.top && window.navigation) {
+  window.__browserCheckBlocked = [];
+  navigation.addEventListener('navigate', e => {
+    if (!e.cancelable) return;
+    e.preventDefault();
+    window.__browserCheckBlocked.push(e.destination.url);
+  });
+}
+"""
+
+# Inspects the typeset DOM; returns a JSON-able dict of findings.  Waits at most imageWaitMs for
+# images still loading.
 INSPECT_JS = r"""
-(async () => {
+(async (imageWaitMs) => {
   const sleep = ms => new Promise(r => setTimeout(r, ms));
   const snip = (s, n = 100) => (s || '').replace(/\s+/g, ' ').trim().slice(0, n);
   const desc = el => el.tagName.toLowerCase() + (el.id ? '#' + el.id : '') +
     [...el.classList].slice(0, 3).map(c => '.' + c).join('');
   const out = {rawMath: [], mathErrors: [], texText: [], images: [], errorOutputs: [],
-               tracebacks: 0, tracebacksInOutputs: 0, tracebackSnippet: ''};
+               tracebacks: 0, tracebacksInOutputs: 0, tracebackSnippet: '',
+               blockedNavigations: window.__browserCheckBlocked || []};
   const body = document.body;
   if (!body) return out;
 
@@ -166,7 +170,7 @@ INSPECT_JS = r"""
       i.loading = 'eager';
       return i.decode().catch(() => {});
     })),
-    sleep(5000),
+    sleep(imageWaitMs),
   ]);
   for (const img of imgs) {
     const url = img.currentSrc || img.src || '';
@@ -206,7 +210,7 @@ INSPECT_JS = r"""
   out.tracebacksInOutputs = errEls.reduce((k, el) => k + count(textOf(el)), 0);
   if (out.tracebacks) out.tracebackSnippet = snip(all.slice(Math.max(0, all.indexOf(PHRASE) - 40)), 120);
   return out;
-})()
+})
 """
 
 
@@ -224,24 +228,21 @@ def find_chromium() -> str | None:
 
 
 class Browser:
-    """A headless Chromium driven over --remote-debugging-pipe.  Use as a context manager."""
+    """One headless Chromium, launched through Playwright, that checks page after page.  Use as a
+    context manager (or call start and close).
+
+    The pages are tabs of one window of one browser context (as they were tabs of one window
+    before this used Playwright): a context per page would open a window per page, and Chromium
+    loads its omnibox WebUI into every window, which nearly doubled the CPU time of a run."""
 
     def __init__(self, executable: str | None = None, *, startup_timeout: float = 30.0):
         self.executable = executable or find_chromium()
         self.startup_timeout = startup_timeout
-        self.proc: subprocess.Popen | None = None
-        self._wfd = self._rfd = None
-        self._buf = b""
-        self._next_id = 0
-        self._events: dict[str | None, list[dict]] = {}
-        # per session: {"frame": main frame id, "loaded": bool, "blocked": [network ids]}
-        self._nav: dict[str, dict] = {}
-        self._profile: tempfile.TemporaryDirectory | None = None
-        self._stderr = None
-        self.version = ""
+        self._playwright = None
+        self._browser = None
+        self._context = None
 
-    # -- lifecycle
-    def __enter__(self) -> "Browser":
+    def __enter__(self) -> Browser:
         self.start()
         return self
 
@@ -249,273 +250,118 @@ class Browser:
         self.close()
 
     def start(self) -> None:
+        """Start Playwright's driver, Chromium and its window.  The sandbox stays off, as Chromium
+        cannot use it when run as root (which CI does) nor in most containers, and the pages shown
+        are this book's own files with the network cut off."""
         if not self.executable or not os.access(self.executable, os.X_OK):
             raise BrowserError(
                 f"Chromium not found ({self.executable or 'no chromium on PATH'}): {INSTALL_HINT}")
-        to_chrome_r, to_chrome_w = os.pipe()
-        from_chrome_r, from_chrome_w = os.pipe()
-
-        def child_fds() -> None:  # runs in the child between fork and exec
-            # Move both ends out of the way first (a plain dup2(fd, fd) would keep CLOEXEC).
-            r = fcntl.fcntl(to_chrome_r, fcntl.F_DUPFD_CLOEXEC, 10)
-            w = fcntl.fcntl(from_chrome_w, fcntl.F_DUPFD_CLOEXEC, 10)
-            os.dup2(r, 3)  # inheritable: survives exec
-            os.dup2(w, 4)
-
+        self._playwright = sync_playwright().start()
         try:
-            self._profile = tempfile.TemporaryDirectory(prefix="browser-check-",
-                                                        ignore_cleanup_errors=True)
-            self._stderr = tempfile.TemporaryFile()
-            args = [self.executable, *CHROMIUM_FLAGS,
-                    f"--user-data-dir={self._profile.name}", "about:blank"]
-            try:
-                self.proc = subprocess.Popen(
-                    args, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                    stderr=self._stderr, close_fds=False, preexec_fn=child_fds,
-                    start_new_session=True)
-            except OSError as e:
-                raise BrowserError(f"cannot start Chromium {self.executable}: {e}; {INSTALL_HINT}") from e
-        except BaseException:
-            for fd in (to_chrome_r, to_chrome_w, from_chrome_r, from_chrome_w):
-                os.close(fd)
+            self._browser = self._playwright.chromium.launch(
+                executable_path=self.executable, args=CHROMIUM_ARGS, chromium_sandbox=False,
+                timeout=self.startup_timeout * 1000)
+            self._context = self._browser.new_context(viewport=VIEWPORT)
+            self._context.new_page()  # a blank tab that keeps the window open between pages
+        except PlaywrightError as e:
             self.close()
-            raise
-        os.close(to_chrome_r)
-        os.close(from_chrome_w)
-        self._wfd, self._rfd = to_chrome_w, from_chrome_r
-        try:
-            self.version = self.call("Browser.getVersion", timeout=self.startup_timeout).get("product", "")
-        except BrowserError as e:
-            tail = self._stderr_tail()
-            self.close()
-            detail = f"{e}" + (f"\n{tail}" if tail and tail not in str(e) else "")
-            raise BrowserError(f"Chromium ({self.executable}) did not start ({INSTALL_HINT}): {detail}") from None
+            raise BrowserError(f"Chromium ({self.executable}) did not start ({INSTALL_HINT}): {e.message}") from None
 
     def close(self) -> None:
-        """Shut the browser down (politely, then by killing its process group); idempotent."""
-        proc, self.proc = self.proc, None
-        if proc is not None:
-            if proc.returncode is None and self._wfd is not None and not _has_exited(proc.pid):
-                try:
-                    self._send("Browser.close", {})
-                except (BrowserError, OSError):
-                    pass
-                _wait_exit_unreaped(proc.pid, 5.0)
-            # Then its whole process group (zygote, renderers, ...: it was started as the leader
-            # of a new session).  The leader is not reaped yet, so its pid, which is the group
-            # id, cannot have been reused.  (crashpad daemonizes; it exits with the browser.)
-            if proc.returncode is None:
-                try:
-                    os.killpg(proc.pid, signal.SIGKILL)
-                except (ProcessLookupError, PermissionError):
-                    pass
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
-        for name in ("_wfd", "_rfd"):
-            fd = getattr(self, name)
-            if fd is not None:
-                setattr(self, name, None)
-                try:
-                    os.close(fd)
-                except OSError:
-                    pass
-        if self._stderr is not None:
-            self._stderr.close()
-            self._stderr = None
-        if self._profile is not None:
-            self._profile.cleanup()
-            self._profile = None
-
-    def _stderr_tail(self, n: int = 800) -> str:
-        if self._stderr is None:
-            return ""
+        """Shut the browser and Playwright's driver down; idempotent."""
+        browser, self._browser, self._context = self._browser, None, None
+        playwright, self._playwright = self._playwright, None
         try:
-            self._stderr.seek(0)
-            text = self._stderr.read().decode("utf-8", "replace")
-        except (OSError, ValueError):
-            return ""
-        text = "\n".join(l for l in text.splitlines() if l.strip())
-        return text[-n:]
+            if browser is not None:
+                browser.close()
+        finally:
+            if playwright is not None:
+                playwright.stop()
 
-    # -- protocol
-    def _send(self, method: str, params: dict | None, session: str | None = None) -> int:
-        if self._wfd is None:
-            raise BrowserError("browser is not running")
-        self._next_id += 1
-        msg = {"id": self._next_id, "method": method, "params": params or {}}
-        if session:
-            msg["sessionId"] = session
-        data = json.dumps(msg).encode() + b"\0"
-        # Commands are small; the pipe buffer takes them whole unless the browser has hung.
-        _, ready, _ = select.select([], [self._wfd], [], 10)
-        if not ready:
-            raise BrowserError(f"browser does not read commands ({method})")
-        while data:
-            try:
-                n = os.write(self._wfd, data)
-            except (BrokenPipeError, OSError) as e:
-                raise BrowserError(f"browser pipe closed ({e})") from None
-            data = data[n:]
-        return self._next_id
-
-    def _read_message(self, deadline: float) -> dict | None:
-        """The next message, or None once the deadline has passed."""
-        while b"\0" not in self._buf:
-            left = deadline - time.monotonic()
-            if left <= 0:
-                return None
-            ready, _, _ = select.select([self._rfd], [], [], left)
-            if not ready:
-                return None
-            chunk = os.read(self._rfd, 1 << 20)
-            if not chunk:
-                code = self.proc.poll() if self.proc else None
-                tail = self._stderr_tail()
-                raise BrowserError(f"browser exited (code {code})" + (f": {tail}" if tail else ""))
-            self._buf += chunk
-        raw, self._buf = self._buf.split(b"\0", 1)
-        return json.loads(raw)
-
-    def _dispatch_until(self, deadline: float, done) -> dict | None:
-        """Read messages (storing events) until done(msg) is true; None on timeout."""
-        while True:
-            msg = self._read_message(deadline)
-            if msg is None:
-                return None
-            if "method" in msg and "id" not in msg:
-                bucket = self._events.get(msg.get("sessionId"))  # pages being checked only
-                if bucket is not None:
-                    bucket.append(msg)
-                if msg["method"] == "Fetch.requestPaused":
-                    self._on_document_request(msg)
-            if done(msg):
-                return msg
-
-    def _on_document_request(self, msg: dict) -> None:
-        """Let a page's own document (and its iframes) load, but keep the page where it is:
-        a later main-frame navigation (a meta refresh like Sphinx's index.html, a script
-        setting location) is failed, so the document checked is the file asked for."""
-        session, p = msg.get("sessionId"), msg.get("params", {})
-        nav = self._nav.get(session)
-        if nav is not None and p.get("frameId") == nav["frame"]:
-            if nav["loaded"]:
-                nav["blocked"].append(p.get("networkId"))
-                self._send("Fetch.failRequest", {"requestId": p["requestId"],
-                                                 "errorReason": "BlockedByClient"}, session)
-                return
-            nav["loaded"] = True
-        self._send("Fetch.continueRequest", {"requestId": p["requestId"]}, session)
-
-    def call(self, method: str, params: dict | None = None, session: str | None = None,
-             timeout: float = 30.0) -> dict:
-        """Send a command and return its result (raises BrowserError on error or timeout)."""
-        mid = self._send(method, params, session)
-        msg = self._dispatch_until(time.monotonic() + timeout, lambda m: m.get("id") == mid)
-        if msg is None:
-            raise BrowserError(f"no answer to {method} within {timeout:g} s")
-        if "error" in msg:
-            raise BrowserError(f"{method}: {msg['error'].get('message')} {msg['error'].get('data', '')}".strip())
-        return msg.get("result", {})
-
-    def wait_event(self, session: str, method: str, timeout: float, match=lambda params: True) -> dict | None:
-        """Wait for an event of a session whose params satisfy match (already received ones
-        count); None on timeout."""
-        def wanted(m):
-            return (m.get("sessionId") == session and m.get("method") == method
-                    and "id" not in m and match(m.get("params", {})))
-        for ev in self._events.get(session, []):
-            if wanted(ev):
-                return ev
-        return self._dispatch_until(time.monotonic() + timeout, wanted)
-
-    def drain(self, quiet: float = 0.2) -> None:
-        """Take in whatever events are still in flight (until `quiet` seconds pass without one)."""
-        while self._dispatch_until(time.monotonic() + quiet, lambda m: True) is not None:
-            pass
-
-    def evaluate(self, session: str, expression: str, timeout: float) -> object:
-        res = self.call("Runtime.evaluate", {
-            "expression": expression, "awaitPromise": True, "returnByValue": True,
-            "timeout": int(timeout * 1000),
-        }, session, timeout=timeout + 10)
-        if "exceptionDetails" in res:
-            d = res["exceptionDetails"]
-            text = (d.get("exception") or {}).get("description") or d.get("text")
-            raise BrowserError(f"in-page script failed: {text}")
-        return res.get("result", {}).get("value")
-
-    # -- pages
     def check_page(self, page: str | os.PathLike, *, root: str | os.PathLike | None = None,
                    timeout: float = DEFAULT_TIMEOUT, js_errors: bool = False) -> list[str]:
         """Problems of one HTML file, each 'NAME: kind: detail' (NAME relative to root).
-        With js_errors, uncaught JavaScript exceptions are problems too."""
+        With js_errors, uncaught JavaScript exceptions are problems too.  Raises BrowserError
+        if the browser is gone."""
         page = Path(page).resolve()
         root = Path(root).resolve() if root is not None else page.parent
         name = _rel(page, root)
-        url = page.as_uri()
-        problems: list[str] = []
-        target = self.call("Target.createTarget", {"url": "about:blank"})["targetId"]
-        session = None
+        if self._context is None or not self._browser.is_connected():
+            raise BrowserError("browser is not running")
+        tab = None
         try:
-            session = self.call("Target.attachToTarget", {"targetId": target, "flatten": True})["sessionId"]
-            self._events[session] = []
-            self._nav[session] = {"frame": target, "loaded": False, "blocked": []}
-            for domain in ("Network", "Page", "Runtime"):
-                self.call(f"{domain}.enable", {}, session)
-            self.call("Page.setLifecycleEventsEnabled", {"enabled": True}, session)
-            self.call("Fetch.enable", {"patterns": [{"urlPattern": "*", "resourceType": "Document",
-                                                     "requestStage": "Request"}]}, session)
-            nav = self.call("Page.navigate", {"url": url}, session, timeout=timeout)
-            if nav.get("errorText"):
-                return [f"{name}: load failed: {nav['errorText']}"]
-            loader = nav.get("loaderId")
-            # The load event of this very navigation (not a late one of the initial about:blank).
-            if self.wait_event(session, "Page.lifecycleEvent", timeout, lambda p: (
-                    p.get("name") == "load" and p.get("frameId") == target
-                    and (loader is None or p.get("loaderId") == loader))) is None:
-                problems.append(f"{name}: timeout: page did not finish loading within {timeout:g} s")
-            else:
-                state = self.evaluate(session, f"({WAIT_MATHJAX_JS})({int(timeout * 1000)})", timeout)
-                if state == "timeout":
-                    problems.append(f"{name}: timeout: MathJax did not finish typesetting within {timeout:g} s")
-                elif isinstance(state, str) and state.startswith("error"):
-                    problems.append(f"{name}: MathJax error: typesetting failed: {state[6:].strip()}")
-                found = self.evaluate(session, INSPECT_JS, timeout) or {}
-                self.drain()
-                problems += _problems(name, root, found, self._events.get(session, []),
-                                      mathjax_state=state, js_errors=js_errors,
-                                      blocked=self._nav[session]["blocked"])
-        except BrowserError as e:
-            problems.append(f"{name}: browser error: {e}")
-            if self.proc is None or self.proc.poll() is not None:
-                raise
+            tab = self._context.new_page()
+            return _check(tab, page.as_uri(), name, root, timeout, js_errors)
+        except PlaywrightError as e:
+            message = e.message.strip().partition("\n")[0]  # not Playwright's call log after it
+            if not self._browser.is_connected():
+                raise BrowserError(f"browser exited: {message}") from None
+            return [f"{name}: browser error: {message}"]
         finally:
-            if self.proc is not None and self.proc.poll() is None:
-                try:
-                    self.call("Target.closeTarget", {"targetId": target}, timeout=10)
-                except BrowserError:
-                    pass
-            self._events.pop(session, None)
-            self._nav.pop(session, None)
-        return problems
+            if tab is not None and self._browser.is_connected():
+                tab.close()
 
 
-def _has_exited(pid: int) -> bool:
-    """Whether child pid has exited, without reaping it (its pid stays reserved)."""
+class _Traffic:
+    """The requests and uncaught exceptions of one tab, from Playwright's events.  Chromium reports
+    a request's failure to Playwright before the page learns of it, so by the time the in-page
+    checks return, every failure they could have seen is recorded here."""
+
+    def __init__(self, tab: Page):
+        self.remote: dict[str, str] = {}  # url -> resource type, in the order first requested
+        self.failed: list[tuple[str, str, str]] = []  # (url, resource type, error text)
+        self.page_errors: list[PlaywrightError] = []
+        # (Playwright tags each handler with an attribute, so no bound builtins like list.append.)
+        tab.on("request", self._on_request)
+        tab.on("requestfailed", self._on_failed)
+        tab.on("websocket", lambda ws: self.remote.setdefault(ws.url, "websocket"))
+        tab.on("pageerror", lambda error: self.page_errors.append(error))
+
+    def _on_request(self, request: Request) -> None:
+        if _is_remote(request.url):
+            self.remote.setdefault(request.url, request.resource_type)
+
+    def _on_failed(self, request: Request) -> None:
+        self.failed.append((request.url, request.resource_type, request.failure or "failed"))
+
+
+def _check(tab: Page, url: str, name: str, root: Path, timeout: float, js_errors: bool) -> list[str]:
+    """Load url in the new tab, wait for MathJax, inspect the page and its traffic."""
+    tab.add_init_script(STAY_JS)
+    traffic = _Traffic(tab)
     try:
-        return os.waitid(os.P_PID, pid, os.WEXITED | os.WNOWAIT | os.WNOHANG) is not None
-    except ChildProcessError:
-        return True
+        tab.goto(url, wait_until="load", timeout=timeout * 1000)
+    except PlaywrightTimeoutError:
+        return [f"{name}: timeout: page did not finish loading within {timeout:g} s"]
+    except PlaywrightError as e:
+        failure = re.search(r"net::ERR_[A-Z_]+", e.message)
+        if failure is None:
+            raise
+        return [f"{name}: load failed: {failure.group()}"]
+    limit = timeout + ANSWER_GRACE
+    try:
+        state = _run(tab, WAIT_MATHJAX_JS, int(timeout * 1000), limit)
+        found = _run(tab, INSPECT_JS, int(min(timeout, 5.0) * 1000), limit)
+    except PlaywrightTimeoutError:
+        return [f"{name}: timeout: page stopped answering (an in-page check took over {limit:g} s)"]
+    problems = []
+    if state == "timeout":
+        problems.append(f"{name}: timeout: MathJax did not finish typesetting within {timeout:g} s")
+    elif state.startswith("error"):
+        problems.append(f"{name}: MathJax error: typesetting failed: {state[6:].strip()}")
+    return problems + _problems(name, root, found, traffic, mathjax_state=state, js_errors=js_errors)
 
 
-def _wait_exit_unreaped(pid: int, timeout: float) -> None:
-    """Wait until child pid has exited, leaving it unreaped."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline and not _has_exited(pid):
-        time.sleep(0.02)
+def _run(tab: Page, function: str, arg: object, limit: float) -> object:
+    """The JSON value an async in-page function resolves to.  page.evaluate would wait forever
+    for a page stuck in a loop; wait_for_function gives up after `limit` seconds (raising
+    PlaywrightTimeoutError), and as the promise the function returns is truthy, it calls the
+    function once and yields what the promise resolves to."""
+    return tab.wait_for_function(function, arg=arg, timeout=limit * 1000).json_value()
+
+
+def _is_remote(url: str) -> bool:
+    return urllib.parse.urlsplit(url).scheme.lower() not in LOCAL_SCHEMES
 
 
 def _rel(path: Path, root: Path) -> str:
@@ -531,8 +377,21 @@ def _show_url(url: str, root: Path) -> str:
     return url
 
 
-def _problems(name: str, root: Path, found: dict, events: list[dict], *, mathjax_state,
-              js_errors: bool = False, blocked=()) -> list[str]:
+# The innermost frame of a V8 stack trace: "    at f (URL:LINE:COL)" or "    at URL:LINE:COL".
+_STACK_FRAME = re.compile(r"^\s*at (?:.*\()?(\S+?):(\d+):\d+\)?$", re.MULTILINE)
+
+
+def _js_error(error: PlaywrightError, root: Path) -> str:
+    """'Name: message (file:line)'; without the location when the error has no stack (a syntax
+    error of a whole script, a thrown non-Error)."""
+    text = f"{error.name}: {error.message}" if error.name else error.message
+    line = text.splitlines()[0] if text.strip() else "?"
+    frame = _STACK_FRAME.search(error.stack or "")
+    return f"{line} ({_show_url(frame[1], root)}:{frame[2]})" if frame else line
+
+
+def _problems(name: str, root: Path, found: dict, traffic: _Traffic, *, mathjax_state,
+              js_errors: bool = False) -> list[str]:
     out: list[str] = []
     for item in found.get("rawMath", []):
         hint = " (MathJax did not load)" if mathjax_state in ("absent", "not-loaded") else ""
@@ -542,37 +401,25 @@ def _problems(name: str, root: Path, found: dict, events: list[dict], *, mathjax
     for item in found.get("texText", []):
         out.append(f"{name}: raw TeX in text: {item}")
 
-    requests: dict[str, dict] = {}
-    remote: list[str] = []
-    for ev in events:
-        method, p = ev.get("method"), ev.get("params", {})
-        if method == "Network.requestWillBeSent":
-            req_url = p.get("request", {}).get("url", "")
-            requests[p.get("requestId")] = {"url": req_url, "type": p.get("type", "")}
-            scheme = urllib.parse.urlsplit(req_url).scheme.lower()
-            if scheme not in LOCAL_SCHEMES and req_url not in remote:
-                remote.append(req_url)
-                out.append(f"{name}: remote request: {req_url} ({p.get('type', '?')})")
-        elif method == "Network.webSocketCreated":
-            out.append(f"{name}: remote request: {p.get('url', '')} (WebSocket)")
+    remote = dict(traffic.remote)
+    for url in found.get("blockedNavigations", []):
+        if _is_remote(url):
+            remote.setdefault(url, "navigation")
+    for url, kind in remote.items():
+        out.append(f"{name}: remote request: {url} ({kind})")
     missing: dict[str, str] = {}
-    for ev in events:
-        if ev.get("method") != "Network.loadingFailed":
+    for url, kind, why in traffic.failed:
+        # Remote ones are reported above; ERR_ABORTED is a request the page cancelled, not one
+        # that failed.
+        if url in remote or why == "net::ERR_ABORTED":
             continue
-        p = ev.get("params", {})
-        req = requests.get(p.get("requestId"), {})
-        req_url, kind = req.get("url", "?"), p.get("type") or req.get("type", "")
-        if req_url in remote or p.get("canceled") or p.get("requestId") in blocked:
-            continue
-        why = p.get("errorText") or p.get("blockedReason") or "failed"
-        if kind == "Image":
-            missing.setdefault(req_url, why)
+        if kind == "image":
+            missing.setdefault(url, why)
         else:
-            out.append(f"{name}: failed resource: {_show_url(req_url, root)} ({kind or '?'}, {why})")
+            out.append(f"{name}: failed resource: {_show_url(url, root)} ({kind}, {why})")
     for img in found.get("images", []):
-        if img["url"] in remote:
-            continue
-        missing.setdefault(img["url"], img["why"])
+        if img["url"] not in remote:
+            missing.setdefault(img["url"], img["why"])
     for img_url, why in missing.items():
         out.append(f"{name}: missing image: {_show_url(img_url, root) or '<img> without src'} ({why})")
 
@@ -581,20 +428,15 @@ def _problems(name: str, root: Path, found: dict, events: list[dict], *, mathjax
     if found.get("tracebacks", 0) > found.get("tracebacksInOutputs", 0):
         out.append(f"{name}: traceback in text: {found.get('tracebackSnippet', '')}")
     if js_errors:
-        for ev in events:
-            if ev.get("method") == "Runtime.exceptionThrown":
-                d = ev.get("params", {}).get("exceptionDetails", {})
-                text = (d.get("exception") or {}).get("description") or d.get("text", "")
-                where = _show_url(d.get("url", ""), root)
-                out.append(f"{name}: JavaScript error: {text.splitlines()[0] if text else '?'}"
-                           f" ({where}:{d.get('lineNumber', 0) + 1})")
+        for error in traffic.page_errors:
+            out.append(f"{name}: JavaScript error: {_js_error(error, root)}")
     return _capped(out)
 
 
 def _capped(lines: list[str], limit: int = MAX_PER_KIND) -> list[str]:
     """At most `limit` lines of each kind (a page whose MathJax is broken has hundreds)."""
     kept: list[str] = []
-    seen: dict[str, int] = {}
+    seen: dict[tuple[str, str], int] = {}
     for line in lines:
         page, kind = line.split(": ", 2)[:2]
         seen[page, kind] = seen.get((page, kind), 0) + 1

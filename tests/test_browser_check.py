@@ -1,14 +1,17 @@
 """The browser check (tests/browser_check.py) can fail: synthetic pages with one defect each are
 reported with the right kind of message, and clean pages (including typeset MathJax) are not.
 
-Needs Debian's chromium (CI: .ci/ensure-chromium).  Without it these tests fail, on purpose.
+Needs Debian's chromium (CI: .ci/ensure-chromium), which the check drives through Playwright
+(pinned in environment.txt).  Without chromium these tests fail, on purpose.
 """
 
+import http.server
 import importlib.util
 import shutil
 import struct
 import subprocess
 import sys
+import threading
 import zlib
 from pathlib import Path
 
@@ -36,6 +39,12 @@ MYSTNB_TRACEBACK = """
 <span class="ne">----&gt; </span><span class="mi">1</span> 1/0
 <span class="ne">ZeroDivisionError</span>: division by zero
 </pre></div></div></div></div>"""
+
+# A docutils system message as Sphinx renders one left in the document.
+DOCUTILS_MESSAGE = """
+<aside class="system-message"><p class="system-message-title">System Message: ERROR/3
+(<span class="docutils literal">intro.md</span>, line 7)</p>
+<p>Unknown directive type "fancy".</p></aside>"""
 
 
 def tiny_png() -> bytes:
@@ -81,8 +90,8 @@ def mathjax_dir(tmp_path_factory):
     return folder
 
 
-def check(browser, page):
-    return bc.check_page(browser, page, root=page.parent, timeout=15)
+def check(browser, page, **kwargs):
+    return bc.check_page(browser, page, root=page.parent, **{"timeout": 15, **kwargs})
 
 
 def only(problems, kind):
@@ -99,19 +108,34 @@ def test_raw_math_span(browser, tmp_path):
     assert line.startswith("p.html: ") and "span.math" in line and r"\(x^2\)" in line
 
 
-def test_raw_tex_in_text(browser, tmp_path):
-    page = write_page(tmp_path, "p.html", r"<p>dollarmath was off: $$E = m c^2$$</p>")
-    assert r"$$E = m c^2$$" in only(check(browser, page), "raw TeX in text")
+@pytest.mark.parametrize("body, tex", [
+    (r"<p>dollarmath was off: $$E = m c^2$$</p>", r"$$E = m c^2$$"),
+    (r"<details><summary>Proof</summary><p>\begin{align} a \end{align}</p></details>", r"\begin{align}"),
+    (r'<div style="display: none"><p>hidden \[y\]</p></div>', r"\[y\]"),
+])
+def test_raw_tex_in_text(browser, tmp_path, body, tex):
+    # Collapsed and hidden content counts: a reader can open it.
+    page = write_page(tmp_path, "p.html", body)
+    assert tex in only(check(browser, page), "raw TeX in text")
 
 
-def test_missing_image(browser, tmp_path):
-    page = write_page(tmp_path, "p.html", '<p><img src="missing.png" alt="a plot"></p>')
-    assert "missing.png" in only(check(browser, page), "missing image")
+@pytest.mark.parametrize("body, detail", [
+    ('<p><img src="missing.png" alt="a plot"></p>', "missing.png (net::ERR_FILE_NOT_FOUND)"),
+    ('<p><img src="broken.png" alt="not an image"></p>', "broken.png (naturalWidth is 0)"),
+    # far below the fold, so the browser would not load it by itself
+    ('<p style="margin-top: 5000px"><img loading="lazy" src="lazy.png"></p>', "lazy.png (net::ERR_FILE_NOT_FOUND)"),
+    ('<p><img alt="no source"></p>', "<img> without src (no src)"),
+])
+def test_missing_image(browser, tmp_path, body, detail):
+    (tmp_path / "broken.png").write_bytes(b"this is no PNG")
+    page = write_page(tmp_path, "p.html", body)
+    assert only(check(browser, page), "missing image").endswith(f": missing image: {detail}")
 
 
 @pytest.mark.parametrize("body, text", [
     (MYSTNB_STDERR, "UserWarning: something is off"),
     (MYSTNB_TRACEBACK, "ZeroDivisionError"),
+    (DOCUTILS_MESSAGE, "System Message: ERROR/3"),
 ])
 def test_mystnb_error_outputs(browser, tmp_path, body, text):
     page = write_page(tmp_path, "p.html", body)
@@ -125,14 +149,66 @@ def test_traceback_text(browser, tmp_path):
     assert "Traceback (most recent call last)" in only(check(browser, page), "traceback in text")
 
 
-@pytest.mark.parametrize("head, body, url", [
-    ('<script src="https://example.com/x.js"></script>', "<p>hi</p>", "https://example.com/x.js"),
-    ("", '<img src="http://example.org/plot.png">', "http://example.org/plot.png"),
-    ('<link rel="stylesheet" href="https://fonts.example.net/a.css">', "<p>hi</p>", "https://fonts.example.net/a.css"),
+@pytest.mark.parametrize("head, body, line", [
+    ('<script src="https://example.com/x.js"></script>', "<p>hi</p>", "https://example.com/x.js (script)"),
+    ("", '<img src="http://example.org/plot.png">', "http://example.org/plot.png (image)"),
+    ('<link rel="stylesheet" href="https://fonts.example.net/a.css">', "<p>hi</p>",
+     "https://fonts.example.net/a.css (stylesheet)"),
+    ("", '<iframe src="https://www.youtube.com/embed/x"></iframe>', "https://www.youtube.com/embed/x (document)"),
+    ("", '<script>fetch("https://api.example.com/data").catch(() => {})</script>', "https://api.example.com/data (fetch)"),
+    ("", '<script>new WebSocket("wss://live.example.com/feed")</script>', "wss://live.example.com/feed (websocket)"),
+    ('<meta http-equiv="Refresh" content="0; url=https://example.com/moved">', "<p>moved</p>",
+     "https://example.com/moved (navigation)"),
 ])
-def test_remote_request(browser, tmp_path, head, body, url):
+def test_remote_request(browser, tmp_path, head, body, line):
     page = write_page(tmp_path, "p.html", body, head)
-    assert url in only(check(browser, page), "remote request")
+    assert only(check(browser, page), "remote request").endswith(f": remote request: {line}")
+
+
+@pytest.fixture
+def http_server():
+    """A web server on 127.0.0.1: its port, and the list of paths requested from it."""
+    hits = []
+
+    class Handler(http.server.BaseHTTPRequestHandler):
+        def do_GET(self):
+            hits.append(self.path)
+            self.send_response(204)
+            self.end_headers()
+
+        def log_message(self, *args):
+            pass
+
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    try:
+        yield server.server_address[1], hits
+    finally:
+        server.shutdown()
+        thread.join()
+        server.server_close()
+
+
+def test_remote_requests_never_reach_the_network(browser, tmp_path, http_server):
+    # A server that is reachable, by IP address and by name: the page's requests are reported and
+    # none arrives.
+    port, hits = http_server
+    urls = [f"http://127.0.0.1:{port}/plot.png", f"http://localhost:{port}/x.js",
+            f"http://127.0.0.1:{port}/data", f"ws://127.0.0.1:{port}/feed"]
+    page = write_page(tmp_path, "p.html", "\n".join([
+        f'<img src="{urls[0]}">', f'<script src="{urls[1]}"></script>',
+        f'<script>fetch("{urls[2]}").catch(() => {{}}); new WebSocket("{urls[3]}");</script>',
+    ]))
+    problems = check(browser, page)
+    assert sorted(p.split(": remote request: ")[1].split(" ")[0] for p in problems) == sorted(urls), problems
+    assert hits == []
+
+
+def test_failed_resource(browser, tmp_path):
+    page = write_page(tmp_path, "p.html", "<p>hi</p>", '<link rel="stylesheet" href="_static/gone.css">')
+    assert only(check(browser, page), "failed resource").endswith(
+        ": failed resource: _static/gone.css (stylesheet, net::ERR_FILE_NOT_FOUND)")
 
 
 @pytest.mark.parametrize("tex, message", [
@@ -152,6 +228,24 @@ def test_mathjax_script_missing(browser, tmp_path):
     assert len(problems) == 2, problems
     assert any(": failed resource: mathjax/tex-chtml.js" in p for p in problems), problems
     assert any(": raw TeX: math not typeset (MathJax did not load)" in p for p in problems), problems
+
+
+@pytest.mark.parametrize("promise, message", [
+    ("new Promise(() => {})", "timeout: MathJax did not finish typesetting within 2 s"),
+    ("Promise.reject(new Error('no TeX input jax'))", "MathJax error: typesetting failed: no TeX input jax"),
+])
+def test_mathjax_startup_fails(browser, tmp_path, promise, message):
+    # A stand-in for MathJax whose startup never ends, or fails.
+    page = write_page(tmp_path, "p.html", "<p>no math</p>",
+                      f"<script>window.MathJax = {{startup: {{promise: {promise}}}}};</script>")
+    [problem] = bc.check_page(browser, page, root=tmp_path, timeout=2)
+    assert problem == f"p.html: {message}"
+
+
+def test_page_that_stops_answering(browser, tmp_path):
+    page = write_page(tmp_path, "p.html", "<p>busy later</p>",
+                      "<script>addEventListener('load', () => setTimeout(() => { for (;;) {} }, 0))</script>")
+    assert "page stopped answering" in only(bc.check_page(browser, page, root=tmp_path, timeout=1), "timeout")
 
 
 def test_page_that_never_loads(browser, tmp_path):
@@ -187,11 +281,36 @@ def test_typeset_math_is_clean(browser, mathjax_dir):
     assert check(browser, page) == []
 
 
-def test_redirect_is_not_followed(browser, tmp_path):
-    # Sphinx's index.html is a meta refresh; the checked document must stay the one asked for.
+@pytest.mark.parametrize("head", [
+    '<meta http-equiv="Refresh" content="0; url=target.html" />',
+    "<script>addEventListener('load', () => { location.href = 'target.html'; })</script>",
+])
+def test_redirect_is_not_followed(browser, tmp_path, head):
+    # Sphinx's index.html is a meta refresh; the checked document must stay the one asked for:
+    # its own defect is found, not the one of the page it leads to.
     write_page(tmp_path, "target.html", '<img src="missing.png">')
-    page = write_page(tmp_path, "index.html", "", '<meta http-equiv="Refresh" content="0; url=target.html" />')
+    page = write_page(tmp_path, "index.html", "<p>$$x$$</p>", head)
+    assert only(check(browser, page), "raw TeX in text").startswith("index.html: ")
+
+
+def test_js_errors_only_when_asked(browser, tmp_path):
+    page = write_page(tmp_path, "p.html", "<p>hi</p>\n<script>\nnull.x;\n</script>\n"
+                                          "<script>let X = 1;</script><script>let X = 2;</script>")
     assert check(browser, page) == []
+    problems = check(browser, page, js_errors=True)
+    assert problems == [
+        "p.html: JavaScript error: TypeError: Cannot read properties of null (reading 'x') (p.html:7)",
+        "p.html: JavaScript error: SyntaxError: Identifier 'X' has already been declared",
+    ], problems
+
+
+def test_problems_of_a_kind_are_capped(browser, tmp_path):
+    page = write_page(tmp_path, "p.html", "\n".join(
+        rf'<span class="math notranslate nohighlight">\({i}\)</span>' for i in range(bc.MAX_PER_KIND + 3)))
+    problems = check(browser, page)
+    assert len(problems) == bc.MAX_PER_KIND + 1, problems
+    assert all(": raw TeX: math not typeset" in p for p in problems[:-1]), problems
+    assert problems[-1] == "p.html: raw TeX: ... and 3 more"
 
 
 # ------------------------------------------------------------------ whole folders, the script
@@ -204,17 +323,24 @@ def test_find_pages_skips_asset_folders(tmp_path):
 def test_script_exit_codes(tmp_path):
     good, bad = tmp_path / "good", tmp_path / "bad"
     write_page(good, "index.html", '<a href="https://example.com">x</a>')
-    write_page(good, "sub/page.html", "<p>fine</p>")
+    write_page(good, "sub/page.html", "<p>fine</p><script>undefinedFunction()</script>")
     write_page(bad, "index.html", "<p>fine</p>")
     write_page(bad, "sub/page.html", '<img src="gone.png">')
     write_page(bad, "_static/ignored.html", '<img src="gone.png">')
-    run = lambda d: subprocess.run([sys.executable, str(SCRIPT), str(d)], capture_output=True,
-                                   text=True, timeout=120)
+
+    def run(*args):
+        return subprocess.run([sys.executable, str(SCRIPT), *map(str, args)], capture_output=True,
+                              text=True, timeout=120)
+
     ok = run(good)
     assert (ok.returncode, ok.stdout) == (0, "2 pages checked, no problems\n"), ok
     failed = run(bad)
     assert failed.returncode == 1, failed
     assert failed.stdout.splitlines() == ["sub/page.html: missing image: sub/gone.png (net::ERR_FILE_NOT_FOUND)"], failed
+    strict = run("--js-errors", good)
+    assert strict.returncode == 1, strict
+    assert strict.stdout.splitlines() == [
+        "sub/page.html: JavaScript error: ReferenceError: undefinedFunction is not defined (sub/page.html:5)"], strict
 
 
 def test_missing_chromium_is_a_clear_failure(tmp_path):
