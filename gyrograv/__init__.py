@@ -2,18 +2,22 @@
 
 The library behind the book. Modules follow the paper:
 
-- :mod:`gyrograv.model`: the observed motion psi(t) = R + delta(t) + phi(t), equations (1)-(3);
+- :mod:`gyrograv.model`: the observed motion psi(t) = R + delta(t) + phi(t), equations (1)-(3), and
+  the one fitted signal every estimator, the bound and the tool share (with its derivatives);
 - :mod:`gyrograv.lsq`: least squares for model (4), functional (5), normal equations (6),
   solvability (7);
 - :mod:`gyrograv.cofactor`: the closed-form sums (8) and the Cramer/cofactor solution;
 - :mod:`gyrograv.symbolic`: the sympy derivations that the notebooks show and the tests check;
 - :mod:`gyrograv.pendulum`: the nonlinear pendulum, the paper's Lindstedt solution;
-- :mod:`gyrograv.errors`: the five first-order error terms (the lost (11)-(13)) and compensation;
+- :mod:`gyrograv.errors`: the five first-order error terms (the lost (11)-(13));
+- :mod:`gyrograv.compensation`: the paper's compensation, least squares less those terms;
 - :mod:`gyrograv.scenario`: the nominal parameters, each with its reason;
 - :mod:`gyrograv.kalman`: the Kalman filters (static, oscillator, unscented);
 - :mod:`gyrograv.joint`: the joint fit of R, the period and the damping (the recommended estimator);
 - :mod:`gyrograv.classical`: the turning-point and transit methods of the instrument's practice;
 - :mod:`gyrograv.crlb`: the Cramer-Rao bound, the yardstick;
+- :mod:`gyrograv.result`: the interface every result shares (``R``, ``standard_error``,
+  ``fitted(t)``, ``summary()``);
 - :mod:`gyrograv.csvfile`: reading a logger's file, in the dialects real files come in;
 - :mod:`gyrograv.recording`: a real recording (stamps as logged, spikes, the noise model) fitted
   by any method into one result type, :class:`Fit`; :mod:`gyrograv.noise` holds the noise models,
@@ -43,7 +47,7 @@ _EXPORTS = {
     "ClassicalEstimate": "classical", "fit_turning_points": "classical", "fit_transit": "classical",
     "turning_points": "classical",
     "cramer_rao_bound": "crlb", "fisher_information": "crlb",
-    "error_terms": "errors", "fit_compensated": "errors",
+    "error_terms": "errors", "fit_compensated": "compensation",
     "exponential_disturbance": "model", "sample_times": "model", "simulate": "model",
     "NoiseModel": "noise", "estimate_noise": "noise",
     "find_spikes": "spikes",

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 EPS = np.finfo(float).eps
+"""The machine epsilon of double precision, 2**-52: the one definition the package uses."""
 
 
 def until_double_accurate(evaluate, *, agree, start_dps: int, max_dps: int, failure: str):

@@ -27,6 +27,8 @@ import tracemalloc
 
 import numpy as np
 
+from .model import sample_times, signal
+
 __all__ = [
     "best_time",
     "lsq_costs",
@@ -96,11 +98,11 @@ def lsq_costs(n_values=(100, 300, 1000, 3000, 10000), *, records: int = 1000, lo
         m = min(records, max(8, _MAX_BATCH_SAMPLES // n))  # at most ~64 MB of samples per batch
         psi = _records(m, n, seed)
         H = design_matrix(n, _OMEGA * _DT)
-        t = np.arange(n) * _DT
+        t = sample_times(n, _DT)
         fit_lsq(psi[:1], _DT, _OMEGA)  # build the cached operator once: its cost is per (n, omega), not per record
 
         def model(t, R, Ac, As):
-            return R + Ac * np.sin(_OMEGA * t) + As * np.cos(_OMEGA * t)
+            return signal(t, R, Ac, As, _OMEGA)
 
         loop = psi[:loop_records]
         few = psi[:curve_fit_records]
@@ -212,13 +214,12 @@ def joint_costs(periods=(1.5, 3.0, 6.0), *, records: int = 30, seed: int = 3) ->
 
     rows = []
     for P in periods:
-        t, clean, omega = sc.record(P)
+        t, clean, omega = sc.simulate_record(P)
         psi = clean + np.random.default_rng(seed).normal(0.0, sc.noise_sd, size=(records, t.size))
         dt = sc.sampling_step
 
         def model(t, R, Ac, As, w, xi):
-            decay = np.exp(-xi * t)
-            return R + decay * (Ac * np.sin(w * t) + As * np.cos(w * t))
+            return signal(t, R, Ac, As, w, xi)
 
         def by_curve_fit(r):
             start = fit_lsq(r, dt, omega)
@@ -254,12 +255,12 @@ def linearised_costs(records: int = 1000, *, periods: float = 3.0, compare: int 
     from .lsq import fit_lsq
     from .scenario import NOMINAL as sc
 
-    t, clean, omega = sc.record(periods)
+    t, clean, omega = sc.simulate_record(periods)
     psi = clean + np.random.default_rng(seed).normal(0.0, sc.noise_sd, size=(records, t.size))
     dt = sc.sampling_step
 
     def model(t, R, Ac, As, w, xi):
-        return R + np.exp(-xi * t) * (Ac * np.sin(w * t) + As * np.cos(w * t))
+        return signal(t, R, Ac, As, w, xi)
 
     def by_curve_fit(r):
         start = fit_lsq(r, dt, omega)

@@ -37,9 +37,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _validation as v
+from .result import Result
 from .spikes import find_spikes
 
-__all__ = ["ClassicalEstimate", "turning_points", "fit_turning_points", "fit_transit", "band_mean_standard_error"]
+__all__ = ["ClassicalEstimate", "turning_points", "fit_turning_points", "fit_transit", "band_mean_standard_error",
+           "band_matrix"]
 
 QUARTIC_SAMPLES = 5
 """Fewest samples in a turning point's window: the quartic has five coefficients."""
@@ -52,7 +54,7 @@ clean samples at the ends of the record. Coarser records are read as they are.""
 
 
 @dataclass(frozen=True)
-class ClassicalEstimate:
+class ClassicalEstimate(Result):
     """R from a classical method, with its standard error (radians).
 
     Attributes
@@ -91,6 +93,11 @@ class ClassicalEstimate:
     readings_t: np.ndarray = field(default_factory=lambda: np.empty(0))
     readings: np.ndarray = field(default_factory=lambda: np.empty(0))
 
+    def fitted(self, t):
+        """Not defined: the classical methods read points off the record (``readings``) and fit no curve.
+        Raises ``ValueError``."""
+        raise ValueError(f"method {self.method!r} fits no curve (it reads turning points or crossings)")
+
     def _items(self):
         from ._display import angle
 
@@ -120,7 +127,7 @@ def _crossings(psi, t, level):
 
 def _record(psi, dt, t, name):
     """A validated record (n,), its sample times from 0, the epoch, and the uniform step or None."""
-    psi = v.record(psi)
+    psi = v.checked_record(psi)
     if psi.ndim != 1:
         raise ValueError(f"{name} takes one record of shape (n,), got shape {psi.shape}")
     grid, epoch, step = v.time_grid(psi.size, dt, t)
@@ -308,7 +315,7 @@ def band_mean_standard_error(parts) -> tuple[float, int]:
     K = parts.size
     if K < 3:
         return float("inf"), 0
-    M = _band(K)
+    M = band_matrix(K)
     c = M.sum(axis=0) / (4 * K)
     G = np.linalg.inv(M @ M.T / 16)  # the inverse covariance of the parts, over s^2
     X = np.column_stack([np.ones(K), (-1.0) ** np.arange(K)])  # level, and the alternation damping leaves
@@ -317,7 +324,7 @@ def band_mean_standard_error(parts) -> tuple[float, int]:
     return float(np.sqrt(s2 * (c @ c))), K - 2
 
 
-def _band(K):
+def band_matrix(K):
     """The K x (K + 2) band matrix with rows [1 2 1]."""
     M = np.zeros((K, K + 2))
     for k in range(K):

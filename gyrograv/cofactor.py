@@ -40,18 +40,23 @@ import mpmath
 import numpy as np
 
 from . import _validation as v
-from ._precision import until_double_accurate
-from .lsq import LSQEstimate, _check_gamma, _estimate, regressors, require_conditioning
+from ._precision import EPS, until_double_accurate
+from .lsq import LSQEstimate, check_gamma, design_matrix, make_estimate, regressors, require_conditioning, \
+    residual_standard_error
 
 __all__ = [
     "closed_form_sums",
     "normal_matrix",
     "cramer_inverse",
     "paper_R_coefficients",
+    "PAPER_READINGS",
+    "paper_readings",
+    "R_from_coefficients",
     "fit_lsq_cofactor",
     "cofactor_error_bound",
     "COFACTOR_RTOL",
     "naive_double_error",
+    "cramer",
 ]
 
 COFACTOR_RTOL = 1e-10
@@ -62,7 +67,6 @@ estimate for records that are nearly all noise is small, and no route can
 give it to a fixed fraction of itself, only to a fraction of the data.
 """
 
-_EPS = np.finfo(float).eps
 _START_DPS = 40
 _MAX_DPS = 1280
 
@@ -93,8 +97,11 @@ def closed_form_sums(n: int, gamma: float, dps: int | None = None) -> dict:
     dict
         Keys ``"sin"``, ``"cos"``, ``"sin2"``, ``"cos2"``, ``"sincos"``.
     """
-    n = v.sample_count(n, "n")
-    gamma = v.finite_real(gamma, "gamma")
+    return _closed_form_sums(v.sample_count(n, "n"), v.finite_real(gamma, "gamma"), dps)
+
+
+def _closed_form_sums(n, gamma, dps):
+    """:func:`closed_form_sums` of a checked n and gamma."""
     if dps is None:
         return _sums(n, gamma, None)
     with mpmath.workdps(dps):
@@ -123,7 +130,12 @@ def normal_matrix(n: int, gamma: float, dps: int | None = None):
     Rows and columns are ordered (1, sin, cos), matching x = [R, Ac, As].
     Entries are floats (dps None) or mpmath numbers.
     """
-    s = closed_form_sums(n, gamma, dps)
+    return _normal_matrix(v.sample_count(n, "n"), v.finite_real(gamma, "gamma"), dps)
+
+
+def _normal_matrix(n, gamma, dps):
+    """:func:`normal_matrix` of a checked n and gamma."""
+    s = _closed_form_sums(n, gamma, dps)
     N = n if dps is None else mpmath.mpf(n)
     return [
         [N, s["sin"], s["cos"]],
@@ -144,7 +156,10 @@ def _cofactors(c):
     return [[(-1) ** (i + j) * minor(i, j) for j in range(3)] for i in range(3)]
 
 
-def _cramer(c):
+def cramer(c):
+    """Cramer's rule on a 3x3 matrix ``c`` (nested lists): (c^-1 as nested lists, det c), in the arithmetic of
+    its entries (floats, or mpmath numbers at the working precision). Row j of the inverse holds the
+    cofactors of column j of c over det c, so that x = c^-1 z."""
     A = _cofactors(c)
     det = c[0][0] * A[0][0] + c[0][1] * A[0][1] + c[0][2] * A[0][2]
     # x_j = (det c)^-1 sum_i A_ij z_i: row j of the inverse is column j of A.
@@ -160,26 +175,31 @@ def cramer_inverse(n: int, gamma: float, dps: int | None = None) -> tuple[np.nda
     ``dps=None`` computes everything in double precision (the naive route);
     an integer computes in mpmath at that many digits.
     """
+    return _cramer_inverse(v.sample_count(n, "n"), v.finite_real(gamma, "gamma"), dps)
+
+
+def _cramer_inverse(n, gamma, dps):
+    """:func:`cramer_inverse` of a checked n and gamma."""
     if dps is None:
-        c = normal_matrix(n, gamma, None)
+        c = _normal_matrix(n, gamma, None)
         A = _cofactors(c)
         if c[0][0] * A[0][0] + c[0][1] * A[0][1] + c[0][2] * A[0][2] == 0.0:
             raise ValueError(
                 f"det c evaluated to exactly 0 in double precision at n={n}, gamma={gamma!r}: "
                 "the closed forms cancelled completely"
             )
-        inverse, det = _cramer(c)
+        inverse, det = cramer(c)
         return np.array(inverse, dtype=float), float(det)
     with mpmath.workdps(dps):
-        inverse, det = _cramer(normal_matrix(n, gamma, dps))
+        inverse, det = cramer(_normal_matrix(n, gamma, dps))
         return np.array([[float(e) for e in row] for row in inverse]), float(det)
 
 
 def _accurate_inverse(n: int, gamma: float) -> np.ndarray:
     """M = c^-1 correct to double precision, raising the mpmath precision until it is."""
     return until_double_accurate(
-        lambda dps: cramer_inverse(n, gamma, dps)[0],
-        agree=lambda a, b: bool(np.all(np.abs(b - a) <= 4 * _EPS * np.abs(b))),
+        lambda dps: _cramer_inverse(n, gamma, dps)[0],
+        agree=lambda a, b: bool(np.all(np.abs(b - a) <= 4 * EPS * np.abs(b))),
         start_dps=_START_DPS, max_dps=_MAX_DPS,
         failure=(f"the closed forms (8) cannot be evaluated accurately at n={n}, gamma={gamma!r} "
                  f"even with {_MAX_DPS} digits; use fit_lsq"),
@@ -217,6 +237,39 @@ def paper_R_coefficients(n: int, gamma: float, dps: int | None = None):
         return compute()
 
 
+PAPER_READINGS = ("derived", "k2, k3 without 4 cos(gamma/2)", "K without sin(gamma/2)", "K without sin^2(n gamma/2)")
+"""The readings of the damaged tokens of the paper's k2, k3 and K that chapter 1 tests (:func:`paper_readings`)."""
+
+
+def paper_readings(n: int, gamma: float, dps: int = 40) -> dict:
+    """(k1, k2, k3, K) as derived, and as the damaged tokens read literally, with what they do not show left out.
+
+    "derived" is :func:`paper_R_coefficients` (computed in ``dps`` digits, rounded to double);
+    "k2, k3 without 4 cos(gamma/2)" divides k2 and k3 by that factor; "K without sin(gamma/2)"
+    and "K without sin^2(n gamma/2)" drop one of the two sines of K's second term. Returns
+    {reading: (k1, k2, k3, K)} in the order of :data:`PAPER_READINGS`.
+    """
+    k1, k2, k3, K = (float(q) for q in paper_R_coefficients(n, gamma, dps=dps))
+    h = gamma / 2
+    readings = {
+        "derived": (k1, k2, k3, K),
+        "k2, k3 without 4 cos(gamma/2)": (k1, k2 / (4 * np.cos(h)), k3 / (4 * np.cos(h)), K),
+        "K without sin(gamma/2)": (k1, k2, k3, n * k1 - 4 * np.cos(h) * np.sin(n * h) ** 2),
+        "K without sin^2(n gamma/2)": (k1, k2, k3, n * k1 - 4 * np.sin(h) * np.cos(h)),
+    }
+    return {name: tuple(float(q) for q in ks) for name, ks in readings.items()}
+
+
+def R_from_coefficients(psi, gamma: float, coefficients) -> float:
+    """R = (k1 S1 + k2 S2 + k3 S3) / K for a record on a uniform grid, with the sums S1 = sum psi_k,
+    S2 = sum psi_k sin(gamma k), S3 = sum psi_k cos(gamma k) and ``coefficients`` = (k1, k2, k3, K),
+    e.g. one reading of :func:`paper_readings`."""
+    psi = np.asarray(psi, dtype=float)
+    k1, k2, k3, K = coefficients
+    k = np.arange(psi.size)
+    return (k1 * psi.sum() + k2 * (psi * np.sin(gamma * k)).sum() + k3 * (psi * np.cos(gamma * k)).sum()) / K
+
+
 def _data_sums(batch: np.ndarray, s: np.ndarray, c: np.ndarray) -> np.ndarray:
     """z = [S1, S2, S3] per record by numpy's pairwise summation along the sample axis."""
     return np.stack([batch.sum(axis=1), (batch * s).sum(axis=1), (batch * c).sum(axis=1)], axis=1)
@@ -235,8 +288,8 @@ def cofactor_error_bound(M: np.ndarray, batch: np.ndarray, s: np.ndarray, c: np.
     with np.errstate(over="ignore"):  # a bound beyond double range is inf, and the record is refused
         a = np.abs(batch)
         magnitude = np.stack([a.sum(axis=1), (a * np.abs(s)).sum(axis=1), (a * np.abs(c)).sum(axis=1)], axis=1)
-        growth = (np.log2(n) + 30.0) * _EPS
-        return magnitude @ np.abs(M).T * (growth + 3 * _EPS)
+        growth = (np.log2(n) + 30.0) * EPS
+        return magnitude @ np.abs(M).T * (growth + 3 * EPS)
 
 
 def fit_lsq_cofactor(psi, dt: float, omega: float) -> LSQEstimate:
@@ -259,23 +312,23 @@ def fit_lsq_cofactor(psi, dt: float, omega: float) -> LSQEstimate:
         square the condition number, so where the problem is ill conditioned
         this route cannot be accurate and says so instead of answering.
     """
-    psi = v.record(psi)
+    psi = v.checked_record(psi)
     single = psi.ndim == 1
     batch = np.ascontiguousarray(np.atleast_2d(psi))
     n = batch.shape[1]
-    gamma = _check_gamma(n, dt, omega)
+    gamma = check_gamma(n, dt, omega)
     try:
         M = _accurate_inverse(n, gamma)
     except ZeroDivisionError:  # the normal matrix is singular even in multiple precision
         require_conditioning(math.inf, n, gamma)
     # kappa(H)^2 = kappa_2(c) = ||c|| ||c^-1||, both norms accurate from the closed forms.
-    C = np.array(normal_matrix(n, gamma, _START_DPS), dtype=float)
+    C = np.array(_normal_matrix(n, gamma, _START_DPS), dtype=float)
     require_conditioning(float(np.sqrt(np.linalg.norm(C, 2) * np.linalg.norm(M, 2))), n, gamma)
     s, c = regressors(n, gamma)
     with np.errstate(over="ignore", invalid="ignore"):  # overflow is caught just below
         x = _data_sums(batch, s, c) @ M.T
     if not np.all(np.isfinite(x)):
-        _estimate(x, single)  # raises the overflow error
+        make_estimate(x, single)  # raises the overflow error
     bound = cofactor_error_bound(M, batch, s, c)
     scale = np.maximum(np.max(np.abs(x), axis=1), np.max(np.abs(batch), axis=1))
     worst = np.max(bound, axis=1)
@@ -289,7 +342,8 @@ def fit_lsq_cofactor(psi, dt: float, omega: float) -> LSQEstimate:
             f"{worst[i] / max(scale[i], np.finfo(float).tiny):.2g} of the estimate and data because the "
             "normal equations square the condition number; use fit_lsq (QR) for this record"
         )
-    return _estimate(x, single)
+    return make_estimate(x, single, omega=float(omega),
+                         standard_error=lambda: residual_standard_error(psi, x, design_matrix(n, gamma), float(M[0, 0])))
 
 
 def naive_double_error(n: int, gamma: float) -> float:
@@ -301,9 +355,10 @@ def naive_double_error(n: int, gamma: float) -> float:
     exactly 0 (total cancellation). For the notebook's map; the estimator
     itself never takes this route.
     """
-    exact = _accurate_inverse(v.sample_count(n, "n"), v.finite_real(gamma, "gamma"))
+    n, gamma = v.sample_count(n, "n"), v.finite_real(gamma, "gamma")
+    exact = _accurate_inverse(n, gamma)
     try:
-        naive, _ = cramer_inverse(n, gamma, dps=None)
+        naive, _ = _cramer_inverse(n, gamma, None)
     except ValueError:
         return float("inf")
     return float(np.max(np.abs(naive - exact)) / np.max(np.abs(exact)))

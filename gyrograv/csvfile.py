@@ -37,10 +37,11 @@ from pathlib import Path
 
 import numpy as np
 
+from .scenario import ARCSEC
+
 __all__ = ["read_recording", "Recording", "RecordingFileError", "ANGLE_UNITS", "TIME_UNITS", "DELIMITERS"]
 
-ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0, "arcmin": math.pi / (180.0 * 60.0),
-               "arcsec": math.pi / (180.0 * 3600.0)}
+ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0, "arcmin": math.pi / (180.0 * 60.0), "arcsec": ARCSEC}
 """Angle units of the file, in radians each."""
 
 TIME_UNITS = {"s": 1.0, "ms": 1e-3, "min": 60.0}

@@ -151,12 +151,12 @@ def true_bound(case: str, t) -> float:
     where the case has one); the noise covariance is the true one (the quantization as white
     noise of variance q^2/12; the spikes left out, as a robust fit that finds them removes them).
     """
-    from .crlb import signal_jacobian
+    from .model import signal_jacobian
 
     d = DEPARTURES[case]
     sc = NOMINAL
     t = np.asarray(t, dtype=float)
-    case_ = "frequency_damping_disturbance" if d.transient else "frequency_and_damping"
+    case_ = "frequency_damping_disturbance_unknown" if d.transient else "frequency_and_damping_unknown"
     J = signal_jacobian(t, R=sc.R, A=sc.amplitude, beta=sc.phase, omega=sc.omega0, xi=sc.damping,
                         D=sc.disturbance_D if d.transient else 0.0, tau=sc.disturbance_tau if d.transient else math.inf,
                         case=case_)

@@ -41,10 +41,10 @@ import numpy as np
 import sympy as sp
 
 from . import _validation as v
-from ._precision import until_double_accurate
 from . import symbolic as S
-from .cofactor import _cramer, normal_matrix
-from .lsq import _check_gamma, amplitude_phase, fit_lsq
+from ._precision import EPS, until_double_accurate
+from .cofactor import cramer, normal_matrix
+from .lsq import check_gamma, fit_lsq
 from .model import exponential_disturbance
 
 __all__ = [
@@ -53,8 +53,6 @@ __all__ = [
     "error_states",
     "perturbations",
     "projected_error_states",
-    "compensate",
-    "fit_compensated",
     "ErrorStateMap",
     "error_state_map",
     "one_source_check",
@@ -68,14 +66,12 @@ SOURCES = S.SOURCES
 
 _START_DPS = 30
 _MAX_DPS = 960
-_EPS = np.finfo(float).eps
-
 
 def _parameters(n, dt, omega, A, beta, xi, d_omega, D, tau):
     n = v.sample_count(n, "n")
     dt = v.positive_finite(dt, "dt")
     omega = v.positive_finite(omega, "omega")
-    gamma = _check_gamma(n, dt, omega)
+    gamma = check_gamma(n, dt, omega)
     A = v.nonnegative_finite(A, "A")
     if not A < math.pi:
         raise ValueError(f"A must be an amplitude below pi rad (a swing about north), got A={A!r}")
@@ -109,7 +105,7 @@ def _perturbation_functions():
 def _state_errors(n, dt, gamma, p, dps):
     """c^-1 f for every source, all in mpmath at dps digits, rounded to double at the end."""
     with mpmath.workdps(dps):
-        inverse, _ = _cramer(normal_matrix(n, gamma, dps))
+        inverse, _ = cramer(normal_matrix(n, gamma, dps))
         mp = mpmath.mpf
         args = (n, mp(gamma), mp(p["A"]), mp(p["beta"]), mp(p["xi"]), mp(dt), mp(p["d_omega"]), mp(p["D"]))
         out = {}
@@ -148,9 +144,14 @@ def error_states(n: int, dt: float, omega: float, *, A: float, beta: float, xi: 
         Keys as :data:`SOURCES`; each an array [Delta R, Delta Ac, Delta As] in radians.
     """
     n, dt, gamma, p = _parameters(n, dt, omega, A, beta, xi, d_omega, D, tau)
+    return _error_states(n, dt, gamma, p)
+
+
+def _error_states(n, dt, gamma, p) -> dict:
+    """:func:`error_states` on checked parameters (those of :func:`_parameters`)."""
     return until_double_accurate(
         lambda dps: _state_errors(n, dt, gamma, p, dps),
-        agree=lambda a, b: all(np.all(np.abs(b[k] - a[k]) <= 4 * _EPS * np.max(np.abs(b[k]))) for k in b),
+        agree=lambda a, b: all(np.all(np.abs(b[k] - a[k]) <= 4 * EPS * np.max(np.abs(b[k]))) for k in b),
         start_dps=_START_DPS, max_dps=_MAX_DPS,
         failure=f"the closed-form error terms cannot be evaluated accurately at n={n}, gamma={gamma!r}",
     )
@@ -165,8 +166,9 @@ def error_terms(n: int, dt: float, omega: float, *, A: float, beta: float, xi: f
     ``"disturbance"``, each a float in radians. To first order the error of R-hat on a signal
     with all sources present is the sum of the five.
     """
+    checked = _parameters(n, dt, omega, A, beta, xi, d_omega, D, tau)
     try:
-        states = error_states(n, dt, omega, A=A, beta=beta, xi=xi, d_omega=d_omega, D=D, tau=tau)
+        states = _error_states(*checked)
     except ZeroDivisionError:  # the normal matrix is singular even in multiple precision
         raise ValueError(f"the normal matrix of (6) is numerically singular at n = {n!r}, gamma = omega*dt = "
                          f"{omega * dt!r}: the record covers too small a fraction of a period") from None
@@ -209,15 +211,6 @@ def projected_error_states(n: int, dt: float, omega: float, **parameters) -> dic
     return out
 
 
-def compensate(psi, terms: dict):
-    """The paper's compensation: psi_tilde = psi - sum_j Delta R_j (subtracted from every sample)."""
-    psi = v.record(psi)
-    total = float(sum(terms.values()))
-    if not np.isfinite(total):
-        raise ValueError("the error terms must be finite")
-    return psi - total
-
-
 @dataclass(frozen=True, eq=False)
 class ErrorStateMap:
     """The first-order state errors of every source as a function of (A, beta), for one (n, dt, omega, ...).
@@ -228,14 +221,28 @@ class ErrorStateMap:
     evaluations (A = 1 and beta = 0, pi/2, pi/6) give the errors at every (A, beta): a batch of
     m records costs O(m) after them. Built by :func:`error_state_map`; equal to
     :func:`error_states` to rounding (tested).
+
+    Attributes
+    ----------
+    at_beta_0 : mapping
+        :func:`error_states` at A = 1, beta = 0, every source: the errors per unit Ac of damping,
+        frequency mismatch and (per unit A^2 Ac) nonisochronism, per unit A^3 cos 3 beta of the
+        nonlinearity, and the disturbance's own.
+    per_unit_As : mapping
+        Damping, nonisochronism and frequency mismatch only: their errors per unit As = A sin beta
+        (nonisochronism's per unit A^2 As): the evaluation at beta = pi/2 less its part along Ac
+        (cos(pi/2) is 6e-17 in double precision, not 0). Formerly ``at_beta_90``.
+    per_unit_sin3beta : mapping
+        The nonlinearity only: its errors per unit A^3 sin 3 beta, from the evaluation at beta = pi/6
+        less its part along cos 3 beta. Formerly ``at_beta_30``.
     """
 
     n: int
     dt: float
     omega: float
     at_beta_0: MappingProxyType
-    at_beta_90: MappingProxyType
-    at_beta_30: MappingProxyType
+    per_unit_As: MappingProxyType
+    per_unit_sin3beta: MappingProxyType
 
     def __call__(self, A, beta) -> dict:
         """Errors [Delta R, Delta Ac, Delta As] of each source: arrays of shape (3,) or (m, 3)."""
@@ -247,8 +254,8 @@ class ErrorStateMap:
         Ac, As = (A * np.cos(beta))[..., None], (A * np.sin(beta))[..., None]
         c3, s3 = np.cos(3 * beta)[..., None], np.sin(3 * beta)[..., None]
         A = A[..., None]
-        z, q, s = self.at_beta_0, self.at_beta_90, self.at_beta_30
-        linear = {name: Ac * z[name] + As * q[name] for name in ("damping", "nonisochronism", "frequency_mismatch")}
+        z, q, s = self.at_beta_0, self.per_unit_As, self.per_unit_sin3beta
+        linear = {name: Ac * z[name] + As * q[name] for name in _LINEAR_SOURCES}
         return {
             "nonlinearity": A**3 * (c3 * z["nonlinearity"] + s3 * s["nonlinearity"]),
             "damping": linear["damping"],
@@ -258,6 +265,9 @@ class ErrorStateMap:
         }
 
 
+_LINEAR_SOURCES = ("damping", "nonisochronism", "frequency_mismatch")  # linear in (Ac, As), up to A^2
+
+
 def error_state_map(n: int, dt: float, omega: float, *, xi: float = 0.0, d_omega: float = 0.0,
                     D: float = 0.0, tau: float = math.inf) -> ErrorStateMap:
     """The map (A, beta) -> first-order state errors of every source (see :class:`ErrorStateMap`).
@@ -265,65 +275,29 @@ def error_state_map(n: int, dt: float, omega: float, *, xi: float = 0.0, d_omega
     Validates as :func:`error_states`. The last 64 maps are memoised; they are immutable
     (read-only arrays in read-only mappings), so the memo changes only the cost of a repeat.
     """
-    n, dt, _, p = _parameters(n, dt, omega, 0.0, 0.0, xi, d_omega, D, tau)
-    return _error_state_map(n, dt, float(omega), p["xi"], p["d_omega"], p["D"], p["tau"])
+    n, dt, gamma, p = _parameters(n, dt, omega, 0.0, 0.0, xi, d_omega, D, tau)
+    return _error_state_map(n, dt, float(omega), gamma, p["xi"], p["d_omega"], p["D"], p["tau"])
 
 
 @lru_cache(maxsize=64)
-def _error_state_map(n, dt, omega, xi, d_omega, D, tau) -> ErrorStateMap:
+def _error_state_map(n, dt, omega, gamma, xi, d_omega, D, tau) -> ErrorStateMap:
     at = {}
-    for key, b in (("at_beta_0", 0.0), ("at_beta_90", math.pi / 2), ("at_beta_30", math.pi / 6)):
-        at[key] = error_states(n, dt, omega, A=1.0, beta=b, xi=xi, d_omega=d_omega, D=D, tau=tau)
+    for beta in (0.0, math.pi / 2, math.pi / 6):
+        at[beta] = _error_states(n, dt, gamma, dict(A=1.0, beta=beta, xi=xi, d_omega=d_omega, D=D, tau=tau))
+    zero = at[0.0]
     # cos(pi/2) and cos(3 pi/6) are 6e-17, not 0, in double precision: remove that part exactly.
     # The angle that multiplies (Ac, As) is beta for the linear terms and 3 beta for the nonlinearity.
-    for key, angle, names in (("at_beta_90", math.pi / 2, ("damping", "nonisochronism", "frequency_mismatch")),
-                              ("at_beta_30", 3 * (math.pi / 6), ("nonlinearity",))):
-        for name in names:
-            at[key][name] = (at[key][name] - math.cos(angle) * at["at_beta_0"][name]) / math.sin(angle)
-    for states in at.values():
+    per_unit_As = {name: (at[math.pi / 2][name] - math.cos(math.pi / 2) * zero[name]) / math.sin(math.pi / 2)
+                   for name in _LINEAR_SOURCES}
+    angle = 3 * (math.pi / 6)
+    per_unit_sin3beta = {"nonlinearity": (at[math.pi / 6]["nonlinearity"] - math.cos(angle) * zero["nonlinearity"])
+                         / math.sin(angle)}
+    for states in (zero, per_unit_As, per_unit_sin3beta):
         for array in states.values():
             array.flags.writeable = False
-    return ErrorStateMap(n=n, dt=dt, omega=omega, **{key: MappingProxyType(states) for key, states in at.items()})
-
-
-def fit_compensated(psi, dt: float, omega: float, *, xi: float = 0.0, d_omega: float = 0.0,
-                    D: float = 0.0, tau: float = math.inf, sources=SOURCES, iterations: int = 2):
-    """LSQ with the paper's compensation psi_tilde = psi - sum_j Delta R_j, as an instrument must run it.
-
-    The error terms need the amplitude and phase, which an instrument does not know: they are
-    taken from the fit of the same record. Each iteration evaluates the state errors
-    [Delta R, Delta Ac, Delta As] at the current (A, beta), corrects Ac, As by them and recomputes
-    (A, beta); the last (A, beta) give the terms that are subtracted. xi, d_omega, D and tau are
-    what the instrument is told; ``sources`` selects which terms are subtracted.
-
-    ``psi`` may be one record (n,) or a batch (m, n): the closed forms are evaluated three
-    times per call (:func:`error_state_map`), whatever m is.
-
-    Returns (estimate of the compensated record(s), the terms subtracted: floats for one
-    record, arrays of shape (m,) for a batch).
-    """
-    psi = v.record(psi)
-    unknown = set(sources) - set(SOURCES)
-    if unknown:
-        raise ValueError(f"unknown error sources {sorted(unknown)}; allowed: {list(SOURCES)}")
-    if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 1:
-        raise ValueError(f"iterations must be an integer >= 1, got {iterations!r}")
-    raw = fit_lsq(psi, dt, omega)
-    states_at = error_state_map(psi.shape[-1], dt, omega, xi=xi, d_omega=d_omega, D=D, tau=tau)
-    amplitude, phase = np.asarray(raw.amplitude), np.asarray(raw.phase)
-    for _ in range(iterations):
-        states = states_at(amplitude, phase)
-        total = sum(states[name] for name in sources)
-        amplitude, phase = amplitude_phase(raw.Ac - total[..., 1], raw.As - total[..., 2])
-    states = states_at(amplitude, phase)
-    terms = {name: states[name][..., 0] for name in sources}
-    if psi.ndim == 1:
-        terms = {name: float(value) for name, value in terms.items()}
-        return fit_lsq(compensate(psi, terms), dt, omega), terms
-    total = sum(terms.values()) if terms else np.zeros(psi.shape[0])
-    if not np.all(np.isfinite(total)):
-        raise ValueError("the error terms must be finite")
-    return fit_lsq(psi - np.asarray(total)[:, None], dt, omega), terms
+    return ErrorStateMap(n=n, dt=dt, omega=omega, at_beta_0=MappingProxyType(zero),
+                         per_unit_As=MappingProxyType(per_unit_As),
+                         per_unit_sin3beta=MappingProxyType(per_unit_sin3beta))
 
 
 def one_source_check(source: str, size: float, *, scenario, observation_periods: float) -> tuple[float, float]:

@@ -26,18 +26,21 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from . import _validation as v
-from .crlb import signal_jacobian
+from .model import sample_times, signal, signal_jacobian
+from .result import Result
 
-__all__ = ["JointEstimate", "JointBatch", "fit_joint", "fit_joint_batch", "fit_joint_linearised", "joint_signal",
-           "LINEARISED_TOLERANCE"]
+__all__ = ["JointEstimate", "JointBatch", "fit_joint", "fit_joint_batch", "fit_joint_linearised",
+           "ml_estimate", "VariableProjection", "LINEARISED_TOLERANCE"]
 
 
 @dataclass(frozen=True)
-class JointEstimate:
+class JointEstimate(Result):
     """Result of :func:`fit_joint` (radians, seconds, rad/s, 1/s).
 
     ``covariance`` is over ``names`` in that order; ``standard_errors`` maps each name to its
-    standard error. ``converged`` says whether the solver met its tolerances.
+    standard error (white noise, or the noise model of ``whiten``); ``standard_error`` is R's.
+    ``converged`` says whether the solver met its tolerances. ``fitted(t)`` is the fitted model
+    at times ``t`` (s from the first sample).
     """
 
     R: float
@@ -53,6 +56,52 @@ class JointEstimate:
     residual_rms: float
     converged: bool
     message: str
+
+    @property
+    def standard_error(self) -> float:
+        """The standard error of R (``standard_errors["R"]``; NaN where the fit gives none)."""
+        return float(self.standard_errors.get("R", math.nan))
+
+    @property
+    def Ac(self) -> float:
+        """A cos(beta), rad."""
+        return self.A * math.cos(self.beta)
+
+    @property
+    def As(self) -> float:
+        """A sin(beta), rad."""
+        return self.A * math.sin(self.beta)
+
+    def fitted(self, t) -> np.ndarray:
+        """The fitted signal R + exp(-xi t) (Ac sin(omega t) + As cos(omega t)) [+ D exp(-t/tau)] at
+        times ``t`` (s from the first sample)."""
+        return signal(t, self.R, self.Ac, self.As, self.omega, self.xi, self.D, self.tau)
+
+    def physical_parameters(self) -> tuple[dict, dict]:
+        """The parameters as a user reads them, and their standard errors: two dicts over R, A, beta,
+        omega, xi (then D and tau when fitted) and the period 2 pi / omega.
+
+        The standard errors of A and beta come from those of (Ac, As) by the delta method on the
+        covariance (NaN when the fit did not converge); the period's from omega's.
+        """
+        se = dict(self.standard_errors)
+        params = {"R": self.R, "A": self.A, "beta": self.beta, "omega": self.omega, "xi": self.xi}
+        ses = {"R": se["R"], "A": math.nan, "beta": math.nan, "omega": se["omega"], "xi": se.get("xi", math.nan)}
+        names = list(self.names)
+        C = self.covariance
+        if self.converged and np.all(np.isfinite(C)):
+            ia, ib = names.index("Ac"), names.index("As")
+            Ac, As = self.A * math.cos(self.beta), self.A * math.sin(self.beta)
+            g_A = np.array([Ac, As]) / self.A
+            g_b = np.array([-As, Ac]) / self.A**2
+            sub = C[np.ix_([ia, ib], [ia, ib])]
+            ses["A"], ses["beta"] = math.sqrt(g_A @ sub @ g_A), math.sqrt(g_b @ sub @ g_b)
+        if "D" in names:
+            params.update(D=self.D, tau=self.tau)
+            ses.update(D=se["D"], tau=se["tau"])
+        params["period"] = 2 * math.pi / self.omega
+        ses["period"] = 2 * math.pi * ses["omega"] / self.omega**2
+        return params, ses
 
     def _items(self):
         from ._display import angle, number
@@ -82,15 +131,6 @@ class JointEstimate:
                      + self._items() + [("residual RMS", angle(self.residual_rms))])
 
 
-def joint_signal(t, *, R, Ac, As, omega, xi=0.0, D=0.0, tau=math.inf):
-    """The joint model R + e^{-xi t} (Ac sin(omega t) + As cos(omega t)) + D e^{-t/tau} at times t (s)."""
-    t = np.asarray(t, dtype=float)
-    out = R + np.exp(-xi * t) * (Ac * np.sin(omega * t) + As * np.cos(omega * t))
-    if D != 0.0 and math.isfinite(tau):
-        out = out + D * np.exp(-t / tau)
-    return out
-
-
 def _theta(z, omega_start, T, damping, disturbance):
     """(omega, xi, tau) from the scaled search variables z = T (omega - omega_start, xi[, 1/tau])."""
     omega = omega_start + z[0] / T
@@ -116,8 +156,12 @@ def _search_box(T, damping, disturbance, nonnegative_damping, xi0, tau0):
     return np.clip(z0, lower, upper), lower, upper
 
 
-class _Projection:
+class VariableProjection:
     """The variable-projection residual r(z) = P_perp(theta(z)) psi of one record and its exact Jacobian.
+
+    ``residual(z)`` and ``jacobian(z)`` are what :func:`fit_joint` hands its solver; ``theta(z)``
+    turns the search variables back into (omega, xi, tau). ``psi`` is the record (whitened, with
+    ``whiten``), ``t`` its times from the first sample, ``omega_start`` the frequency z[0] = 0 stands for.
 
     theta = (omega, xi[, 1/tau]) is scaled to z (see :func:`_theta`) so that every z is of order
     one. The evaluation is :func:`_batch_projection` on a batch of one; the last one is kept,
@@ -244,10 +288,19 @@ def fit_joint(psi, dt: float | None = None, omega_guess: float | None = None, *,
         standard error of the tight answer (tested); :func:`gyrograv.recording.fit_recording`
         uses that.
     """
-    psi = v.record(psi)
+    psi = v.checked_record(psi)
     if psi.ndim != 1:
         raise ValueError("fit_joint takes one record of shape (n,)")
-    n = psi.size
+    omega_guess, omega_search = _checked_model(psi.size, omega_guess, omega_search, damping, disturbance)
+    t, _, _ = v.time_grid(psi.size, dt, t)
+    tau0 = _tau_start(t, tau_guess)
+    return _fit_joint(psi, t, omega_guess, omega_search, tau0, damping=damping, disturbance=disturbance,
+                      raise_on_failure=raise_on_failure, start=start, nonnegative_damping=nonnegative_damping,
+                      whiten=whiten, tolerance=tolerance)
+
+
+def _checked_model(n, omega_guess, omega_search, damping, disturbance):
+    """The checks of :func:`fit_joint` on the model asked for: (omega_guess, omega_search) as floats."""
     if omega_guess is None:
         raise ValueError("omega_guess (a rough circular frequency, rad/s) is required")
     omega_guess = v.positive_finite(omega_guess, "omega_guess")
@@ -256,9 +309,18 @@ def fit_joint(psi, dt: float | None = None, omega_guess: float | None = None, *,
     n_params = n_linear + 1 + (1 if damping else 0) + (1 if disturbance else 0)
     if n <= n_params:
         raise ValueError(f"psi has {n} samples; the joint model has {n_params} parameters and needs more")
-    t, _, _ = v.time_grid(n, dt, t)
+    return omega_guess, omega_search
+
+
+def _tau_start(t, tau_guess):
+    """The disturbance's starting time constant: ``tau_guess`` (checked), or a third of the record."""
+    return t[-1] / 3 if tau_guess is None else v.positive_finite(tau_guess, "tau_guess")
+
+
+def _fit_joint(psi, t, omega_guess, omega_search, tau0, *, damping, disturbance, raise_on_failure, start,
+               nonnegative_damping, whiten, tolerance) -> JointEstimate:
+    """:func:`fit_joint` on a checked record (n,), its times from 0 and checked settings."""
     T = t[-1]
-    tau0 = T / 3 if tau_guess is None else v.positive_finite(tau_guess, "tau_guess")
     # The solver's tolerances are absolute in parts of the cost: fit the record in units of its own
     # largest value, so that the answer does not depend on the units of psi (radians, or psi * 1e-6).
     level = float(np.max(np.abs(psi)))
@@ -276,7 +338,7 @@ def fit_joint(psi, dt: float | None = None, omega_guess: float | None = None, *,
         omega0, xi0 = start.omega, (start.xi if damping else 0.0)
         tau0 = start.tau if disturbance else tau0
     z0, lower, upper = _search_box(T, damping, disturbance, nonnegative_damping, xi0, tau0)
-    vp = _Projection(target, t, omega0, damping, disturbance, whiten)
+    vp = VariableProjection(target, t, omega0, damping, disturbance, whiten)
 
     fit = least_squares(vp.residual, z0, jac=vp.jacobian, bounds=(lower, upper),
                         xtol=tolerance, ftol=tolerance, gtol=tolerance, max_nfev=200 * len(z0))
@@ -328,14 +390,15 @@ def _package(t, omega, xi, tau, coef, res, *, damping, disturbance, converged, m
     R, Ac, As = coef[:3]
     D = float(coef[3]) if disturbance else 0.0
     A, beta = math.hypot(Ac, As), math.atan2(As, Ac)
-    case = "frequency_damping_disturbance" if disturbance else ("frequency_and_damping" if damping else "frequency")
+    case = ("frequency_damping_disturbance_unknown" if disturbance
+            else "frequency_and_damping_unknown" if damping else "frequency_unknown")
     J = signal_jacobian(t, R=R, A=A, beta=beta, omega=omega, xi=xi, D=D, tau=tau if disturbance else math.inf, case=case)
     if disturbance and not damping:  # the damping column is fixed at xi = 0: drop it
         J = np.delete(J, 4, axis=1)
     raw = res
     if whiten is not None:
         J = whiten(J.T).T
-        raw = psi - joint_signal(t, R=R, Ac=Ac, As=As, omega=omega, xi=xi, D=D, tau=tau if disturbance else math.inf)
+        raw = psi - signal(t, R, Ac, As, omega, xi, D, tau if disturbance else math.inf)
     names = ["R", "Ac", "As", "omega"] + (["xi"] if damping else []) + (["D", "tau"] if disturbance else [])
     dof = n - len(names)
     sigma2 = float(res @ res) / dof
@@ -460,6 +523,25 @@ def _batch_levenberg_marquardt(psi, t, omega_start, damping, disturbance, z0, lo
     return Z, res, coef, done
 
 
+def _single_fits(n, t, omega_guess, omega_search, tau_guess, *, damping, disturbance, nonnegative_damping):
+    """:func:`fit_joint` of single records of a checked batch on the times ``t``, its settings checked
+    once: a function (record, raise_on_failure, start=None, tolerance=1e-15) -> JointEstimate.
+
+    The records are fitted on the times :func:`fit_joint` would make of ``t`` (the batch's grid given
+    as stamps), so that a record gives the answer it gives on its own.
+    """
+    omega_guess, omega_search = _checked_model(n, omega_guess, omega_search, damping, disturbance)
+    grid, _, _ = v.time_grid(n, None, t)
+    tau0 = _tau_start(grid, tau_guess)
+
+    def single(psi, *, raise_on_failure, start=None, tolerance=1e-15):
+        return _fit_joint(psi, grid, omega_guess, omega_search, tau0, damping=damping, disturbance=disturbance,
+                          raise_on_failure=raise_on_failure, start=start, nonnegative_damping=nonnegative_damping,
+                          whiten=None, tolerance=tolerance)
+
+    return single
+
+
 def fit_joint_batch(records, dt: float | None = None, omega_guess: float | None = None, *, t=None,
                     damping: bool = True, disturbance: bool = False,
                     tau_guess: float | None = None, omega_search: float = 0.05, raise_on_failure: bool = True,
@@ -488,17 +570,17 @@ def fit_joint_batch(records, dt: float | None = None, omega_guess: float | None 
     -------
     list of JointEstimate, one per record, in order.
     """
-    batch = v.record(records, "records")
+    batch = v.checked_record(records, "records")
     if batch.ndim != 2:
         raise ValueError(f"records must have shape (m, n), got {batch.shape}")
     if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
         raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
     t, _, _ = v.time_grid(batch.shape[1], dt, t)
-    model = dict(damping=damping, disturbance=disturbance, tau_guess=tau_guess, omega_search=omega_search,
-                 nonnegative_damping=nonnegative_damping)
-    shared = fit_joint(batch.mean(axis=0), omega_guess=omega_guess, t=t, raise_on_failure=False, **model)
+    single = _single_fits(batch.shape[1], t, omega_guess, omega_search, tau_guess, damping=damping,
+                          disturbance=disturbance, nonnegative_damping=nonnegative_damping)
+    shared = single(batch.mean(axis=0), raise_on_failure=False)
     if not shared.converged:  # no common start: every record from scratch
-        return [fit_joint(r, omega_guess=omega_guess, t=t, raise_on_failure=raise_on_failure, **model) for r in batch]
+        return [single(r, raise_on_failure=raise_on_failure) for r in batch]
     T = t[-1]
     z0, lower, upper = _search_box(T, damping, disturbance, nonnegative_damping, shared.xi, shared.tau)
     out = []
@@ -507,7 +589,7 @@ def fit_joint_batch(records, dt: float | None = None, omega_guess: float | None 
         Z, res, coef, done = _batch_levenberg_marquardt(psi, t, shared.omega, damping, disturbance, z0, lower, upper)
         for i in range(len(psi)):
             if not done[i]:
-                out.append(fit_joint(psi[i], omega_guess=omega_guess, t=t, raise_on_failure=raise_on_failure, **model))
+                out.append(single(psi[i], raise_on_failure=raise_on_failure))
                 continue
             omega, xi, tau = _theta(Z[i], shared.omega, T, damping, disturbance)
             converged = not (disturbance and _at_bound(Z[i, -1]))
@@ -525,13 +607,14 @@ linearised answer is kept; above it the record is fitted on its own (:func:`fit_
 
 
 @dataclass(frozen=True)
-class JointBatch:
+class JointBatch(Result):
     """The joint fit of a batch of records (:func:`fit_joint_linearised`): arrays over the records.
 
     ``values`` and ``standard_errors`` have shape (m, p) over ``names`` (R, Ac, As, omega, then xi,
     D, tau as fitted; radians, rad/s, 1/s, s); ``residual_rms`` (m,); ``linearised`` (m,) marks
     the records answered by the batch step (the others were fitted one by one); ``converged``
-    (m,). :meth:`estimate` gives one record as a :class:`JointEstimate`.
+    (m,). ``R`` and ``standard_error`` are R's column of each, shape (m,); ``fitted(t)`` is one
+    fitted curve per record, (m, len(t)). :meth:`estimate` gives one record as a :class:`JointEstimate`.
     """
 
     names: tuple
@@ -548,7 +631,18 @@ class JointBatch:
 
     @property
     def R(self) -> np.ndarray:
+        """R of every record, shape (m,)."""
         return self.column("R")
+
+    @property
+    def standard_error(self) -> np.ndarray:
+        """The standard error of R of every record, shape (m,)."""
+        return self.standard_errors[:, self.names.index("R")]
+
+    def fitted(self, t) -> np.ndarray:
+        """The fitted signal of every record at times ``t`` (s from the first sample), shape (m, len(t))."""
+        x = {name: self.column(name) for name in self.names}
+        return signal(t, x["R"], x["Ac"], x["As"], x["omega"], x.get("xi", 0.0), x.get("D", 0.0), x.get("tau", math.inf))
 
     def estimate(self, i: int) -> JointEstimate:
         """Record ``i`` as a :class:`JointEstimate`."""
@@ -613,17 +707,17 @@ def fit_joint_linearised(records, dt: float | None = None, omega_guess: float | 
         raise ValueError(f"records must have shape (m, n) with m >= 1 and n >= {v.MIN_SAMPLES}, got {batch.shape}")
     tolerance = v.positive_finite(tolerance, "tolerance")
     t, _, _ = v.time_grid(batch.shape[1], dt, t)
-    model = dict(damping=damping, disturbance=disturbance, tau_guess=tau_guess, omega_search=omega_search,
-                 nonnegative_damping=nonnegative_damping)
     m, n = batch.shape
     if not np.all(np.isfinite(np.einsum("mn->m", batch))):  # one pass: a NaN or inf anywhere makes its row's sum one
-        v.record(batch, "records")                           # raises, naming the first NaN or infinite sample
+        v.checked_record(batch, "records")                   # raises, naming the first NaN or infinite sample
     # The reference record: the sample-by-sample median of up to 31 records spread over the batch, which
     # a minority of outlying records (another motion, a jump) does not move as they would move a mean.
     reference = np.median(batch[np.linspace(0, m - 1, min(m, 31)).astype(int)], axis=0)
     # 1e-8: the reference fit is only the point the step starts from; the step and its correction land
     # on each record's own minimum (the answers agree with fit_joint's to 0.01 SE and better, tested)
-    shared = fit_joint(reference, omega_guess=omega_guess, t=t, raise_on_failure=False, tolerance=1e-8, **model)
+    single = _single_fits(n, t, omega_guess, omega_search, tau_guess, damping=damping, disturbance=disturbance,
+                          nonnegative_damping=nonnegative_damping)
+    shared = single(reference, raise_on_failure=False, tolerance=1e-8)
     names = list(shared.names)
     p = len(names)
     if not shared.converged:
@@ -640,8 +734,7 @@ def fit_joint_linearised(records, dt: float | None = None, omega_guess: float | 
     rinv = solve_triangular(r, np.eye(p))
     pinv = (q @ rinv.T) / scale                          # n x p: delta = residual @ pinv
     normal_inv = (rinv @ rinv.T) / np.outer(scale, scale)  # (J'J)^-1
-    mean_curve = joint_signal(t, R=theta["R"], Ac=theta["Ac"], As=theta["As"], omega=theta["omega"], xi=theta["xi"],
-                              D=theta["D"], tau=tau_eval)
+    mean_curve = signal(t, theta["R"], theta["Ac"], theta["As"], theta["omega"], theta["xi"], theta["D"], tau_eval)
     hess = {k: h for k, h in signal_hessian(t, *(theta[k] for k in ("R", "Ac", "As", "omega", "xi", "D")),
                                             tau_eval).items() if k[0] in names and k[1] in names}
     pairs = list(hess)
@@ -696,9 +789,9 @@ def fit_joint_linearised(records, dt: float | None = None, omega_guess: float | 
         keep &= (ratio > 1.02 * _TAU_LOWER) & (ratio < 0.98 * _TAU_UPPER)
     converged = np.ones(m, dtype=bool)
     for i in np.flatnonzero(~keep):
-        j = fit_joint(batch[i], omega_guess=omega_guess, t=t, raise_on_failure=False, start=shared, **model)
+        j = single(batch[i], raise_on_failure=False, start=shared)
         if not j.converged:
-            j = fit_joint(batch[i], omega_guess=omega_guess, t=t, raise_on_failure=False, **model)
+            j = single(batch[i], raise_on_failure=False)
         values[i] = [j.R, j.A * math.cos(j.beta), j.A * math.sin(j.beta), j.omega] + \
             ([j.xi] if damping else []) + ([j.D, j.tau] if disturbance else [])
         se[i] = [j.standard_errors[k] for k in names]
@@ -708,3 +801,35 @@ def fit_joint_linearised(records, dt: float | None = None, omega_guess: float | 
         cov_unit[i] = j.covariance / s2
     return JointBatch(names=tuple(names), values=values, standard_errors=se, residual_rms=rms, linearised=keep,
                       converged=converged, covariance_unit=cov_unit)
+
+
+def ml_estimate(psi, dt: float, omega_guess: float, *, xi_guess: float | None = None) -> np.ndarray:
+    """Maximum-likelihood (nonlinear least-squares) estimate of [R, Ac, As, omega(, xi)] of one record.
+
+    The model of :func:`fit_joint` (without the disturbance) fitted another way: MINPACK's
+    Levenberg-Marquardt on the full model (:func:`gyrograv.model.signal`), no projection, no bound
+    on the damping, started from least squares at ``omega_guess``. The estimator that attains the
+    Cramer-Rao bound asymptotically, used to check the bound by Monte Carlo and as a second route
+    to :func:`fit_joint_batch` with ``nonnegative_damping=False``. With ``xi_guess`` None the damping
+    is not estimated (fixed at 0). Raises ``ValueError`` if the solver does not converge.
+    """
+    from .lsq import fit_lsq
+
+    psi = v.checked_record(psi)
+    if psi.ndim != 1:
+        raise ValueError("ml_estimate takes one record of shape (n,)")
+    dt = v.positive_finite(dt, "dt")
+    omega_guess = v.positive_finite(omega_guess, "omega_guess")
+    t = sample_times(psi.size, dt)
+    start = fit_lsq(psi, dt, omega_guess)
+    x0 = [start.R, start.Ac, start.As, omega_guess] + ([] if xi_guess is None else [v.nonnegative_finite(xi_guess, "xi_guess")])
+
+    def residual(x):
+        xi = x[4] if len(x) == 5 else 0.0
+        return signal(t, x[0], x[1], x[2], x[3], xi) - psi
+
+    scale = np.array([1.0, 1.0, 1.0, 1.0 / max(t[-1], dt)] + ([1.0 / max(t[-1], dt)] if len(x0) == 5 else []))
+    fit = least_squares(residual, x0, x_scale=scale, xtol=1e-14, ftol=1e-14, gtol=1e-14, method="lm")
+    if not fit.success:
+        raise ValueError(f"the maximum-likelihood fit did not converge: {fit.message}")
+    return fit.x

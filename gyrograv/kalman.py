@@ -50,9 +50,11 @@ import numpy as np
 from scipy.linalg import solve_triangular
 
 from . import _validation as v
-from .lsq import _check_gamma, regressors, require_conditioning
+from .lsq import check_gamma, regressors, require_conditioning
+from .model import signal
+from .result import Result
 
-__all__ = ["KalmanResult", "fit_kalman", "VARIANTS", "oscillator_transition"]
+__all__ = ["KalmanResult", "fit_kalman", "VARIANTS", "oscillator_transition", "initial_samples"]
 
 VARIANTS = ("static", "oscillator", "ukf")
 
@@ -68,7 +70,7 @@ cond * eps that least squares itself is uncertain by."""
 
 
 @dataclass(frozen=True)
-class KalmanResult:
+class KalmanResult(Result):
     """Result of :func:`fit_kalman`.
 
     Attributes
@@ -81,17 +83,56 @@ class KalmanResult:
         The final state covariance.
     variant : str
         Which filter ran.
+    omega, xi : float
+        The frequency (rad/s) and damping (1/s) the filter was told (for "ukf", the means of
+        their priors; its estimates are the last two entries of the state).
+    duration : float
+        The time of the last sample from the first, s (the final state is the state there).
+
+    ``standard_error`` is the filter's own standard deviation of R, sqrt of the final covariance's
+    (0, 0) entry: right when the ``noise_sd`` the filter was told is. ``fitted(t)`` is the signal
+    the final state implies at times ``t`` (s from the first sample): model (4) at ``omega`` for
+    "static"; for "oscillator" and "ukf" the damped oscillation through the final [phi, phi'],
+    R + exp(-xi t) (Ac sin(omega_d t) + As cos(omega_d t)) with omega_d = sqrt(omega^2 - xi^2) (with
+    the filter's estimates of omega and xi for "ukf").
     """
 
     R: np.ndarray | float
     history: np.ndarray
     covariance: np.ndarray
     variant: str
+    omega: float = math.nan
+    xi: float = 0.0
+    duration: float = math.nan
 
     @property
     def state(self) -> np.ndarray:
         """The final state (d,) or (m, d)."""
         return self.history[..., -1, :]
+
+    @property
+    def standard_error(self):
+        """The filter's standard deviation of R (class docstring): a float, or an array (m,) for a batch."""
+        sd = np.sqrt(np.maximum(np.asarray(self.covariance)[..., 0, 0], 0.0))
+        return float(sd) if sd.ndim == 0 else sd
+
+    def fitted(self, t) -> np.ndarray:
+        """The signal the final state implies at times ``t`` (s from the first sample; class docstring):
+        shape (len(t),), or (m, len(t)) for a batch."""
+        x = self.state
+        if self.variant == "static":
+            return signal(t, x[..., 0], x[..., 1], x[..., 2], self.omega)
+        if self.variant == "ukf":  # as the filter propagates them (_ukf_fx)
+            omega0 = np.abs(x[..., 3])
+            xi = np.clip(x[..., 4], 0.0, 0.999 * omega0)
+        else:
+            omega0, xi = self.omega, self.xi
+        # back from the last sample to the first along the oscillator, then phi = exp(-xi t) (Ac sin + As cos)
+        F = oscillator_transition(omega0, xi, -self.duration)
+        phi0 = F[..., 0, 0] * x[..., 1] + F[..., 0, 1] * x[..., 2]
+        dphi0 = F[..., 1, 0] * x[..., 1] + F[..., 1, 1] * x[..., 2]
+        omega_d = np.sqrt((omega0 - xi) * (omega0 + xi))
+        return signal(t, x[..., 0], (dphi0 + xi * phi0) / omega_d, phi0, omega_d, xi)
 
     def _items(self):
         from ._display import angle
@@ -173,7 +214,7 @@ def _require_static_conditioning(H, gamma):
     require_conditioning(condition, H.shape[0], gamma)
 
 
-def _initial_samples(times, omega, step=None):
+def initial_samples(times, omega, step=None):
     """How many samples the exact (information-form) start covers: up to and including the first
     sample at or after one period 2 pi / omega of the assumed frequency, counted in time (a gap
     counts for the time it spans), at least three, so that the covariance recursion that follows
@@ -442,7 +483,7 @@ def fit_kalman(psi, dt: float | None = None, omega: float | None = None, *, t=No
         record least squares refuses (omega dt a multiple of pi, or a design matrix condition
         number above :data:`gyrograv.lsq.MAX_CONDITION`); a filter that diverged.
     """
-    psi = v.record(psi)
+    psi = v.checked_record(psi)
     single = psi.ndim == 1
     batch = np.atleast_2d(psi)
     m, n = batch.shape
@@ -476,7 +517,7 @@ def fit_kalman(psi, dt: float | None = None, omega: float | None = None, *, t=No
     H, F = _linear_setup("static" if variant == "static" else "oscillator", times, step, omega, xi)
     if variant == "static":
         if step is not None:
-            _check_gamma(n, step, omega)
+            check_gamma(n, step, omega)
         _require_static_conditioning(H, omega * (step if step is not None else times[-1] / (n - 1)))
     x0 = np.zeros((m, 3))
     if prior_sd is None:
@@ -487,7 +528,7 @@ def fit_kalman(psi, dt: float | None = None, omega: float | None = None, *, t=No
         x0[:, 0] = batch[:, 0]
     # The exact start: information form over the first period, then the covariance filter; where
     # that start is ill-conditioned, square-root information form instead (module docstring).
-    n0 = _initial_samples(times, omega, step)
+    n0 = initial_samples(times, omega, step)
     omega_sd = 0.01 * omega if omega_sd is None else v.positive_finite(omega_sd, "omega_sd")
     xi_sd = omega / 100 if xi_sd is None else v.positive_finite(xi_sd, "xi_sd")
     # a filter that overflows or divides by zero ends in non-finite values, refused below
@@ -539,6 +580,7 @@ def fit_kalman(psi, dt: float | None = None, omega: float | None = None, *, t=No
     P[..., :3, 3:] *= level
     P[..., 3:, :3] *= level
     R = history[:, -1, 0]
+    told = dict(omega=omega, xi=xi, duration=float(times[-1]))
     if single:
-        return KalmanResult(float(R[0]), history[0], P[0], variant)
-    return KalmanResult(R, history, P, variant)
+        return KalmanResult(float(R[0]), history[0], P[0], variant, **told)
+    return KalmanResult(R, history, P, variant, **told)

@@ -25,14 +25,18 @@ condition is implied by the first (see :func:`is_solvable`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
 import threading
 from collections import OrderedDict
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.linalg import solve_triangular
 
 from . import _validation as v
+from ._precision import EPS
+from .model import signal
+from .result import Result
 
 __all__ = [
     "LSQEstimate",
@@ -46,9 +50,14 @@ __all__ = [
     "amplitude_phase",
     "MAX_CONDITION",
     "require_conditioning",
+    "check_gamma",
+    "make_estimate",
+    "residual_standard_error",
+    "memoised_operators",
+    "clear_operator_memo",
 ]
 
-MAX_CONDITION = 1.0 / (1e3 * np.finfo(float).eps)
+MAX_CONDITION = 1.0 / (1e3 * EPS)
 """Largest 2-norm condition number of the design matrix that :func:`fit_lsq` accepts (~4.5e12).
 
 Above it a double-precision solution has fewer than about three correct
@@ -60,7 +69,7 @@ _SOLVABILITY_ULPS = 8.0
 
 
 @dataclass(frozen=True)
-class LSQEstimate:
+class LSQEstimate(Result):
     """State estimate x = [R, Ac, As] of model (4), with amplitude and phase.
 
     For one record every field is a float; for a batch of m records every
@@ -78,6 +87,15 @@ class LSQEstimate:
         beta-hat by the paper's rule: arcsin(As/A) if Ac >= 0, pi - arcsin(As/A)
         if Ac < 0; it lies in (-pi/2, 3 pi/2]. Where the amplitude is exactly 0
         the phase is undefined and reported as 0.
+    omega : float
+        The frequency the estimator assumed, rad/s (NaN where it was not given).
+
+    The standard error of R, ``standard_error``, is that of white noise whose variance is
+    estimated from the record's own residuals, sigma-hat^2 = RSS / (n - 3) (NaN for n = 3),
+    times [(H^T H)^-1]_00. It is computed when first asked for, from the record the estimate
+    was made from (which the estimate holds, not a copy of it: a batch fit stays one pass over
+    the data when only R is wanted). ``fitted(t)`` is the fitted model (4) at times ``t`` (s from
+    the first sample).
     """
 
     R: np.ndarray | float
@@ -85,11 +103,36 @@ class LSQEstimate:
     As: np.ndarray | float
     amplitude: np.ndarray | float
     phase: np.ndarray | float
+    omega: float = math.nan
+    _standard_error: object = field(default=math.nan, compare=False, repr=False)  # a value, or a function giving it
+
+    @property
+    def standard_error(self):
+        """The standard error of R under white noise of the residuals' variance (class docstring):
+        a float, or an array of shape (m,) for a batch."""
+        se = self._standard_error
+        if callable(se):
+            se = se()
+            object.__setattr__(self, "_standard_error", se)
+        return se
+
+    def __getstate__(self):
+        # pickled with its standard error computed, not with the record it would be computed from
+        state = dict(self.__dict__)
+        state["_standard_error"] = self.standard_error
+        return state
 
     @property
     def state(self) -> np.ndarray:
         """The state vector [R, Ac, As] (shape (3,) or (m, 3))."""
         return np.stack([np.asarray(self.R), np.asarray(self.Ac), np.asarray(self.As)], axis=-1)
+
+    def fitted(self, t) -> np.ndarray:
+        """The fitted model (4), R + Ac sin(omega t) + As cos(omega t), at times ``t`` (s from the first
+        sample): shape (len(t),), or (m, len(t)) for a batch."""
+        if not math.isfinite(self.omega):
+            raise ValueError("this estimate does not know the frequency it assumed, so it has no fitted curve")
+        return signal(t, self.R, self.Ac, self.As, self.omega)
 
     def _items(self):
         from ._display import angle, number
@@ -102,8 +145,9 @@ class LSQEstimate:
         return call("LSQEstimate", self._items())
 
     def summary(self) -> str:
-        """The estimate in arcseconds (a batch as its mean and spread). It carries no standard
-        error: :func:`gyrograv.recording.fit_recording` gives one under a noise model chosen from the data."""
+        """The estimate in arcseconds (a batch as its mean and spread). Its standard error, ``standard_error``,
+        assumes white noise; :func:`gyrograv.recording.fit_recording` gives one under a noise model chosen
+        from the data."""
         from ._display import lines
 
         return lines([("method", "least squares, model (4)")] + self._items())
@@ -158,7 +202,9 @@ def is_solvable(n: int, gamma: float) -> bool:
     return bool(abs(gamma - nearest) > tolerance)
 
 
-def _check_gamma(n: int, dt: float, omega: float) -> float:
+def check_gamma(n: int, dt: float, omega: float) -> float:
+    """gamma = omega * dt, checked: dt > 0, omega > 0, gamma finite and > 0, and the normal equations (6)
+    solvable for n samples (:func:`is_solvable`); raises ``ValueError`` saying which fails."""
     dt = v.positive_finite(dt, "dt")
     omega = v.positive_finite(omega, "omega")
     gamma = omega * dt
@@ -205,8 +251,12 @@ def design_matrix(n: int, gamma: float) -> np.ndarray:
     return np.column_stack([np.ones(n), s, c])
 
 
-def _estimate(x: np.ndarray, single: bool) -> LSQEstimate:
-    """Package states x of shape (m, 3) as an LSQEstimate; refuse anything non-finite."""
+def make_estimate(x: np.ndarray, single: bool, *, omega: float = math.nan, standard_error=math.nan) -> LSQEstimate:
+    """Package states x of shape (m, 3) as an LSQEstimate (floats if ``single``); refuse anything non-finite.
+
+    ``omega`` is the frequency the estimator assumed; ``standard_error`` the standard error of R,
+    or a function of no arguments that computes it when it is first asked for.
+    """
     if not np.all(np.isfinite(x)):
         raise ValueError(
             "the estimate overflowed to a non-finite value; the samples are too large "
@@ -216,7 +266,34 @@ def _estimate(x: np.ndarray, single: bool) -> LSQEstimate:
     fields = (x[:, 0], x[:, 1], x[:, 2], amplitude, phase)
     if single:
         fields = tuple(float(f[0]) for f in fields)
-    return LSQEstimate(*fields)
+    return LSQEstimate(*fields, omega=float(omega), _standard_error=standard_error)
+
+
+RESIDUAL_BLOCK_BYTES = 2**18
+"""About the most memory :func:`residual_standard_error` uses at a time for the residuals of a batch."""
+
+
+def residual_standard_error(psi: np.ndarray, states: np.ndarray, design: np.ndarray, w00: float):
+    """The white-noise standard error of R of least-squares states: sigma-hat sqrt(w00).
+
+    sigma-hat^2 = RSS / (n - 3) from the residuals psi - states H^T (H = ``design``, n x 3), and
+    w00 = [(H^T H)^-1]_00. ``psi`` (n,) or (m, n) and ``states`` (3,) or (m, 3), checked already;
+    a float, or an array (m,). NaN for n = 3, where no residual is left. The residuals are formed
+    a block of records at a time, so that no copy of a batch is made.
+    """
+    batch = np.atleast_2d(psi)
+    x = np.atleast_2d(states)
+    m, n = batch.shape
+    rss = np.empty(m)
+    rows = max(1, RESIDUAL_BLOCK_BYTES // (8 * n))
+    for lo in range(0, m, rows):
+        with np.errstate(over="ignore", invalid="ignore"):
+            r = batch[lo:lo + rows] - x[lo:lo + rows] @ design.T
+        with np.errstate(over="ignore", invalid="ignore"):
+            rss[lo:lo + rows] = np.einsum("mn,mn->m", r, r)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        se = np.sqrt(rss / (n - 3) * w00) if n > 3 else np.full(m, math.nan)
+    return float(se[0]) if np.ndim(psi) == 1 else se
 
 
 @dataclass(frozen=True, eq=False)
@@ -251,6 +328,7 @@ class LSQOperator:
     gamma: float
     weights: np.ndarray
     condition: float
+    times: np.ndarray | None = field(default=None, repr=False)  # the sample times of a stamped operator
 
     def apply(self, psi) -> LSQEstimate:
         """The estimate for one record (n,) or a batch (m, n) of records sampled at dt.
@@ -258,7 +336,10 @@ class LSQOperator:
         Raises ``ValueError`` for a record of another length, non-finite samples (located
         only when the one-pass check fails) and overflow of the estimate.
         """
-        arr = v.real_array(psi, "psi", "an array of real numbers (radians)")
+        return self._apply(v.real_array(psi, "psi", "an array of real numbers (radians)"))
+
+    def _apply(self, arr: np.ndarray) -> LSQEstimate:
+        """:meth:`apply` on a float array; its samples are checked by the product itself."""
         if arr.ndim not in (1, 2) or arr.shape[-1] != self.n or arr.size == 0:
             raise ValueError(
                 f"psi must have shape ({self.n},) or (m, {self.n}) for this estimator, "
@@ -268,12 +349,36 @@ class LSQOperator:
         with np.errstate(over="ignore", invalid="ignore"):
             x = np.atleast_2d(arr) @ self.weights.T  # (m, 4): one pass over the samples
         if not np.all(np.isfinite(x)):
-            v.record(arr)  # non-finite samples: raises with the index of the first one
+            v.checked_record(arr)  # non-finite samples: raises with the index of the first one
             raise ValueError(
                 "the estimate overflowed to a non-finite value; the samples are too large "
                 "for double precision"
             )
-        return _estimate(x[:, :3], single)
+        states = x[:, :3]
+        return make_estimate(states, single, omega=self.omega,
+                             standard_error=lambda: residual_standard_error(arr, states, self.design(), self.w00))
+
+    @property
+    def w00(self) -> float:
+        """[(H^T H)^-1]_00 = |W_0|^2: the variance of R-hat per unit variance of white noise."""
+        w = self.weights[0]
+        return float(w @ w)
+
+    def design(self) -> np.ndarray:
+        """The n x 3 design matrix H: columns 1, sin(omega t), cos(omega t) at this operator's samples."""
+        if self.times is None:
+            return design_matrix(self.n, self.gamma)
+        return _stamped_design(self.times, self.omega)
+
+    def standard_error(self, noise_sd: float | None = None, covariance=None) -> float:
+        """The standard error of R-hat = W_0 psi under noise of standard deviation ``noise_sd`` (white)
+        or of covariance matrix ``covariance`` (n x n): sqrt(W_0 Sigma W_0^T). Give exactly one."""
+        if (noise_sd is None) == (covariance is None):
+            raise ValueError("give either noise_sd (white noise) or covariance (an n x n matrix), not both or neither")
+        w = self.weights[0]
+        if covariance is None:
+            return noise_sd * math.sqrt(float(w @ w))
+        return math.sqrt(float(w @ covariance @ w))
 
 
 OPERATOR_MEMO_BYTES = 64 * 2**20
@@ -282,6 +387,19 @@ first; an operator larger than this is not kept): 64 MiB, about 2.8 million samp
 
 _memo: OrderedDict[tuple, LSQOperator] = OrderedDict()
 _memo_lock = threading.Lock()
+
+
+def memoised_operators() -> dict:
+    """The operators :func:`lsq_operator` keeps memoised, {(n, dt, omega): operator}, least recently used first
+    (a copy of the memo: changing it changes nothing)."""
+    with _memo_lock:
+        return dict(_memo)
+
+
+def clear_operator_memo() -> None:
+    """Forget every memoised operator (they are rebuilt when next asked for; no result changes)."""
+    with _memo_lock:
+        _memo.clear()
 
 
 def _operator(n: int, dt: float, omega: float) -> LSQOperator:
@@ -302,7 +420,7 @@ def _operator(n: int, dt: float, omega: float) -> LSQOperator:
 
 
 def _build_operator(n: int, dt: float, omega: float) -> LSQOperator:
-    gamma = _check_gamma(n, dt, omega)
+    gamma = check_gamma(n, dt, omega)
     H = design_matrix(n, gamma)
     q, r = np.linalg.qr(H)
     sv = np.linalg.svd(r, compute_uv=False)
@@ -368,13 +486,13 @@ def fit_lsq(psi, dt: float | None = None, omega: float | None = None, *, t=None)
     """
     arr = v.real_array(psi, "psi", "an array of real numbers (radians)")
     if arr.ndim not in (1, 2) or arr.size == 0 or arr.shape[-1] < v.MIN_SAMPLES:
-        v.record(arr)  # raises the shape message
+        v.checked_record(arr)  # raises the shape message
     if omega is None:
         raise ValueError("omega (the circular frequency the estimator assumes, rad/s) is required")
     times, _, step = v.time_grid(arr.shape[-1], dt, t)
     if step is not None:
-        return lsq_operator(arr.shape[-1], step, omega).apply(arr)
-    return stamped_operator(times, omega).apply(arr)
+        return _operator(arr.shape[-1], step, v.positive_finite(omega, "omega"))._apply(arr)
+    return stamped_operator(times, omega)._apply(arr)
 
 
 def stamped_operator(t, omega: float) -> LSQOperator:
@@ -388,7 +506,7 @@ def stamped_operator(t, omega: float) -> LSQOperator:
     omega = v.positive_finite(omega, "omega")
     n = t.size
     v.sample_count(n, "n")
-    H = np.column_stack([np.ones(n), np.sin(omega * t), np.cos(omega * t)])
+    H = _stamped_design(t, omega)
     q, r = np.linalg.qr(H)
     sv = np.linalg.svd(r, compute_uv=False)
     condition = float(sv[0] / sv[-1]) if sv[-1] > 0 else np.inf
@@ -398,7 +516,12 @@ def stamped_operator(t, omega: float) -> LSQOperator:
     weights[:3] = solve_triangular(r, q.T, check_finite=False)
     weights[3] = 1.0
     weights.flags.writeable = False
-    return LSQOperator(n=n, dt=dt, omega=omega, gamma=omega * dt, weights=weights, condition=condition)
+    return LSQOperator(n=n, dt=dt, omega=omega, gamma=omega * dt, weights=weights, condition=condition, times=t)
+
+
+def _stamped_design(t: np.ndarray, omega: float) -> np.ndarray:
+    n = t.size
+    return np.column_stack([np.ones(n), np.sin(omega * t), np.cos(omega * t)])
 
 
 def require_conditioning(condition: float, n: int, gamma: float) -> None:

@@ -17,6 +17,12 @@ phi(t) = A exp(-xi t) sin(omega t + beta) with omega = sqrt(omega0**2 - xi**2).
 nonlinearity, the damping and the amplitude dependence of the period are all
 present in the simulated signal, as they are in an instrument.
 
+The fitted signal, the one model every estimator, the Cramer-Rao bound and the command-line tool
+share, is written here once: :func:`signal` evaluates it, :func:`signal_gradient`,
+:func:`signal_hessian` and :func:`signal_jacobian` differentiate it in closed form, and
+:func:`symbolic_signal` is the same signal in sympy (the independent route the tests hold the closed
+forms to).
+
 Units: radians and seconds throughout.
 """
 
@@ -24,6 +30,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from functools import cache
 
 import numpy as np
 
@@ -32,6 +39,11 @@ from . import _validation as v
 __all__ = [
     "sample_times",
     "simulate",
+    "signal",
+    "signal_jacobian",
+    "symbolic_signal",
+    "CASES",
+    "case_name",
     "exponential_disturbance",
     "damped_frequency",
     "integrate_precession",
@@ -138,12 +150,34 @@ SIGNAL_PARAMETERS = ("R", "Ac", "As", "omega", "xi", "D", "tau")
 in the order of :func:`signal_gradient` (Ac = A cos beta, As = A sin beta)."""
 
 
+def signal(t, R, Ac, As, omega, xi=0.0, D=0.0, tau=math.inf) -> np.ndarray:
+    """The fitted signal s(t) = R + exp(-xi t) (Ac sin(omega t) + As cos(omega t)) + D exp(-t / tau).
+
+    The model of every estimator here (model (4) of the paper is xi = 0, D = 0; the joint fit's
+    is the whole of it). ``t`` in seconds from the first sample; a ``tau`` of ``math.inf`` or a
+    ``D`` of 0 is no disturbance. Parameters that are arrays of shape (m,) (a batch's estimates,
+    one per record) give an array of shape (m, len(t)), one fitted curve per record. Nothing is
+    validated: this is the inner loop of the fits.
+    """
+    t = np.asarray(t, dtype=float)
+    if not any(np.ndim(p) for p in (R, Ac, As, omega, xi, D, tau)):
+        out = R + np.exp(-xi * t) * (Ac * np.sin(omega * t) + As * np.cos(omega * t))
+        if D != 0.0 and math.isfinite(tau):
+            out = out + D * np.exp(-t / tau)
+        return out
+    R, Ac, As, omega, xi, D, tau = (np.asarray(p, dtype=float)[..., None] for p in (R, Ac, As, omega, xi, D, tau))
+    out = R + np.exp(-xi * t) * (Ac * np.sin(omega * t) + As * np.cos(omega * t))
+    finite = np.isfinite(tau)
+    settle = np.where(finite, np.exp(-t / np.where(finite, tau, 1.0)), 0.0)
+    return out + np.where(D != 0.0, D, 0.0) * settle
+
+
 def signal_gradient(t, R: float, Ac: float, As: float, omega: float, xi: float = 0.0, D: float = 0.0,
                     tau: float = 1.0) -> dict:
     """The derivatives of s(t) by each of :data:`SIGNAL_PARAMETERS`, at the times ``t``, in closed form.
 
     Returns a dict name -> array shaped like ``t``. Written out by hand so that a fit does not
-    import sympy; ``tests/test_crlb.py`` holds it to sympy's derivatives of s taken symbolically.
+    import sympy; ``tests/test_model.py`` holds it to sympy's derivatives of s taken symbolically.
     A ``tau`` of ``math.inf`` (no disturbance) gives zero columns for D and tau. Overflow of
     exp(-xi t) for a negative ``xi`` is left to the caller (it gives inf, not an exception).
     """
@@ -164,7 +198,7 @@ def signal_hessian(t, R: float, Ac: float, As: float, omega: float, xi: float = 
 
     Returns a dict (name, name) -> array shaped like ``t``, each pair once, in the order of
     :data:`SIGNAL_PARAMETERS` (s is linear in R, Ac, As and D, so only pairs with omega, xi or tau
-    appear). ``tests/test_crlb.py`` holds them to sympy's. A ``tau`` of ``math.inf`` leaves out the
+    appear). ``tests/test_model.py`` holds them to sympy's. A ``tau`` of ``math.inf`` leaves out the
     disturbance's pairs.
     """
     t = np.asarray(t, dtype=float)
@@ -183,6 +217,61 @@ def signal_hessian(t, R: float, Ac: float, As: float, omega: float, xi: float = 
             out[("D", "tau")] = t / tau**2 * settle
             out[("tau", "tau")] = D * (t * t / tau**4 - 2.0 * t / tau**3) * settle
     return out
+
+
+CASES = {
+    "frequency_known": ("R", "Ac", "As"),
+    "frequency_unknown": ("R", "Ac", "As", "omega"),
+    "frequency_and_damping_unknown": ("R", "Ac", "As", "omega", "xi"),
+    "frequency_damping_disturbance_unknown": ("R", "Ac", "As", "omega", "xi", "D", "tau"),
+}
+"""What is unknown, by name: the parameters (of :data:`SIGNAL_PARAMETERS`) that a fit estimates, in
+the order of the columns of :func:`signal_jacobian` (R first; the joint fit's covariance is over the
+same order). ``"frequency_known"`` is the paper's setting (omega and xi told); the others add the
+frequency, then the damping, then the disturbance D exp(-t / tau) to the unknowns."""
+
+def case_name(case: str) -> str:
+    """``case`` itself if it names a case of :data:`CASES`; raises ``ValueError`` listing the names otherwise."""
+    if not isinstance(case, str) or case not in CASES:
+        raise ValueError(f"case must be one of {list(CASES)}, got {case!r}")
+    return case
+
+
+def signal_jacobian(t, *, R: float, A: float, beta: float, omega: float, xi: float = 0.0,
+                    D: float = 0.0, tau: float = math.inf, case: str = "frequency_known") -> np.ndarray:
+    """J = ds/d theta at the samples t, shape (n, len(theta)), theta the unknowns of ``case`` (:data:`CASES`).
+
+    The columns are :func:`signal_gradient`'s, in the order of ``CASES[case]``; Ac = A cos beta and
+    As = A sin beta. The disturbance case needs a finite tau > 0.
+    """
+    case = case_name(case)
+    t = np.asarray(t, dtype=float)
+    Ac, As = A * math.cos(beta), A * math.sin(beta)
+    if case == "frequency_damping_disturbance_unknown" and not (math.isfinite(tau) and tau > 0):
+        raise ValueError(f"case {case!r} needs a finite disturbance time constant tau > 0, got {tau!r}")
+    tau_eval = tau if math.isfinite(tau) else 1.0  # D = 0 then: the disturbance columns are not used
+    gradient = signal_gradient(t, R, Ac, As, omega, xi, D, tau_eval)
+    return np.column_stack([gradient[name] for name in CASES[case]]).astype(float)
+
+
+@cache
+def symbolic_signal():
+    """The signal s(t) in sympy, its gradient, and the gradient lambdified (numpy), as (s, gradient, functions).
+
+    ``gradient`` and ``functions`` are keyed by :data:`SIGNAL_PARAMETERS`; each function takes
+    (t, R, Ac, As, omega, xi, D, tau). The symbols are t, R, A_c, A_s, omega, xi, D, tau. The
+    independent route the tests hold :func:`signal_gradient` and :func:`signal_hessian` to; sympy
+    is imported here only, so that a fit never pays for it.
+    """
+    import sympy as sp
+
+    t, R, Ac, As, omega, xi, D, tau = sp.symbols("t R A_c A_s omega xi D tau", real=True)
+    s = R + sp.exp(-xi * t) * (Ac * sp.sin(omega * t) + As * sp.cos(omega * t)) + D * sp.exp(-t / tau)
+    params = {"R": R, "Ac": Ac, "As": As, "omega": omega, "xi": xi, "D": D, "tau": tau}
+    gradient = {name: sp.diff(s, p) for name, p in params.items()}
+    args = (t, R, Ac, As, omega, xi, D, tau)
+    functions = {name: sp.lambdify(args, g, "numpy") for name, g in gradient.items()}
+    return s, gradient, functions
 
 
 def _times(t) -> np.ndarray:

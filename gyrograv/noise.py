@@ -32,7 +32,7 @@ define), or an AR(1) process plus white noise ("ar1+white"). Both are a scalar l
 observed in white noise, so the whitening map is the innovation sequence of a scalar Kalman
 filter, w_k = (e_k - e_hat_k) / sqrt(s_k), whose gains depend only on the steps and the
 model: one scalar Riccati recursion, then a first-order linear recursion applied to every
-column at once (:func:`_first_order`, blocked so that nothing overflows). The tests hold every
+column at once (:func:`first_order_recursion`, blocked so that nothing overflows). The tests hold every
 whitening map to L^-1 of a dense Cholesky factor of the covariance.
 
 **The choice.** The models are tried simplest first, and a richer one is kept when it lowers the
@@ -58,9 +58,10 @@ from scipy.optimize import minimize_scalar
 from scipy.special import chdtrc  # the chi-square survival function (scipy.stats costs 0.3 s to import)
 
 from . import _validation as v
+from .scenario import ARCSEC
 
 __all__ = ["NoiseModel", "WHITE", "KINDS", "loglikelihood", "estimate_noise", "whiteness", "ljung_box",
-           "ESCALATE_ALPHA", "WALK_EVIDENCE"]
+           "first_order_recursion", "ESCALATE_ALPHA", "WALK_EVIDENCE"]
 
 
 KINDS = ("white", "ar1", "rw+white", "ar1+white")
@@ -122,7 +123,7 @@ class NoiseModel:
     def describe(self) -> str:
         """The model in words, for a result."""
         def arcsec(x):
-            return f"{x / (math.pi / 648000):.3g}''"
+            return f"{x / ARCSEC:.3g}''"
         if self.kind == "white":
             return "white" + ("" if not math.isfinite(self.sd) else f", sd {arcsec(self.sd)}")
         if self.kind == "rw+white":
@@ -143,7 +144,7 @@ WHITE = NoiseModel()
 """White noise."""
 
 
-def _first_order(g, h, y):
+def first_order_recursion(g, h, y):
     """a_0 = 0, a_{k+1} = g_k a_k + h_k y_k along the last axis of y, without a Python loop over samples.
 
     Within a block the recursion is a_j = G_j (a_b + sum_{i<j} h_i y_i / G_{i+1}) with G the running
@@ -203,7 +204,7 @@ def _filter(model, t):
 
     def whiten(x):
         x = np.asarray(x, dtype=float)
-        return (x - _first_order(g, h, x)) / root
+        return (x - first_order_recursion(g, h, x)) / root
 
     return whiten, np.log(s)
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-ARCSEC = np.pi / (180 * 3600)
+from .scenario import ARCSEC
 """One arcsecond in radians."""
 
 STYLE = {

@@ -48,11 +48,11 @@ import numpy as np
 
 from . import _validation as v
 from .noise import KINDS, WHITE, NoiseModel, estimate_noise, loglikelihood, whiteness
+from .result import Result
+from .scenario import ARCSEC
 
 __all__ = ["Fit", "fit_recording", "METHODS", "MIN_SAMPLES_PER_PERIOD", "MAX_PERIODS", "PERIOD_MISMATCH",
            "MIN_PERIODS_DISTURBANCE", "WHITENESS_ALPHA"]
-
-ARCSEC = math.pi / 648000.0
 
 METHODS = ("joint", "lsq", "cofactor", "kalman", "turning-points", "transit")
 """The estimators :func:`fit_recording` runs; ``"joint"`` is the recommended one and the default."""
@@ -80,7 +80,7 @@ WHITENESS_ALPHA = 1e-3
 
 
 @dataclass(frozen=True, repr=False)
-class Fit:
+class Fit(Result):
     """The result of fitting one recording, the same for every method (radians, seconds).
 
     Attributes
@@ -299,24 +299,17 @@ def _residual_spikes(r):
 
 # --- the joint fit with model choice ---------------------------------------------------------
 
-def _joint_curve(j):
-    from .joint import joint_signal
-
-    Ac, As = j.A * math.cos(j.beta), j.A * math.sin(j.beta)
-    return lambda tt: joint_signal(tt, R=j.R, Ac=Ac, As=As, omega=j.omega, xi=j.xi, D=j.D, tau=j.tau)
-
-
 def _joint_jacobian(t, j):
-    from .crlb import signal_jacobian
+    from .model import signal_jacobian
 
     disturbance = math.isfinite(j.tau)
-    case = "frequency_damping_disturbance" if disturbance else "frequency_and_damping"
+    case = "frequency_damping_disturbance_unknown" if disturbance else "frequency_and_damping_unknown"
     return signal_jacobian(t, R=j.R, A=j.A, beta=j.beta, omega=j.omega, xi=j.xi, D=j.D,
                            tau=j.tau if disturbance else math.inf, case=case)
 
 
 def _whitened_rss(psi, t, j, whiten):
-    r = psi - _joint_curve(j)(t)
+    r = psi - j.fitted(t)
     if whiten is not None:
         r = whiten(r)
     return float(r @ r), r
@@ -379,7 +372,7 @@ def _fit_joint(psi, t, omega, disturbance, noise, start=None):
                 j = fits(model.whitener(t), {with_d: j}, only=with_d)[with_d]
                 if not j.converged:
                     return None
-        raw = psi - _joint_curve(j)(t)
+        raw = psi - j.fitted(t)
         whiten = model.whitener(t)
         p = whiteness(raw if whiten is None else whiten(raw))["whiteness_p_value"]
         k = len(j.names) + _EXTRA_NOISE_PARAMETERS[model.kind]
@@ -418,11 +411,11 @@ def _fit_joint(psi, t, omega, disturbance, noise, start=None):
 
 
 _EXTRA_NOISE_PARAMETERS = {"white": 0, "ar1": 1, "rw+white": 1, "ar1+white": 2}
+"""Parameters each noise model adds, for the BIC that chooses the signal and noise model together."""
 
 ADEQUATE_P = 0.05
 """Ljung-Box p-value of the whitened residuals at or above which the best one-component noise model
 (white or AR(1)) is taken as adequate and the two-component models are not tried."""
-"""Parameters each noise model adds, for the BIC that chooses the signal and noise model together."""
 
 
 # --- the entry point -------------------------------------------------------------------------
@@ -474,7 +467,7 @@ def fit_recording(psi, t=None, *, dt: float | None = None, period: float | None 
 
 def _fit_recording(psi, t=None, *, dt: float | None = None, period: float | None = None, method: str = "joint",
                    disturbance="auto", noise: str = "auto", reject_spikes: bool = True, start: Fit | None = None) -> Fit:
-    psi = v.record(psi)
+    psi = v.checked_record(psi)
     if psi.ndim != 1:
         raise ValueError("fit_recording takes one record of shape (n,); fit a batch with the estimators' batch paths")
     if method not in METHODS:
@@ -558,26 +551,9 @@ def _joint_result(psi, t, epoch, period, disturbance, noise, rejected, notes, st
     j, model, wres, more_notes, warnings = _fit_joint(psi, t, 2 * math.pi / period, disturbance, noise, start)
     notes = notes + more_notes
     d, more = _diagnostics(wres)
-    warnings += more + _misfit_warning(psi - _joint_curve(j)(t), j.residual_rms)
-    se = dict(j.standard_errors)
-    params = {"R": j.R, "A": j.A, "beta": j.beta, "omega": j.omega, "xi": j.xi}
-    ses = {"R": se["R"], "A": math.nan, "beta": math.nan, "omega": se["omega"], "xi": se.get("xi", math.nan)}
-    # A and beta from (Ac, As) by the delta method on the covariance
-    names = list(j.names)
-    C = j.covariance
-    if j.converged and np.all(np.isfinite(C)):
-        ia, ib = names.index("Ac"), names.index("As")
-        Ac, As = j.A * math.cos(j.beta), j.A * math.sin(j.beta)
-        g_A = np.array([Ac, As]) / j.A
-        g_b = np.array([-As, Ac]) / j.A**2
-        sub = C[np.ix_([ia, ib], [ia, ib])]
-        ses["A"], ses["beta"] = math.sqrt(g_A @ sub @ g_A), math.sqrt(g_b @ sub @ g_b)
-    if "D" in names:
-        params.update(D=j.D, tau=j.tau)
-        ses.update(D=se["D"], tau=se["tau"])
-    params["period"] = 2 * math.pi / j.omega
-    ses["period"] = 2 * math.pi * ses["omega"] / j.omega**2
-    standard_error = float(se["R"]) if j.converged else math.nan
+    warnings += more + _misfit_warning(psi - j.fitted(t), j.residual_rms)
+    params, ses = j.physical_parameters()
+    standard_error = float(j.standard_errors["R"]) if j.converged else math.nan
     if not j.converged:
         warnings.append("no standard error: the fit did not converge")
     T = float(t[-1])
@@ -585,14 +561,7 @@ def _joint_result(psi, t, epoch, period, disturbance, noise, rejected, notes, st
                noise_model=model.describe(), parameters=params, standard_errors=ses, n=int(psi.size),
                rejected=rejected, observation_time=T, periods=T / params["period"], residual_rms=j.residual_rms,
                lag1_autocorrelation=d["lag1_autocorrelation"], whiteness_p_value=d["whiteness_p_value"],
-               warnings=tuple(warnings), notes=tuple(notes), epoch=epoch, _curve=_joint_curve(j))
-
-
-def _sandwich_se(A_row, t, model):
-    """sqrt(a Sigma a^T) for the linear estimator row a under the noise model (dense Sigma)."""
-    if model.kind == "white":
-        return model.sd * math.sqrt(float(A_row @ A_row))
-    return math.sqrt(float(A_row @ model.covariance(t) @ A_row))
+               warnings=tuple(warnings), notes=tuple(notes), epoch=epoch, _curve=j.fitted)
 
 
 def _linear_result(psi, t, epoch, period, method, noise, rejected, notes):
@@ -619,18 +588,15 @@ def _linear_result(psi, t, epoch, period, method, noise, rejected, notes):
         if method == "kalman":
             notes.append("the static Kalman filter of the paper is least squares computed recursively (chapter 4): "
                          "its R and standard error are those of method 'lsq'")
-    W = stamped_operator(t, omega).weights[:3]          # the estimator as a linear map: x = W psi
-    def curve(tt, e=est):
-        return e.R + e.Ac * np.sin(omega * tt) + e.As * np.cos(omega * tt)
-    r = psi - curve(t)
+    op = stamped_operator(t, omega)                      # the estimator as a linear map: x = W psi
+    r = psi - est.fitted(t)
     dof = psi.size - 3
     if noise == "white":
         model = NoiseModel("white", sd=math.sqrt(float(r @ r) / dof))
     else:
-        H = np.column_stack([np.ones(t.size), np.sin(omega * t), np.cos(omega * t)])
-        model, _ = estimate_noise(r, t, dof=dof, design=H, kinds=_kinds(noise))
-    A = W
-    se = _sandwich_se(A[0], t, model)
+        model, _ = estimate_noise(r, t, dof=dof, design=op.design(), kinds=_kinds(noise))
+    # the standard error of R-hat = W_0 psi under the noise model (a dense covariance unless white)
+    se = op.standard_error(noise_sd=model.sd) if model.kind == "white" else op.standard_error(covariance=model.covariance(t))
     whiten = model.whitener(t)
     d, more = _diagnostics(r if whiten is None else whiten(r))
     warnings += more
@@ -660,7 +626,7 @@ def _linear_result(psi, t, epoch, period, method, noise, rejected, notes):
                standard_errors={"R": se, "A": math.nan, "beta": math.nan}, n=int(psi.size), rejected=rejected,
                observation_time=T, periods=T / period, residual_rms=d["rms"],
                lag1_autocorrelation=d["lag1_autocorrelation"], whiteness_p_value=d["whiteness_p_value"],
-               warnings=tuple(warnings), notes=tuple(notes), epoch=epoch, _curve=curve)
+               warnings=tuple(warnings), notes=tuple(notes), epoch=epoch, _curve=est.fitted)
 
 
 def _classical_result(psi, t, epoch, period, method, rejected, notes):

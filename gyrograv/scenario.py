@@ -17,10 +17,14 @@ import numpy as np
 from . import _validation as v
 from .model import exponential_disturbance, sample_times
 
-__all__ = ["Scenario", "NOMINAL", "ARCSEC"]
+__all__ = ["Scenario", "NOMINAL", "ARCSEC", "RECORD_SOURCES"]
 
 ARCSEC = math.pi / (180 * 3600)
 """One arcsecond in radians."""
+
+RECORD_SOURCES = ("nonlinearity", "damping", "frequency_mismatch", "disturbance")
+"""The error sources :meth:`Scenario.simulate_record` can switch on (the vocabulary of
+:data:`gyrograv.errors.SOURCES`; the pendulum's nonlinearity brings its non-isochronism with it)."""
 
 
 @dataclass(frozen=True)
@@ -101,24 +105,27 @@ class Scenario:
         """The exponential disturbance delta(t) of this scenario."""
         return exponential_disturbance(self.disturbance_D, self.disturbance_tau)
 
-    def record(self, observation_periods: float | None = None, *, sources=("nonlinear", "damping", "frequency_mismatch", "disturbance"),
-               noise: bool = False, rng: np.random.Generator | None = None):
+    def simulate_record(self, observation_periods: float | None = None, *,
+                        sources=("nonlinearity", "damping", "frequency_mismatch", "disturbance"),
+                        noise: bool = False, rng: np.random.Generator | None = None):
         """A simulated record of this scenario with the chosen error sources on.
 
-        ``sources`` is any subset of ``"nonlinear"`` (the pendulum's sin phi: third harmonic and
-        non-isochronism together, as they come physically), ``"damping"``,
+        ``sources`` is any subset of ``RECORD_SOURCES``: ``"nonlinearity"`` (the pendulum's
+        sin phi, so the error sources ``"nonlinearity"`` and ``"nonisochronism"`` of
+        ``gyrograv.errors.SOURCES`` together, as they come physically), ``"damping"``,
         ``"frequency_mismatch"`` (the estimator is then told ``omega_used``) and
-        ``"disturbance"``. Returns (t, psi, omega the estimator should use).
+        ``"disturbance"``. Returns
+        (t, psi, omega the estimator should use).
         """
         from .model import simulate
 
-        allowed = {"nonlinear", "damping", "frequency_mismatch", "disturbance"}
-        unknown = set(sources) - allowed
+        sources = set(sources)
+        unknown = sources - set(RECORD_SOURCES)
         if unknown:
-            raise ValueError(f"unknown sources {sorted(unknown)}; allowed: {sorted(allowed)}")
+            raise ValueError(f"unknown sources {sorted(unknown)}; allowed: {sorted(RECORD_SOURCES)}")
         t = self.times(observation_periods)
         psi = simulate(t, R=self.R, A=self.amplitude, beta=self.phase, omega0=self.omega0,
-                       xi=self.damping if "damping" in sources else 0.0, nonlinear="nonlinear" in sources,
+                       xi=self.damping if "damping" in sources else 0.0, nonlinear="nonlinearity" in sources,
                        disturbance=self.disturbance() if "disturbance" in sources else None,
                        noise_sd=self.noise_sd if noise else 0.0, rng=rng)
         return t, psi, self.omega_used if "frequency_mismatch" in sources else self.omega0

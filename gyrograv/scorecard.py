@@ -22,8 +22,8 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["Claim", "CLAIMS", "VERDICTS", "ADDITIONS", "record", "load", "results_directory", "table",
-           "additions_table"]
+__all__ = ["Claim", "CLAIMS", "VERDICTS", "ADDITIONS", "record", "decide", "load", "results_directory", "table",
+           "additions_table", "chapter_table"]
 
 VERDICTS = (
     "confirmed",
@@ -134,6 +134,48 @@ def record(claim: str, verdict: str, evidence: str, *, chapter: str, section: st
     return entry
 
 
+def decide(claim: str, checks: dict, *, expect: str, evidence: str, chapter: str, section: str,
+           verdicts: tuple = ("confirmed", "confirmed within limits", "not confirmed"), directory=None) -> dict:
+    """Compute a verdict from named checks, record it, print it, and assert it is the one the text states.
+
+    Parameters
+    ----------
+    claim : str
+        An id of :data:`CLAIMS` or :data:`ADDITIONS`.
+    checks : dict
+        What the verdict rests on: a short statement -> whether it holds, each computed by the
+        chapter (``{"the ratios tend to 1": ..., ...}``).
+    expect : str
+        The verdict the chapter's text gives. If the computed one differs, the call raises
+        ``AssertionError`` naming the checks that failed, before anything is written: the text
+        and the numbers can then not drift apart.
+    evidence, chapter, section, directory
+        As :func:`record`.
+    verdicts : (if all hold, if some hold, if none hold)
+        Default ("confirmed", "confirmed within limits", "not confirmed"). For an addition the
+        verdict is "added", and every check must hold.
+
+    Returns the record, as :func:`record`.
+    """
+    if not isinstance(checks, dict) or not checks or not all(isinstance(k, str) for k in checks):
+        raise ValueError("checks must be a non-empty dict of statement -> bool")
+    held = {name: bool(ok) for name, ok in checks.items()}
+    if claim in ADDITIONS:
+        verdict = "added" if all(held.values()) else "not shown"
+    else:
+        if len(verdicts) != 3:
+            raise ValueError("verdicts must be (if all hold, if some hold, if none hold)")
+        verdict = verdicts[0] if all(held.values()) else verdicts[2] if not any(held.values()) else verdicts[1]
+    if verdict != expect:
+        failed = [name for name, ok in held.items() if not ok]
+        raise AssertionError(f"{claim}: the checks give {verdict!r}, the text says {expect!r}; "
+                             f"failing: {failed or 'none'}; holding: {[n for n, ok in held.items() if ok] or 'none'}")
+    entry = record(claim, verdict, evidence, chapter=chapter, section=section, directory=directory)
+    print(f"scorecard, {entry['claim']}: {entry['verdict']}: {entry['evidence']}")
+    print("  checks: " + "; ".join(f"{name}: {'yes' if ok else 'no'}" for name, ok in held.items()))
+    return entry
+
+
 def load(directory=None) -> dict:
     """Every record in the results folder, by claim id; raises if a claim or addition has none."""
     folder = Path(directory) if directory is not None else results_directory()
@@ -162,6 +204,23 @@ def table(records: dict) -> str:
         e = records[c.id]
         lines.append(f"| {c.says} | {c.where} | **{e['verdict']}** | {e['evidence']} | {_link(e)} |")
     return "\n".join(lines)
+
+
+def chapter_table(chapter: str, directory=None) -> str:
+    """The verdicts one chapter recorded, as a Markdown table (claim, verdict, where shown), in the
+    order of :data:`CLAIMS` then :data:`ADDITIONS`: for a chapter's closing summary, read from the
+    records rather than typed."""
+    folder = Path(directory) if directory is not None else results_directory()
+    says = {c.id: c.says for c in CLAIMS} | ADDITIONS
+    order = list(says)
+    rows = []
+    for path in sorted(folder.glob("*.json")):
+        entry = json.loads(path.read_text())
+        if entry.get("chapter") == chapter and entry.get("claim") in says:
+            rows.append((order.index(entry["claim"]), f"| {says[entry['claim']]} | **{entry['verdict']}** | {_link(entry)} |"))
+    if not rows:
+        raise ValueError(f"no records of chapter {chapter!r} in {folder}")
+    return "\n".join(["| the paper says | verdict | shown in |", "|---|---|---|"] + [row for _, row in sorted(rows)])
 
 
 def additions_table(records: dict) -> str:

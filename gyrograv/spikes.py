@@ -197,7 +197,7 @@ def find_spikes(psi, t, *, threshold: float = 5.0, false_alarm: float = FALSE_AL
 
     Cost: a few batched 5 x 5 solves per sample and pass, a few milliseconds for 1500 samples.
     """
-    psi = v.record(psi)
+    psi = v.checked_record(psi)
     if psi.ndim != 1:
         raise ValueError(f"find_spikes takes one record of shape (n,), got shape {psi.shape}")
     n = psi.size

@@ -21,6 +21,7 @@ from functools import cache
 import sympy as sp
 
 __all__ = [
+    "determinant_factors",
     "symbols",
     "is_identity",
     "linear_model",
@@ -275,6 +276,38 @@ def closed_form_determinant():
     D1 = sp.sin(n * g / 2) / sp.sin(g / 2)
     factored = sp.Rational(1, 4) * (n - D2) * (n * (n + D2) - 2 * D1**2)
     return factored, is_identity(closed_form_normal_matrix().det(method="berkowitz"), factored)
+
+
+def determinant_factors(ns=(3, 4, 5, 6), seed: int = 3):
+    """The two factors of det c (:func:`closed_form_determinant`), what they are, and where they vanish.
+
+    first = (n - sin(n gamma)/sin(gamma)) / 4 is half the sum of squares of the centred sine
+    sin gamma (k - (n-1)/2); second = n (n + sin(n gamma)/sin(gamma)) - 2 sin^2(n gamma/2)/sin^2(gamma/2)
+    is twice the Gram determinant of the constant and the centred cosine. Returns a dict:
+
+    - ``first``, ``second``: the two factors;
+    - ``product_ok``: first * second equals the factored determinant identically;
+    - ``readings_ok``: both readings hold numerically (to 1e-12) at n = 3, 4, 7, 12 and gamma drawn
+      uniformly from (0.1, 3.0) by ``numpy.random.default_rng(seed)``;
+    - ``limits``: {(n, gamma0): (limit of first, limit of second)} for n in ``ns`` and gamma0 in {0, pi}.
+    """
+    import numpy as np
+    s = symbols()
+    n_sym, g_sym = s.n, s.gamma
+    first = (n_sym - sp.sin(n_sym * g_sym) / sp.sin(g_sym)) / 4
+    second = n_sym * (n_sym + sp.sin(n_sym * g_sym) / sp.sin(g_sym)) - 2 * sp.sin(n_sym * g_sym / 2) ** 2 / sp.sin(g_sym / 2) ** 2
+    det_factored, _ = closed_form_determinant()
+    product_ok = sp.expand(first * second - det_factored) == 0
+    readings_ok = True
+    for n, g in zip((3, 4, 7, 12), np.random.default_rng(seed).uniform(0.1, 3.0, 4)):
+        centred = g * (np.arange(n) - (n - 1) / 2)
+        half_sin2 = 0.5 * np.sum(np.sin(centred) ** 2)
+        twice_gram = 2 * (n * np.sum(np.cos(centred) ** 2) - np.sum(np.cos(centred)) ** 2)
+        readings_ok &= bool(np.isclose(float(first.subs({n_sym: n, g_sym: g})), half_sin2, rtol=1e-12))
+        readings_ok &= bool(np.isclose(float(second.subs({n_sym: n, g_sym: g})), twice_gram, rtol=1e-12))
+    limits = {(n, g0): (sp.limit(first.subs(n_sym, n), g_sym, g0), sp.limit(second.subs(n_sym, n), g_sym, g0))
+              for n in ns for g0 in (0, sp.pi)}
+    return {"first": first, "second": second, "product_ok": product_ok, "readings_ok": readings_ok, "limits": limits}
 
 
 def cramer_solution():

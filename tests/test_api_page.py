@@ -30,13 +30,18 @@ def defining_module(name):
     return value.__module__
 
 
+def documented_as(name):
+    """Where book/api.md is to document gyrograv.<name>: under its defining module."""
+    return f"{defining_module(name)}.{name}"
+
+
 def test_data_constants_are_the_expected_ones():
     assert DATA == {"ARCSEC", "METHODS", "NOMINAL"}
 
 
 @pytest.mark.parametrize("name", gyrograv.__all__)
 def test_every_public_name_is_documented_under_its_module(name):
-    target = f"{defining_module(name)}.{name}"
+    target = documented_as(name)
     assert target in DOCUMENTED, f"book/api.md has no autodoc directive for {target}"
     expected = "autodata" if name in DATA else "autoclass" if isinstance(getattr(gyrograv, name), type) \
         else "autofunction"
@@ -46,7 +51,7 @@ def test_every_public_name_is_documented_under_its_module(name):
 def test_page_documents_nothing_twice_and_nothing_unknown():
     targets = [name for _, name in DIRECTIVE.findall(API)]
     assert len(targets) == len(set(targets))
-    public = {f"{defining_module(name)}.{name}" for name in gyrograv.__all__}
+    public = {documented_as(name) for name in gyrograv.__all__}
     assert set(targets) <= public
 
 

@@ -1,4 +1,4 @@
-"""Tests for gyrograv.classical (turning points, transits) and gyrograv.spikes.
+"""Tests for gyrograv.classical (turning points, transits); the spike finder is tested in test_spikes.py.
 
 Three themes: records given by their logged time stamps, spikes found in a raw record and
 dropped, and a standard error that counts the readings neighbouring parts share.
@@ -9,12 +9,10 @@ import dataclasses
 import numpy as np
 import pytest
 from scipy import stats
-from scipy.signal import lfilter
 
 from gyrograv import classical as C
 from gyrograv.model import simulate
 from gyrograv.scenario import ARCSEC, NOMINAL as S
-from gyrograv.spikes import find_spikes
 
 N_NOMINAL = S.n_samples(3.5)  # 1471 samples at 1 s
 
@@ -25,10 +23,10 @@ def nominal_at(t):
                     disturbance=S.disturbance())
 
 
-# --- the classical methods as before (moved from test_joint_classical.py) ---------------------
+# --- the classical methods ----------------------------------------------------------------------
 
 def test_turning_points_are_the_extremes():
-    t, psi, _ = S.record(3, sources=())
+    t, psi, _ = S.simulate_record(3, sources=())
     times, u = C.turning_points(psi, 1.0)
     assert u.size == 6
     assert np.allclose(np.abs(u - S.R), S.amplitude, rtol=1e-5)  # quartic fit: x^6 term left, ~0.05 arcsec
@@ -38,7 +36,7 @@ def test_turning_points_are_the_extremes():
 
 
 def test_schuler_mean_cancels_damping_and_transit_recovers_R():
-    t, psi, _ = S.record(3, sources=("damping",))
+    t, psi, _ = S.simulate_record(3, sources=("damping",))
     assert C.fit_turning_points(psi, 1.0).R == pytest.approx(S.R, abs=0.01 * ARCSEC)
     # The transit method is not immune to damping: in a decaying swing the durations above and
     # below the zero are not those of a steady one (measured 0.32 arcsec at the nominal damping
@@ -49,7 +47,7 @@ def test_schuler_mean_cancels_damping_and_transit_recovers_R():
 
 
 def test_classical_methods_need_enough_swings():
-    t, psi, _ = S.record(0.8, sources=())
+    t, psi, _ = S.simulate_record(0.8, sources=())
     with pytest.raises(ValueError, match=">= 3 turning points|no complete"):
         C.fit_turning_points(psi, 1.0)
     with pytest.raises(ValueError, match="zero must lie"):
@@ -64,7 +62,7 @@ def test_classical_methods_need_enough_swings():
     (5.0, 0.00029830009903671626, 0.00029244604259325604, 274.70028254333664, -0.025696597085411922),
 ])
 def test_positional_dt_calls_give_the_previous_numbers(dt, tp_R, transit_R, tp_time, tp_reading):
-    _, psi, _ = dataclasses.replace(S, sampling_step=dt).record(3.5, noise=True, rng=np.random.default_rng(5))
+    _, psi, _ = dataclasses.replace(S, sampling_step=dt).simulate_record(3.5, noise=True, rng=np.random.default_rng(5))
     times, u = C.turning_points(psi, dt)
     assert (times[1], u[1]) == (pytest.approx(tp_time, rel=1e-12), pytest.approx(tp_reading, rel=1e-12))
     tp, transit = C.fit_turning_points(psi, dt), C.fit_transit(psi, dt)
@@ -74,7 +72,7 @@ def test_positional_dt_calls_give_the_previous_numbers(dt, tp_R, transit_R, tp_t
 
 @pytest.fixture(scope="module")
 def noisy_nominal():
-    t, clean, _ = S.record(3.5)
+    t, clean, _ = S.simulate_record(3.5)
     return t, clean + np.random.default_rng(8).normal(0, S.noise_sd, t.size)
 
 
@@ -132,118 +130,7 @@ def test_time_input_validation():
         C.fit_turning_points(np.zeros((2, 500)), 1.0)
 
 
-# --- 2. spikes ---------------------------------------------------------------------------------
-
-def _clean_cases():
-    """(name, t, noise-free record, noise maker) for the false-alarm test."""
-    t, clean, _ = S.record(3.5)
-    white = lambda r: r.normal(0, S.noise_sd, t.size)  # noqa: E731
-    yield "nominal", t, clean, white
-    t5, clean5, _ = dataclasses.replace(S, sampling_step=5.0).record(3.5)
-    yield "dt 5 s", t5, clean5, lambda r: r.normal(0, S.noise_sd, t5.size)
-    _, clean3, _ = dataclasses.replace(S, amplitude=np.radians(3.0)).record(3.5)
-    yield "3 deg", t, clean3, white
-    phi = np.exp(-1.0 / 20.0)  # e_k = phi e_{k-1} + sqrt(1 - phi^2) 2'' N(0, 1)
-    yield "AR(1), 20 s", t, clean, lambda r: S.noise_sd * _ar1(r, t.size, phi)
-    yield "random walk", t, clean, lambda r: np.cumsum(r.normal(0, 0.05 * ARCSEC, t.size)) + r.normal(0, ARCSEC, t.size)
-    yield "quantized 1''", t, clean, "quantized"
-    rng = np.random.default_rng(99)
-    tj = t + rng.normal(0, 0.002, t.size)
-    tj[0] = 0.0
-    keep = np.ones(t.size, dtype=bool)
-    keep[rng.choice(np.arange(5, t.size - 5), 20, replace=False)] = False
-    keep[600:630] = False  # a 30 s gap
-    tj = tj[keep]
-    yield "jitter and gaps", tj + 1.7e9, nominal_at(tj), lambda r: r.normal(0, S.noise_sd, tj.size)
-
-
-def _ar1(r, n, phi):
-    """Unit-variance AR(1), started stationary: e_k = phi e_{k-1} + sqrt(1 - phi^2) N(0, 1)."""
-    e = r.normal(0, 1, n)
-    out = np.empty(n)
-    out[0] = e[0]
-    out[1:] = lfilter([np.sqrt(1 - phi**2)], [1, -phi], e[1:], zi=[phi * e[0]])[0]
-    return out
-
-
-CLEAN_CASES = list(_clean_cases())
-
-
-@pytest.mark.parametrize("name, t, clean, noise", CLEAN_CASES, ids=[c[0] for c in CLEAN_CASES])
-def test_no_clean_sample_is_flagged(name, t, clean, noise):
-    """200 seeded clean records of each kind: not one sample flagged (the rule's false-alarm
-    chance is 1e-5 per Gaussian record; the largest |z| seen in these records is 4.7 < 5.79)."""
-    for seed in range(200):
-        r = np.random.default_rng(seed)
-        if noise == "quantized":
-            psi = np.round((clean + r.normal(0, S.noise_sd, clean.size)) / ARCSEC) * ARCSEC
-        else:
-            psi = clean + noise(r)
-        flags = find_spikes(psi, t)
-        assert not flags.any(), f"{name}, seed {seed}: samples {np.flatnonzero(flags)} flagged"
-
-
-def test_ar1_noise_is_what_the_brief_says():
-    """The AR(1) maker: stationary sd 2'' and lag-one correlation exp(-1/20)."""
-    e = S.noise_sd * _ar1(np.random.default_rng(0), 200_000, np.exp(-1 / 20))
-    assert np.std(e) == pytest.approx(S.noise_sd, rel=0.03)
-    assert np.corrcoef(e[:-1], e[1:])[0, 1] == pytest.approx(np.exp(-1 / 20), abs=0.005)
-
-
-@pytest.mark.parametrize("dt, noise", [(1.0, "white"), (5.0, "white"), (1.0, "AR(1)")])
-def test_isolated_spikes_and_runs_of_up_to_three_are_found(dt, noise):
-    """Six runs of 1-3 spikes of 15 noise sd (30''), random signs, at least 8 samples from the
-    ends and 17 apart: every spike flagged, nothing else."""
-    t, clean, _ = dataclasses.replace(S, sampling_step=dt).record(3.5)
-    for seed in range(30):
-        r = np.random.default_rng(1000 + seed)
-        e = S.noise_sd * _ar1(r, t.size, np.exp(-dt / 20)) if noise == "AR(1)" else r.normal(0, S.noise_sd, t.size)
-        psi = clean + e
-        truth = np.zeros(t.size, dtype=bool)
-        for start in r.choice(np.arange(8, t.size - 11, 20), 6, replace=False):
-            length = r.integers(1, 4)
-            truth[start:start + length] = True
-            psi[start:start + length] += r.choice([-1, 1], length) * 15 * S.noise_sd
-        flags = find_spikes(psi, t)
-        assert np.array_equal(flags, truth), f"seed {seed}: missed {np.flatnonzero(truth & ~flags)}, extra {np.flatnonzero(flags & ~truth)}"
-
-
-def test_large_spikes_are_found_even_on_the_end_samples():
-    t, clean, _ = S.record(3.5)
-    psi = clean + np.random.default_rng(3).normal(0, S.noise_sd, t.size)
-    for k in (0, 1, t.size - 1):
-        spiked = psi.copy()
-        spiked[k] += 300 * ARCSEC
-        assert np.array_equal(np.flatnonzero(find_spikes(spiked, t)), [k])
-
-
-def test_a_scale_of_zero_falls_back_to_the_mean_absolute_deviation():
-    """A quantized record that mostly repeats one value has MAD 0: the mean absolute deviation
-    takes over, and a record with no deviation at all flags nothing."""
-    t = np.arange(300.0)
-    flat = np.zeros(300)
-    assert not find_spikes(flat, t).any()
-    spiked = flat.copy()
-    spiked[[50, 51, 200]] = [5.0, 5.0, -3.0]
-    assert np.array_equal(np.flatnonzero(find_spikes(spiked, t)), [50, 51, 200])
-    ramp = 1e-3 * (t - 150.0) ** 2  # exact for the local quartic: deviations are rounding only
-    assert not find_spikes(ramp, t).any()
-
-
-def test_find_spikes_input_validation():
-    t = np.arange(100.0)
-    with pytest.raises(ValueError, match="shape \\(n,\\)"):
-        find_spikes(np.zeros((2, 100)), t)
-    with pytest.raises(ValueError, match="strictly increasing"):
-        find_spikes(np.zeros(100), t[::-1])
-    with pytest.raises(ValueError, match="threshold must be > 0"):
-        find_spikes(np.zeros(100), t, threshold=0.0)
-    with pytest.raises(ValueError, match="false_alarm must be in"):
-        find_spikes(np.zeros(100), t, false_alarm=1.0)
-    with pytest.raises(ValueError, match="NaN"):
-        find_spikes(np.full(100, np.nan), t)
-    assert not find_spikes(np.array([0.0, 1.0, 0.0, 5.0]), np.arange(4.0)).any()  # too short to judge
-
+# --- 2. spikes (the finder itself is tested in test_spikes.py) ----------------------------------
 
 @pytest.mark.parametrize("method", [C.fit_turning_points, C.fit_transit])
 def test_eight_large_spikes_no_longer_bias_the_classical_methods(method):
@@ -255,7 +142,7 @@ def test_eight_large_spikes_no_longer_bias_the_classical_methods(method):
     (transits) of the records. With rejection R moves by a few hundredths of its standard
     error (measured over 100 records: bias -0.0003'' and RMS 0.014'' for turning points,
     -0.004'' and 0.026'' for transits, against standard errors of 1.2'' and 0.9'')."""
-    t, clean, _ = S.record(3.5)
+    t, clean, _ = S.simulate_record(3.5)
     shifts, se, raw = [], [], []
     for seed in range(40):
         r = np.random.default_rng(seed)
@@ -281,7 +168,7 @@ def test_eight_large_spikes_no_longer_bias_the_classical_methods(method):
 
 @pytest.mark.parametrize("K", range(2, 9))
 def test_band_matrix_closed_forms(K):
-    M = C._band(K)
+    M = C.band_matrix(K)
     c = M.sum(axis=0) / (4 * K)
     assert c @ c == pytest.approx((16 * K - 12) / (16 * K**2))
     P = np.eye(K) - 1.0 / K
@@ -310,7 +197,7 @@ def _coverage(method, reject_spikes=False):
     400 white-noise records of the nominal 3.5-period swing with no other error source, the case
     in which both methods are unbiased (checked below). The spike search flags nothing in such
     records (test_no_clean_sample_is_flagged), so it is left out here to keep the test short."""
-    t, clean, _ = S.record(3.5, sources=())
+    t, clean, _ = S.simulate_record(3.5, sources=())
     err, se, old, dof = [], [], [], set()
     for seed in range(400):
         fit = method(clean + np.random.default_rng(seed).normal(0, S.noise_sd, t.size), 1.0, reject_spikes=reject_spikes)
@@ -341,31 +228,13 @@ def test_the_alternation_damping_leaves_does_not_inflate_the_standard_error():
     """Noise-free, damped, 10.5 periods: the Schuler means alternate by ~0.04'' about R. Scatter
     measured in the parts' metric with a level alone would read that as noise (0.56''); fitted
     as a nuisance it is not (0.005'')."""
-    t, psi, _ = S.record(10.5, sources=("nonlinear", "damping"))
+    t, psi, _ = S.simulate_record(10.5, sources=("nonlinearity", "damping"))
     fit = C.fit_turning_points(psi, 1.0)
     assert fit.standard_error < 0.02 * ARCSEC and fit.dof == fit.parts.size - 2
     K = fit.parts.size
-    M = C._band(K)
+    M = C.band_matrix(K)
     G = np.linalg.inv(M @ M.T / 16)
     one = np.ones(K)
     r = fit.parts - (one @ G @ fit.parts) / (one @ G @ one)
     c = M.sum(axis=0) / (4 * K)
     assert np.sqrt(r @ G @ r / (K - 1) * (c @ c)) > 0.2 * ARCSEC
-
-
-def test_a_long_record_is_judged_in_blocks_as_it_would_be_whole(monkeypatch):
-    """Blocks bound the memory; the flags are those of the whole-record rule, spikes at block edges included."""
-    from gyrograv import spikes
-
-    rng = np.random.default_rng(21)
-    n = 45_000
-    t = np.arange(n) * 1.0 + rng.uniform(-0.01, 0.01, n)
-    psi = 0.026 * np.sin(2 * np.pi * t / 420 + 0.6) + rng.normal(0, 2 * ARCSEC, n)
-    # isolated spikes (17 or more samples apart), three of them at a block's edge
-    where = np.array([20, spikes.BLOCK - 1, spikes.BLOCK + 20, 2 * spikes.BLOCK, 31_337, n - 30])
-    psi[where] += 60 * ARCSEC * np.where(np.arange(where.size) % 2, 1, -1)
-    blocked = find_spikes(psi, t)
-    monkeypatch.setattr(spikes, "BLOCK", 10**9)
-    whole = find_spikes(psi, t)
-    np.testing.assert_array_equal(blocked, whole)
-    np.testing.assert_array_equal(np.flatnonzero(blocked), np.sort(where))

@@ -1,4 +1,4 @@
-"""Tests for the command-line tool (python -m gyrograv) and the shipped sample recording."""
+"""Tests for the command-line tool (python -m gyrograv), run on the shipped sample recording (tested in test_sample.py)."""
 
 import json
 import subprocess
@@ -8,31 +8,11 @@ import numpy as np
 import pytest
 
 from gyrograv import cli, sample
-
-
-def run(*args):
-    """The tool in this process (the import is paid once for the whole file), as a subprocess would see it."""
-    import contextlib
-    import io
-    import types
-
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            code = cli.main([str(a) for a in args])
-        except SystemExit as exc:  # argparse: --help, --version, bad options
-            code = exc.code if isinstance(exc.code, int) else 2
-    return types.SimpleNamespace(returncode=code, stdout=out.getvalue(), stderr=err.getvalue())
+from support import run
 
 
 def run_subprocess(*args):
     return subprocess.run([sys.executable, "-m", "gyrograv", *map(str, args)], capture_output=True, text=True)
-
-
-def test_sample_files_are_what_the_code_generates():
-    csv_text, json_text = sample.make_sample()
-    assert sample.sample_path().read_text() == csv_text
-    assert sample.sample_parameters() == json.loads(json_text)
 
 
 @pytest.mark.parametrize("method", cli.METHODS)

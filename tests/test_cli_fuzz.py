@@ -16,7 +16,7 @@ import numpy as np
 from hypothesis import given, strategies as st
 
 from gyrograv import cli
-from test_fuzz import examples
+from support import examples
 
 T = np.arange(0, 1300, 10.0)
 A = 60 + 5400 * np.sin(2 * np.pi * T / 420 + 0.6)

@@ -15,7 +15,7 @@ import threading
 import pytest
 
 from gyrograv import sample
-from test_cli import run  # the tool in this process
+from support import run  # the tool in this process
 
 REC = sample.sample_path()
 ARGS = ["--period", "420", "--units", "arcsec"]

@@ -14,7 +14,7 @@ from gyrograv.cofactor import (
 )
 from gyrograv.lsq import design_matrix
 
-from test_lsq import random_well_conditioned_cases
+from support import random_well_conditioned_cases
 
 
 def relative_difference(a, b, psi):
@@ -121,3 +121,18 @@ def test_zero_record_gives_zero():
 
 def test_rtol_constant_is_below_the_contract():
     assert COFACTOR_RTOL <= 1e-9
+
+
+def test_paper_readings_and_R_from_coefficients():
+    """The derived coefficients are the cofactor solution (R of LSQ); each literal reading changes what it says it changes."""
+    from gyrograv import cofactor
+    n, gamma = 1081, 2 * np.pi / 360
+    readings = cofactor.paper_readings(n, gamma)
+    assert tuple(readings) == cofactor.PAPER_READINGS
+    derived = readings["derived"]
+    assert derived == tuple(float(q) for q in cofactor.paper_R_coefficients(n, gamma, dps=40))
+    psi = 1e-4 + 0.05 * np.sin(gamma * np.arange(n) + 0.6) + 1e-6 * np.random.default_rng(2).standard_normal(n)
+    assert cofactor.R_from_coefficients(psi, gamma, derived) == pytest.approx(g.fit_lsq(psi, 1.0, gamma).R, rel=1e-9)
+    k1, k2, k3, K = derived
+    assert readings["k2, k3 without 4 cos(gamma/2)"] == pytest.approx((k1, k2 / (4 * np.cos(gamma / 2)), k3 / (4 * np.cos(gamma / 2)), K))
+    assert readings["K without sin(gamma/2)"][:3] == derived[:3] and readings["K without sin(gamma/2)"][3] != K

@@ -9,8 +9,7 @@ import pytest
 
 from gyrograv import csvfile, sample
 from gyrograv.csvfile import RecordingFileError, read_recording
-
-ARCSEC = math.pi / 648000
+from gyrograv.scenario import ARCSEC
 
 # A short record with negative values, many digits and a non-integer step: what a dialect could garble.
 T = np.round(np.arange(40) * 0.75 + 3.25, 4)

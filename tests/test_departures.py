@@ -45,7 +45,7 @@ def test_true_bound_equals_the_crlb_module_for_white_noise():
     sc = NOMINAL
     ours = dp.true_bound("white", t)
     theirs = math.sqrt(crlb.cramer_rao_bound(t.size, 1.0, sc.omega0, A=sc.amplitude, beta=sc.phase, noise_sd=sc.noise_sd,
-                                             xi=sc.damping, case="frequency_and_damping"))
+                                             xi=sc.damping, case="frequency_and_damping_unknown"))
     assert ours == pytest.approx(theirs, rel=1e-8)
 
 

@@ -9,7 +9,7 @@ import gyrograv as gg
 from gyrograv import errors as E
 from gyrograv import pendulum as P
 from gyrograv import symbolic as S
-from gyrograv.scenario import ARCSEC, NOMINAL
+from gyrograv.scenario import NOMINAL
 
 W0 = NOMINAL.omega0
 FULL = dict(A=0.03, beta=0.7, xi=2e-5, d_omega=1e-3 * W0, D=5e-5, tau=200.0)
@@ -108,44 +108,6 @@ def test_nonlinear_terms_against_simulation():
     assert abs(sim - predicted) <= 0.01 * abs(predicted)
 
 
-def test_compensation_with_true_parameters_removes_most_of_the_error():
-    s = NOMINAL
-    t = s.times()
-    psi = gg.simulate(t, R=s.R, A=s.amplitude, beta=s.phase, omega0=s.omega0, xi=s.damping,
-                      disturbance=s.disturbance())
-    raw = gg.fit_lsq(psi, s.sampling_step, s.omega_used)
-    terms = E.error_terms(len(t), s.sampling_step, s.omega_used, A=s.amplitude, beta=s.phase, xi=s.damping,
-                          d_omega=s.frequency_mismatch, D=s.disturbance_D, tau=s.disturbance_tau)
-    compensated = gg.fit_lsq(E.compensate(psi, terms), s.sampling_step, s.omega_used)
-    assert abs(compensated.R - s.R) < 0.1 * abs(raw.R - s.R)
-
-
-def test_fit_compensated_runs_and_validates():
-    s = NOMINAL
-    psi = gg.simulate(s.times(), R=s.R, A=s.amplitude, beta=s.phase, omega0=s.omega0, xi=s.damping)
-    est, terms = E.fit_compensated(psi, 1.0, s.omega0, xi=s.damping, sources=("nonlinearity", "damping", "nonisochronism"))
-    assert set(terms) == {"nonlinearity", "damping", "nonisochronism"}
-    assert abs(est.R - s.R) < abs(gg.fit_lsq(psi, 1.0, s.omega0).R - s.R)
-    with pytest.raises(ValueError, match="unknown error sources"):
-        E.fit_compensated(psi, 1.0, s.omega0, sources=("wind",))
-    with pytest.raises(ValueError, match="iterations"):
-        E.fit_compensated(psi, 1.0, s.omega0, iterations=0)
-    with pytest.raises(ValueError, match="NaN or infinite"):
-        E.fit_compensated(np.where(np.arange(psi.size) == 7, np.nan, psi), 1.0, s.omega0)
-
-
-def test_fit_compensated_batch_equals_record_by_record():
-    s = NOMINAL
-    t, clean, om = s.record(2.5)
-    records = clean + np.random.default_rng(3).normal(0.0, s.noise_sd, size=(6, t.size))
-    told = dict(xi=1.1 * s.damping, sources=("nonlinearity", "damping", "nonisochronism"))
-    batch, terms = E.fit_compensated(records, 1.0, om, **told)
-    for i, r in enumerate(records):
-        one, one_terms = E.fit_compensated(r, 1.0, om, **told)
-        assert batch.R[i] == pytest.approx(one.R, rel=1e-14, abs=1e-20)
-        assert all(terms[k][i] == pytest.approx(one_terms[k], rel=1e-13) for k in told["sources"])
-
-
 def test_error_state_map_equals_the_closed_forms():
     # the map uses three closed-form evaluations and the (A, beta) structure of the perturbations;
     # error_states evaluates the closed forms at each (A, beta) directly: they must agree to rounding
@@ -163,6 +125,12 @@ def test_error_state_map_equals_the_closed_forms():
         state_map(-1.0, 0.0)
     with pytest.raises(ValueError):
         state_map.at_beta_0["damping"][0] = 1.0  # the memoised map is immutable
+    # what the two derived parts hold: the coefficients of As (linear sources) and of sin 3 beta (nonlinearity)
+    assert set(state_map.per_unit_As) == {"damping", "nonisochronism", "frequency_mismatch"}
+    assert set(state_map.per_unit_sin3beta) == {"nonlinearity"}
+    at_90 = E.error_states(state_map.n, 1.0, W0, A=1.0, beta=math.pi / 2, **told)
+    for k in state_map.per_unit_As:
+        assert state_map.per_unit_As[k] == pytest.approx(at_90[k], rel=1e-12, abs=1e-14 * np.max(np.abs(at_90[k])))
 
 
 @pytest.mark.parametrize(
@@ -190,16 +158,6 @@ def test_error_terms_rejects_bad_input(kwargs, message):
     n, dt, omega = base.pop("n"), base.pop("dt"), base.pop("omega")
     with pytest.raises(ValueError, match=message):
         E.error_terms(n, dt, omega, **base)
-
-
-def test_scenario_is_validated_and_describes_itself():
-    from dataclasses import replace
-
-    assert NOMINAL.n_samples() == 1261
-    assert "T0 = 7 min" in NOMINAL.describe()
-    with pytest.raises(ValueError):
-        replace(NOMINAL, precession_period=-1.0)
-    assert NOMINAL.noise_sd == pytest.approx(2 * ARCSEC)
 
 
 # --- record length against the sizes of damping and mismatch -------------------------------

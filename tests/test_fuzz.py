@@ -23,26 +23,16 @@ from __future__ import annotations
 
 import collections
 import math
-import os
 import time
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import given, strategies as st
 from hypothesis.extra.numpy import array_shapes, arrays
 
 import gyrograv as gg
-
-PROFILE = os.environ.get("GYROGRAV_FUZZ", "ci")
-if PROFILE not in ("ci", "long"):
-    raise RuntimeError(f"GYROGRAV_FUZZ must be 'ci' or 'long', got {PROFILE!r}")
-FACTOR = 25 if PROFILE == "long" else 1
-
-
-def examples(n):
-    return settings(max_examples=n * FACTOR, derandomize=PROFILE == "ci", database=None, deadline=None,
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
-
+from gyrograv.scenario import ARCSEC
+from support import examples
 
 SECONDS = 5.0
 """Longest any single call may take (records here have at most a few hundred samples)."""
@@ -51,7 +41,7 @@ W = 2 * np.pi / 420.0
 DT = 20.0
 N = 60  # 2.9 periods at 21 samples a period: enough turning points and crossings for every method
 T = np.arange(N) * DT
-PSI = 60 * 4.848e-6 + 0.026 * np.sin(W * T + 0.6) + np.random.default_rng(0).normal(0, 1e-5, N)
+PSI = 60 * ARCSEC + 0.026 * np.sin(W * T + 0.6) + np.random.default_rng(0).normal(0, 1e-5, N)
 
 RECORD_WORDS = ("psi", "record", "sample", "samples", "t must", "t[", "t is", "t holds", "t contains", "t spans")
 """What a message about a bad record (or its times) says: the argument's name, or what a record lacks."""

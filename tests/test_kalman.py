@@ -161,7 +161,7 @@ def test_times_on_a_uniform_grid_give_the_dt_result(records, variant, engine, mo
     kw = _kw(variant, engine=engine)
     psi = records[:2]
     a = fit_kalman(psi, 1.0, W0, **kw)
-    n0 = kalman._initial_samples(np.arange(psi.shape[1]) * 1.0, W0, 1.0)
+    n0 = kalman.initial_samples(np.arange(psi.shape[1]) * 1.0, W0, 1.0)
 
     def same(b, history_from=0):
         scale = np.max(np.abs(a.history), axis=(0, 1))

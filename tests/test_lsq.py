@@ -5,24 +5,13 @@ import pytest
 
 import gyrograv as g
 from gyrograv.lsq import MAX_CONDITION, amplitude_phase, design_matrix, lsq_operator, regressors
+from gyrograv.model import sample_times, signal
+from support import random_well_conditioned_cases
 
 
 def model4(n, dt, omega, R, Ac, As):
-    """Model (4) sampled with plain numpy (an independent construction of the regressors)."""
-    t = np.arange(n) * dt
-    return R + Ac * np.sin(omega * t) + As * np.cos(omega * t)
-
-
-def random_well_conditioned_cases(count, seed):
-    """(n, gamma) with the record covering >= 0.1 period and gamma in [1e-4, pi - 0.01]."""
-    rng = np.random.default_rng(seed)
-    cases = []
-    while len(cases) < count:
-        n = int(np.round(np.exp(rng.uniform(np.log(3), np.log(1e5)))))
-        gamma = float(np.exp(rng.uniform(np.log(1e-4), np.log(np.pi - 0.01))))
-        if (n - 1) * gamma >= 2 * np.pi / 10:
-            cases.append((n, gamma, rng))
-    return cases
+    """Model (4) sampled through the model's own signal (not the regressors fit_lsq builds)."""
+    return signal(sample_times(n, dt), R, Ac, As, omega)
 
 
 @pytest.mark.parametrize("n, gamma, rng", random_well_conditioned_cases(60, seed=11))
@@ -236,12 +225,14 @@ def test_operator_accepts_non_contiguous_and_integer_batches():
 def test_the_operator_memo_is_bounded_in_bytes():
     from gyrograv import lsq
 
-    lsq._memo.clear()
+    lsq.clear_operator_memo()
     n = 200_000  # 6.4 MB of weights each
     for k in range(32):
         lsq.lsq_operator(n, 1.0 + k * 1e-3, 2 * np.pi / 420)
-    held = sum(op.weights.nbytes for op in lsq._memo.values())
-    assert 0 < held <= lsq.OPERATOR_MEMO_BYTES and len(lsq._memo) < 32
+    memo = lsq.memoised_operators()
+    held = sum(op.weights.nbytes for op in memo.values())
+    assert 0 < held <= lsq.OPERATOR_MEMO_BYTES and len(memo) < 32
     again = lsq.lsq_operator(n, 1.0 + 31e-3, 2 * np.pi / 420)
-    assert again is lsq._memo[(n, 1.0 + 31e-3, 2 * np.pi / 420)]  # the most recent is kept
-    lsq._memo.clear()
+    assert again is lsq.memoised_operators()[(n, 1.0 + 31e-3, 2 * np.pi / 420)]  # the most recent is kept
+    lsq.clear_operator_memo()
+    assert lsq.memoised_operators() == {}

@@ -1,13 +1,19 @@
-"""Tests for gyrograv.model: sampling, the simulated signal (1)-(3), and its integration error."""
+"""Tests for gyrograv.model: sampling, the simulated signal (1)-(3), its integration error, and the
+one fitted signal with its closed-form derivatives."""
+
+import math
 
 import numpy as np
 import pytest
 
 import gyrograv as g
-from gyrograv.model import damped_frequency, integrate_precession
+from gyrograv.model import (CASES, case_name, damped_frequency, integrate_precession, signal,
+                            signal_jacobian, symbolic_signal)
+from gyrograv.scenario import NOMINAL as S
 
 T0 = 360.0  # a precession period of minutes, as in instruments of this class
 OMEGA0 = 2 * np.pi / T0
+W0 = S.omega0
 
 
 def test_sample_times_convention():
@@ -128,3 +134,76 @@ def test_exponential_disturbance_validates():
         g.exponential_disturbance(1.0, 0.0)
     with pytest.raises(ValueError, match="D must be finite"):
         g.exponential_disturbance(np.nan, 1.0)
+
+
+# --- the fitted signal and its derivatives ------------------------------------------------------
+
+@pytest.mark.parametrize("tau", [S.disturbance_tau, np.inf])
+def test_closed_form_gradient_is_sympys(tau):
+    """model.signal_gradient (hand-written, so that a fit never imports sympy) equals the derivatives
+    sympy takes of s itself, column by column, to rounding."""
+    from gyrograv.model import SIGNAL_PARAMETERS, signal_gradient
+
+    t = np.linspace(0.0, 1500.0, 301)
+    p = dict(R=1e-4, Ac=3e-3, As=-2e-3, omega=W0 * 1.01, xi=2e-4, D=5e-4 if np.isfinite(tau) else 0.0, tau=tau)
+    _, _, functions = symbolic_signal()
+    ours = signal_gradient(t, **p)
+    assert tuple(ours) == SIGNAL_PARAMETERS
+    for name in SIGNAL_PARAMETERS:
+        theirs = np.broadcast_to(functions[name](t, *[p[k] if np.isfinite(p[k]) else 1.0 for k in SIGNAL_PARAMETERS]), t.shape)
+        if not np.isfinite(tau) and name in ("D", "tau"):
+            theirs = np.zeros_like(t)  # no disturbance: its columns are not used
+        np.testing.assert_allclose(ours[name], theirs, rtol=1e-12, atol=1e-15 * np.max(np.abs(theirs), initial=1.0))
+
+
+def test_closed_form_hessian_is_sympys():
+    """model.signal_hessian: every second derivative of s, sympy's to rounding, and no nonzero pair left out."""
+    import itertools
+
+    import sympy as sp
+
+    from gyrograv.model import SIGNAL_PARAMETERS, signal_hessian
+
+    s, _, _ = symbolic_signal()
+    names = {"R": "R", "Ac": "A_c", "As": "A_s", "omega": "omega", "xi": "xi", "D": "D", "tau": "tau"}
+    sym = {k: next(x for x in s.free_symbols if str(x) == v) for k, v in names.items()}
+    tsym = next(x for x in s.free_symbols if str(x) == "t")
+    t = np.linspace(0.0, 1500.0, 301)
+    p = dict(R=1e-4, Ac=3e-3, As=-2e-3, omega=W0 * 1.01, xi=2e-4, D=5e-4, tau=S.disturbance_tau)
+    ours = signal_hessian(t, **p)
+    order = {name: i for i, name in enumerate(SIGNAL_PARAMETERS)}
+    for a, b in itertools.combinations_with_replacement(SIGNAL_PARAMETERS, 2):
+        expr = sp.diff(s, sym[a], sym[b])
+        f = sp.lambdify((tsym, *[sym[k] for k in SIGNAL_PARAMETERS]), expr, "numpy")
+        theirs = np.broadcast_to(f(t, *[p[k] for k in SIGNAL_PARAMETERS]), t.shape)
+        key = (a, b) if order[a] <= order[b] else (b, a)
+        if expr == 0:
+            assert key not in ours
+            continue
+        np.testing.assert_allclose(ours[key], theirs, rtol=1e-12, atol=1e-15 * np.max(np.abs(theirs)))
+
+
+def test_signal_is_the_model_and_its_batch_gives_one_curve_per_record():
+    t = np.linspace(0.0, 1000.0, 51)
+    one = signal(t, 1e-4, 3e-3, -2e-3, W0, 2e-5, 5e-4, 300.0)
+    by_hand = 1e-4 + np.exp(-2e-5 * t) * (3e-3 * np.sin(W0 * t) - 2e-3 * np.cos(W0 * t)) + 5e-4 * np.exp(-t / 300.0)
+    np.testing.assert_allclose(one, by_hand, rtol=1e-15, atol=1e-18)
+    assert np.array_equal(signal(t, 1e-4, 3e-3, -2e-3, W0, 2e-5, 0.0, 300.0), signal(t, 1e-4, 3e-3, -2e-3, W0, 2e-5))
+    assert np.array_equal(signal(t, 1e-4, 3e-3, -2e-3, W0, 2e-5, 5e-4, math.inf), signal(t, 1e-4, 3e-3, -2e-3, W0, 2e-5))
+    batch = signal(t, np.array([1e-4, 2e-4]), np.array([3e-3, 1e-3]), -2e-3, W0, 2e-5, np.array([5e-4, 0.0]),
+                   np.array([300.0, math.inf]))
+    assert batch.shape == (2, t.size)
+    np.testing.assert_allclose(batch[0], one, rtol=1e-15, atol=1e-18)
+    np.testing.assert_allclose(batch[1], signal(t, 2e-4, 1e-3, -2e-3, W0, 2e-5), rtol=1e-15, atol=1e-18)
+
+
+def test_jacobian_columns_follow_the_cases():
+    t = np.linspace(0.0, 1000.0, 51)
+    kw = dict(R=0.0, A=0.02, beta=0.6, omega=W0, xi=2e-5, D=5e-4, tau=300.0)
+    for case, names in CASES.items():
+        assert names[0] == "R" and signal_jacobian(t, case=case, **kw).shape == (t.size, len(names))
+    for case in CASES:
+        assert case_name(case) == case
+    for name in ("everything", "frequency", None):   # "frequency" once meant the frequency unknown: no longer a name
+        with pytest.raises(ValueError, match="case must be one of"):
+            case_name(name)

@@ -8,8 +8,7 @@ import pytest
 
 from gyrograv import noise
 from gyrograv.noise import NoiseModel
-
-ARCSEC = math.pi / 648000
+from gyrograv.scenario import ARCSEC
 
 
 def uneven_grid(n=300, seed=0):
@@ -65,7 +64,7 @@ def test_first_order_recursion_matches_a_loop_across_block_boundaries():
     a = np.zeros((2, n))
     for k in range(n - 1):
         a[:, k + 1] = g[k] * a[:, k] + h[k] * y[:, k]
-    got = noise._first_order(g, h, y)
+    got = noise.first_order_recursion(g, h, y)
     assert np.max(np.abs(got - a)) < 1e-10 * np.max(np.abs(a))
 
 

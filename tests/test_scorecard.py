@@ -75,7 +75,7 @@ def test_every_claim_has_a_record_that_points_at_a_real_section():
         assert notebook.is_file(), f"{claim}: no chapter {entry['chapter']}"
         markdown = "".join("".join(c["source"]) for c in json.loads(notebook.read_text())["cells"] if c["cell_type"] == "markdown")
         assert f"({entry['section']})=" in markdown, f"{claim}: {entry['section']} is not a section target of {notebook.name}"
-        assert f'scorecard.record("{claim}"' in notebook.read_text().replace('\\"', '"'), f"{claim}: {notebook.name} does not record it"
+        assert f'scorecard.decide("{claim}"' in notebook.read_text().replace('\\"', '"'), f"{claim}: {notebook.name} does not decide it"
 
 
 def test_the_scorecard_page_shows_what_the_records_say():
@@ -98,3 +98,49 @@ def test_a_verdict_on_a_reconstruction_says_so():
     for claim, entry in records.items():
         if entry["verdict"] == "confirmed as reconstructed":
             assert "reconstruction" in entry["evidence"], f"{claim}: the evidence does not say what was reconstructed"
+
+
+def test_decide_computes_records_prints_and_asserts(tmp_path, capsys):
+    checks = {"one thing holds": True, "another does not": False}
+    entry = S.decide("solvability", checks, expect="confirmed within limits", evidence="n = 3",
+                     chapter="01-model-and-lsq", section="ch1-x", directory=tmp_path)
+    assert entry["verdict"] == "confirmed within limits"
+    assert json.loads((tmp_path / "solvability.json").read_text())["verdict"] == "confirmed within limits"
+    out = capsys.readouterr().out
+    assert "scorecard, solvability: confirmed within limits: n = 3" in out
+    assert "one thing holds: yes" in out and "another does not: no" in out
+    for held, verdict in (((True, True), "confirmed"), ((False, False), "not confirmed")):
+        assert S.decide("closed-form-sums", dict(zip("ab", held)), expect=verdict, evidence="e", chapter="c", section="s",
+                        directory=tmp_path)["verdict"] == verdict
+    custom = ("confirmed as reconstructed", "not confirmed", "not confirmed")
+    assert S.decide("error-formulas", {"a": True}, verdicts=custom, expect="confirmed as reconstructed", evidence="e",
+                    chapter="c", section="s", directory=tmp_path)["verdict"] == "confirmed as reconstructed"
+
+
+def test_decide_refuses_a_verdict_the_text_does_not_give_and_writes_nothing(tmp_path):
+    with pytest.raises(AssertionError, match=r"the checks give 'confirmed within limits', the text says 'confirmed'.*failing: \['b'\]"):
+        S.decide("solvability", {"a": True, "b": False}, expect="confirmed", evidence="e", chapter="c", section="s", directory=tmp_path)
+    with pytest.raises(AssertionError, match="'not shown'"):
+        S.decide("cramer-rao", {"a": False}, expect="added", evidence="e", chapter="c", section="s", directory=tmp_path)
+    assert not list(tmp_path.iterdir())
+    with pytest.raises(ValueError, match="checks"):
+        S.decide("solvability", {}, expect="confirmed", evidence="e", chapter="c", section="s", directory=tmp_path)
+
+
+def test_chapter_table_shows_the_chapter_records_in_claim_order(tmp_path):
+    record_all(tmp_path)
+    S.record("solvability", "not confirmed", "e", chapter="02-x", section="ch2-a", directory=tmp_path)
+    S.record("three-periods", "contradicted", "e", chapter="02-x", section="ch2-b", directory=tmp_path)
+    lines = S.chapter_table("02-x", directory=tmp_path).splitlines()
+    assert len(lines) == 4 and "**not confirmed**" in lines[2] and "**contradicted**" in lines[3] and "ch2-b" in lines[3]
+    with pytest.raises(ValueError, match="no records of chapter"):
+        S.chapter_table("99-none", directory=tmp_path)
+
+
+def test_chapter_verdict_tables_are_computed_not_typed():
+    """The chapters that close with a verdict table render it from the records (gyrograv.book.verdicts)."""
+    for name in ("01-model-and-lsq", "03-error-terms"):
+        cells = json.loads((ROOT / "notebooks" / f"{name}.ipynb").read_text())["cells"]
+        typed = [c for c in cells if c["cell_type"] == "markdown" and "| verdict" in "".join(c["source"])]
+        assert not typed, f"{name} types a verdict table by hand"
+        assert any("verdicts(CHAPTER)" in "".join(c["source"]) for c in cells if c["cell_type"] == "code")

@@ -126,3 +126,10 @@ def test_amplitude_phase_rule_matches_library(Ac, As):
     exact = {s.Ac: sp.Rational(Ac), s.As: sp.Rational(As)}  # the doubles, exactly
     assert float(A.subs(exact).evalf(30)) == pytest.approx(amp, rel=1e-15)
     assert float(beta.subs(exact).evalf(30)) == pytest.approx(phase, rel=1e-15)
+
+
+def test_determinant_factors():
+    """The two factors of det c, their readings as centred sums, and which vanishes at k pi (chapter 1's text)."""
+    f = S.determinant_factors(ns=(3, 4))
+    assert f["product_ok"] and f["readings_ok"]
+    assert f["limits"] == {(3, 0): (0, 0), (3, sp.pi): (0, 16), (4, 0): (0, 0), (4, sp.pi): (2, 0)}

@@ -1,16 +1,16 @@
-"""Tests for gyrograv.joint (variable projection); gyrograv.classical is tested in test_classical.py."""
+"""Tests for gyrograv.joint: the joint fit by variable projection, its batch paths, and the ML estimate."""
 
 import numpy as np
 import pytest
 
 import gyrograv as gg
 from gyrograv import crlb
-from gyrograv.joint import fit_joint, fit_joint_batch
+from gyrograv.joint import VariableProjection, fit_joint, fit_joint_batch, ml_estimate
 from gyrograv.scenario import ARCSEC, NOMINAL as S
 
 
 def test_joint_recovers_every_parameter_without_noise():
-    t, psi, om = S.record(3, sources=("damping", "frequency_mismatch"))
+    t, psi, om = S.simulate_record(3, sources=("damping", "frequency_mismatch"))
     j = fit_joint(psi, 1.0, om)
     assert j.converged
     assert j.R == pytest.approx(S.R, abs=1e-6 * ARCSEC)
@@ -20,7 +20,7 @@ def test_joint_recovers_every_parameter_without_noise():
 
 
 def test_joint_with_disturbance_removes_it():
-    t, psi, om = S.record(3, sources=("damping", "frequency_mismatch", "disturbance"))
+    t, psi, om = S.simulate_record(3, sources=("damping", "frequency_mismatch", "disturbance"))
     j = fit_joint(psi, 1.0, om, disturbance=True, tau_guess=300.0)
     assert j.R == pytest.approx(S.R, abs=1e-4 * ARCSEC)
     assert j.D == pytest.approx(S.disturbance_D, rel=1e-4)
@@ -28,19 +28,19 @@ def test_joint_with_disturbance_removes_it():
 
 
 def test_joint_standard_error_matches_monte_carlo_and_the_bound():
-    t, clean, om = S.record(2.5, sources=("damping", "frequency_mismatch"))
+    t, clean, om = S.simulate_record(2.5, sources=("damping", "frequency_mismatch"))
     rng = np.random.default_rng(21)
     fits = [fit_joint(clean + rng.normal(0, S.noise_sd, t.size), 1.0, om) for _ in range(150)]
     errors = np.array([f.R for f in fits]) - S.R
     bound = crlb.cramer_rao_bound(t.size, 1.0, S.omega0, A=S.amplitude, beta=S.phase, noise_sd=S.noise_sd,
-                                  xi=S.damping, case="frequency_and_damping")
+                                  xi=S.damping, case="frequency_and_damping_unknown")
     # MSE / CRLB within 3 Monte Carlo standard errors of 1 (sqrt(2/150) = 0.12)
     assert np.mean(errors**2) / bound == pytest.approx(1.0, abs=0.35)
     assert np.median([f.standard_errors["R"] for f in fits]) == pytest.approx(np.sqrt(bound), rel=0.15)
 
 
 def test_joint_flags_an_unidentifiable_disturbance():
-    t, psi, om = S.record(1.0, sources=("damping",))  # no disturbance in the data, one period
+    t, psi, om = S.simulate_record(1.0, sources=("damping",))  # no disturbance in the data, one period
     with pytest.raises(ValueError, match="not identifiable|did not|failed"):
         fit_joint(psi + np.random.default_rng(2).normal(0, S.noise_sd, t.size), 1.0, om, disturbance=True)
     j = fit_joint(psi + np.random.default_rng(2).normal(0, S.noise_sd, t.size), 1.0, om, disturbance=True, raise_on_failure=False)
@@ -59,11 +59,11 @@ def test_joint_bad_input(kwargs, message):
 
 def test_joint_with_disturbance_attains_its_bound():
     """MSE / CRLB (frequency, damping and disturbance unknown) within Monte Carlo error of 1."""
-    t, clean, om = S.record(3)
+    t, clean, om = S.simulate_record(3)
     rng = np.random.default_rng(22)
     errors = np.array([fit_joint(clean + rng.normal(0, S.noise_sd, t.size), 1.0, om, disturbance=True).R for _ in range(100)]) - S.R
     bound = crlb.cramer_rao_bound(t.size, 1.0, S.omega0, A=S.amplitude, beta=S.phase, noise_sd=S.noise_sd, xi=S.damping,
-                                  D=S.disturbance_D, tau=S.disturbance_tau, case="frequency_damping_disturbance")
+                                  D=S.disturbance_D, tau=S.disturbance_tau, case="frequency_damping_disturbance_unknown")
     # the nonlinear pendulum's O(A^3) terms are unmodelled but far below the noise (chapter 2);
     # 3 Monte Carlo standard errors of the ratio: 3 sqrt(2/100) = 0.42
     assert np.mean(errors**2) / bound == pytest.approx(1.0, abs=0.42)
@@ -71,12 +71,10 @@ def test_joint_with_disturbance_attains_its_bound():
 
 def test_projection_jacobian_matches_finite_differences():
     """The analytic variable-projection Jacobian (Golub & Pereyra) against central differences."""
-    from gyrograv.joint import _Projection
-
-    t, psi, om = S.record(2.0)
+    t, psi, om = S.simulate_record(2.0)
     psi = psi + np.random.default_rng(4).normal(0, S.noise_sd, t.size)
     for damping, disturbance in [(False, False), (True, False), (True, True)]:
-        vp = _Projection(psi, t, om, damping, disturbance)
+        vp = VariableProjection(psi, t, om, damping, disturbance)
         z = np.array([0.3] + ([0.02] if damping else []) + ([2.0] if disturbance else []))
         jac = vp.jacobian(z).copy()
         for k in range(z.size):
@@ -91,7 +89,7 @@ def test_projection_jacobian_matches_finite_differences():
 def test_batched_fit_finds_the_same_minimum_as_cold_fits():
     """fit_joint_batch (one Levenberg-Marquardt over the whole batch, warm-started) against fit_joint
     (scipy's trust-region solver, per record, from the omega scan): two solvers, one minimum."""
-    t, clean, om = S.record(2.5)
+    t, clean, om = S.simulate_record(2.5)
     records = clean + np.random.default_rng(6).normal(0, S.noise_sd, size=(10, t.size))
     for disturbance in (False, True):
         batch = fit_joint_batch(records, 1.0, om, disturbance=disturbance, chunk=4)  # several chunks
@@ -105,7 +103,7 @@ def test_batched_fit_finds_the_same_minimum_as_cold_fits():
 
 
 def test_batch_and_start_validation():
-    t, psi, om = S.record(2.0)
+    t, psi, om = S.simulate_record(2.0)
     with pytest.raises(ValueError, match="shape \\(m, n\\)"):
         fit_joint_batch(psi, 1.0, om)
     with pytest.raises(ValueError, match="chunk must be"):
@@ -119,7 +117,7 @@ def test_batch_and_start_validation():
 
 def test_a_disturbance_longer_than_a_hundred_records_is_flagged_not_reported():
     """tau >> T makes D e^{-t/tau} a straight line whose level R cannot be told from: flagged."""
-    t, psi, om = S.record(2.0, sources=("damping",))
+    t, psi, om = S.simulate_record(2.0, sources=("damping",))
     ramp = psi + 1e-4 * np.exp(-t / (1e4 * t[-1]))
     j = fit_joint(ramp, 1.0, om, disturbance=True, raise_on_failure=False)
     assert not j.converged and "not identifiable" in j.message
@@ -127,7 +125,7 @@ def test_a_disturbance_longer_than_a_hundred_records_is_flagged_not_reported():
 
 def test_batched_fit_flags_the_same_records_as_cold_fits():
     """One period cannot identify D and tau in most records: the batch must flag exactly those."""
-    t, clean, om = S.record(1.0)
+    t, clean, om = S.simulate_record(1.0)
     records = clean + np.random.default_rng(2011).normal(0, S.noise_sd, size=(12, t.size))
     batch = fit_joint_batch(records, 1.0, om, disturbance=True, raise_on_failure=False)
     cold = [fit_joint(r, 1.0, om, disturbance=True, raise_on_failure=False) for r in records]
@@ -138,12 +136,12 @@ def test_batched_fit_flags_the_same_records_as_cold_fits():
 
 
 def test_unconstrained_batch_is_the_maximum_likelihood_estimate():
-    """fit_joint_batch with nonnegative_damping=False against crlb.ml_estimate (MINPACK on the full model,
+    """fit_joint_batch with nonnegative_damping=False against joint.ml_estimate (MINPACK on the full model,
     no projection, started from LSQ): two routes to the same unconstrained ML estimate."""
-    t, clean, om = S.record(2.0, sources=())   # exact model: the true damping is 0, so about half the estimates are < 0
+    t, clean, om = S.simulate_record(2.0, sources=())   # exact model: the true damping is 0, so about half the estimates are < 0
     records = clean + np.random.default_rng(12).normal(0, S.noise_sd, size=(12, t.size))
     batch = fit_joint_batch(records, 1.0, om, nonnegative_damping=False)
-    ml = np.array([crlb.ml_estimate(r, 1.0, om, xi_guess=0.0) for r in records])
+    ml = np.array([ml_estimate(r, 1.0, om, xi_guess=0.0) for r in records])
     assert np.any([f.xi < 0 for f in batch])  # the sign is free
     for f, x in zip(batch, ml):
         assert abs(f.R - x[0]) < 1e-3 * f.standard_errors["R"]
@@ -156,7 +154,7 @@ def test_unconstrained_batch_is_the_maximum_likelihood_estimate():
 def test_joint_needs_the_frequency_only_to_within_its_scan(off):
     """The omega scan covers +/- 5 % of the guess: told a frequency up to 4.5 % off, the fit still finds the
     true (damped) frequency and R, one record and a batch alike."""
-    t, psi, _ = S.record(2.0, sources=("damping", "frequency_mismatch"))
+    t, psi, _ = S.simulate_record(2.0, sources=("damping", "frequency_mismatch"))
     j = fit_joint(psi, 1.0, S.omega0 * (1 + off))
     assert j.omega == pytest.approx(np.sqrt(S.omega0**2 - S.damping**2), rel=1e-9)
     assert j.R == pytest.approx(S.R, abs=1e-6 * ARCSEC)
@@ -189,7 +187,7 @@ def _as_vector(j, names):
 
 
 def _records(m, seed, periods=3.0):
-    t, clean, omega = S.record(periods)
+    t, clean, omega = S.simulate_record(periods)
     return t, clean + np.random.default_rng(seed).normal(0.0, S.noise_sd, size=(m, t.size)), omega
 
 

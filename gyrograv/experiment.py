@@ -1,0 +1,255 @@
+"""Monte Carlo experiments: a scenario, named estimators, observation times and seeds in, a tidy table out.
+
+The chapters compare estimators the same way: for each observation time, simulate the
+scenario's record once (noise-free), add a batch of seeded noise records, hand the whole batch
+to every estimator, and compare each estimate of R with the truth. :func:`monte_carlo` is that
+loop, once; it returns one row per (observation time, estimator, record), and
+:func:`bias_rms` reduces it to the bias and RMS error per estimator and observation time.
+
+An estimator here is any callable ``estimator(records, omega) -> R`` taking an (m, n) batch
+and the frequency the scenario tells the estimator, and returning m estimates of R (NaN where
+it cannot answer a record). The classes below make the book's estimators of that form from
+the library's fits, so that a chapter names its estimators instead of writing them:
+
+>>> from gyrograv.scenario import NOMINAL
+>>> table = monte_carlo(NOMINAL, {"LSQ": LSQ(NOMINAL.sampling_step)}, [1.5, 3.0], records=20, seed=1)
+>>> sorted(table.columns)
+['R', 'error', 'estimator', 'periods', 'record']
+
+The noise of observation time ``periods[i]`` is drawn from one ``numpy.random.default_rng(seed)``
+in the order of ``periods`` (a batch of shape (records, n) each), so that every estimator sees
+the same records and a study can be rerun exactly.
+
+The small helpers at the end read such a study's curves: :func:`nearest` (the grid point
+closest to an observation time), :func:`first_reaching` (the first observation time at which a
+curve meets a target) and :func:`settled_from` (the first from which it stays there).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from . import _validation as v
+from .scenario import ARCSEC
+
+__all__ = ["LSQ", "Kalman", "Compensated", "TrueCompensated", "PerRecord", "Joint", "MaximumLikelihood",
+           "monte_carlo", "bias_rms", "nearest", "first_reaching", "settled_from", "predicted_rms"]
+
+
+@dataclass(frozen=True)
+class LSQ:
+    """The paper's least squares at the frequency it is told (:func:`gyrograv.fit_lsq`)."""
+    dt: float
+
+    def __call__(self, records, omega):
+        from .lsq import fit_lsq
+        return np.atleast_1d(fit_lsq(records, self.dt, omega).R)
+
+
+@dataclass(frozen=True)
+class Kalman:
+    """A Kalman filter of :func:`gyrograv.kalman.fit_kalman`: ``variant`` and its options (``xi``,
+    ``xi_sd``, ...) as there; the final state's R."""
+    dt: float
+    noise_sd: float
+    variant: str = "static"
+    options: dict = field(default_factory=dict)
+
+    def __call__(self, records, omega):
+        from .kalman import fit_kalman
+        return np.atleast_1d(fit_kalman(records, self.dt, omega, noise_sd=self.noise_sd, variant=self.variant, **self.options).R)
+
+
+@dataclass(frozen=True)
+class Compensated:
+    """LSQ with the paper's compensation as an instrument runs it (:func:`gyrograv.compensation.fit_compensated`),
+    told what ``options`` say (``xi``, ``sources``, ...)."""
+    dt: float
+    options: dict = field(default_factory=dict)
+
+    def __call__(self, records, omega):
+        from .compensation import fit_compensated
+        return np.atleast_1d(fit_compensated(records, self.dt, omega, **self.options)[0].R)
+
+
+@dataclass(frozen=True)
+class TrueCompensated:
+    """LSQ minus the five first-order error terms evaluated with the scenario's true parameters: the
+    ideal compensation the paper implies, which no instrument can run (it would need to know them)."""
+    scenario: Any
+
+    def __call__(self, records, omega):
+        from .errors import error_terms
+        from .lsq import fit_lsq
+        sc = self.scenario
+        terms = error_terms(np.shape(records)[-1], sc.sampling_step, sc.omega_used, A=sc.amplitude, beta=sc.phase, xi=sc.damping,
+                            d_omega=sc.frequency_mismatch, D=sc.disturbance_D, tau=sc.disturbance_tau)
+        return np.atleast_1d(fit_lsq(records, sc.sampling_step, omega).R) - sum(terms.values())
+
+
+@dataclass(frozen=True)
+class PerRecord:
+    """A method that fits one record at a time, ``method(record, dt) -> result with .R`` (the classical
+    turning-point and transit methods), run over a batch: NaN where it cannot answer a record
+    (too few turning points, ...)."""
+    method: Any
+    dt: float
+
+    def __call__(self, records, omega):
+        out = []
+        for r in np.atleast_2d(records):
+            try:
+                out.append(self.method(r, self.dt).R)
+            except ValueError:
+                out.append(np.nan)
+        return np.array(out)
+
+
+@dataclass(frozen=True)
+class Joint:
+    """The warm-started joint fit of a batch (:func:`gyrograv.joint.fit_joint_batch`) with ``options``
+    (``disturbance=True``, ...); NaN where a fit does not converge. With ``fallback=True`` (only
+    with the disturbance modelled) the records whose fit cannot identify D and tau are fitted
+    again without it."""
+    dt: float
+    options: dict = field(default_factory=dict)
+    fallback: bool = False
+
+    def __post_init__(self):
+        if self.fallback and not self.options.get("disturbance"):
+            raise ValueError("fallback=True falls back from disturbance=True: pass options={'disturbance': True}")
+
+    def _fit(self, records, omega, options):
+        from .joint import fit_joint_batch
+        fits = fit_joint_batch(records, self.dt, omega, raise_on_failure=False, **options)
+        return np.array([f.R if f.converged else np.nan for f in fits])
+
+    def __call__(self, records, omega):
+        records = np.atleast_2d(records)
+        R = self._fit(records, omega, self.options)
+        failed = np.isnan(R)
+        if self.fallback and failed.any():
+            R[failed] = self._fit(records[failed], omega, {k: x for k, x in self.options.items() if k != "disturbance"})
+        return R
+
+
+@dataclass(frozen=True)
+class MaximumLikelihood:
+    """Maximum likelihood with the frequency and the damping unknown: the joint fit of the batch without
+    the constraint xi >= 0 (tested equal to :func:`gyrograv.joint.ml_estimate` record by record)."""
+    dt: float
+
+    def __call__(self, records, omega):
+        from .joint import fit_joint_batch
+        return np.array([f.R for f in fit_joint_batch(records, self.dt, omega, nonnegative_damping=False)])
+
+
+def monte_carlo(scenario, estimators: dict, periods, *, records: int, seed: int, sources=None):
+    """Every estimator on the same seeded noise records of ``scenario``, at each observation time.
+
+    Parameters
+    ----------
+    scenario : gyrograv.scenario.Scenario
+        The motion, its noise and the frequency each estimator is told.
+    estimators : dict
+        Name -> callable ``(records, omega) -> R`` (the classes of this module, or any such).
+    periods : sequence of float
+        Observation times T_C / T0.
+    records : int
+        Noise records per observation time.
+    seed : int
+        Seed of the one generator the noise is drawn from (in the order of ``periods``).
+    sources : tuple of str, optional
+        The error sources switched on in the simulated motion (:meth:`Scenario.simulate_record`); default
+        all of them.
+
+    Returns a ``pandas.DataFrame`` with one row per observation time, estimator and record, in
+    that order: ``periods``, ``estimator``, ``record`` (0 .. records-1), ``R`` and ``error``
+    (R - truth), both in radians.
+    """
+    import pandas as pd
+
+    if not isinstance(estimators, dict) or not estimators or not all(callable(e) for e in estimators.values()):
+        raise ValueError("estimators must be a non-empty dict of name -> callable(records, omega)")
+    if isinstance(records, bool) or not isinstance(records, (int, np.integer)) or records < 1:
+        raise ValueError(f"records must be a positive integer, got {records!r}")
+    m = int(records)
+    periods = [v.positive_finite(P, "periods") for P in np.atleast_1d(np.asarray(periods, dtype=float))]
+    rng = np.random.default_rng(seed)
+    kwargs = {} if sources is None else {"sources": tuple(sources)}
+    columns = {"periods": [], "estimator": [], "record": [], "R": []}
+    for P in periods:
+        t, clean, omega = scenario.simulate_record(P, **kwargs)
+        batch = clean + rng.normal(0.0, scenario.noise_sd, size=(m, t.size))
+        for name, estimate in estimators.items():
+            R = np.asarray(estimate(batch, omega), dtype=float)
+            if R.shape != (m,):
+                raise ValueError(f"estimator {name!r} returned shape {R.shape} for {m} records")
+            columns["periods"].extend([P] * m)
+            columns["estimator"].extend([name] * m)
+            columns["record"].extend(range(m))
+            columns["R"].extend(R)
+    table = pd.DataFrame(columns)
+    table["error"] = table["R"] - scenario.R
+    return table
+
+
+def bias_rms(table, unit: float = ARCSEC):
+    """Bias and RMS error of each estimator at each observation time of a :func:`monte_carlo` table.
+
+    Returns two dicts, estimator name -> array over the table's observation times (in the
+    table's order), in ``unit`` (default arcseconds). Like the mean it is, a bias or RMS is NaN
+    where any record of its batch is NaN: an estimator that refused a record has no RMS there.
+    """
+    bias, rms = {}, {}
+    for name in dict.fromkeys(table["estimator"]):
+        rows = table[table["estimator"] == name]
+        errors = [np.asarray(group["error"], dtype=float) / unit for _, group in rows.groupby("periods", sort=False)]
+        bias[name] = np.array([np.mean(e) for e in errors])
+        rms[name] = np.array([np.sqrt(np.mean(e ** 2)) for e in errors])
+    return bias, rms
+
+
+def nearest(grid, value) -> int:
+    """Index of the point of ``grid`` closest to ``value``."""
+    grid = np.asarray(grid, dtype=float)
+    if grid.ndim != 1 or grid.size == 0:
+        raise ValueError("grid must be a non-empty 1-D array")
+    return int(np.argmin(np.abs(grid - v.finite_real(value, "value"))))
+
+
+def first_reaching(grid, series, target: float, where=None) -> float:
+    """The first point of ``grid`` at which ``series <= target`` (only among ``where``, a boolean mask,
+    if given); ``inf`` if there is none."""
+    grid, series = np.asarray(grid, dtype=float), np.asarray(series, dtype=float)
+    mask = np.ones(grid.shape, bool) if where is None else np.asarray(where, dtype=bool)
+    ok = np.flatnonzero(series[mask] <= target)
+    return float(grid[mask][ok[0]]) if ok.size else math.inf
+
+
+def settled_from(grid, series, target: float) -> float:
+    """The first point of ``grid`` from which ``series`` stays finite and at or below ``target`` to the
+    end of the grid; ``inf`` if it never settles there."""
+    grid, series = np.asarray(grid, dtype=float), np.asarray(series, dtype=float)
+    ok = np.isfinite(series) & (series <= target)
+    for i in range(grid.size):
+        if ok[i:].all():
+            return float(grid[i])
+    return math.inf
+
+
+def predicted_rms(scenario, observation_periods: float, unit: float = ARCSEC) -> float:
+    """RMS error of the uncompensated LSQ estimate predicted without simulation: the first-order bias of
+    the five sources (:func:`gyrograv.errors.error_terms`) and the noise-limited spread
+    sigma_R (the cofactor inverse, in 40 digits) added in quadrature, in ``unit``."""
+    from .cofactor import cramer_inverse
+    from .errors import error_terms
+    sc = scenario
+    n = sc.n_samples(observation_periods)
+    bias = sum(error_terms(n, sc.sampling_step, sc.omega_used, A=sc.amplitude, beta=sc.phase, xi=sc.damping,
+                           d_omega=sc.frequency_mismatch, D=sc.disturbance_D, tau=sc.disturbance_tau).values())
+    spread = sc.noise_sd * math.sqrt(cramer_inverse(n, sc.omega_used * sc.sampling_step, dps=40)[0][0, 0])
+    return math.hypot(bias, spread) / unit

@@ -1,0 +1,61 @@
+"""Tests for gyrograv.compensation: the paper's compensation, as told and as an instrument runs it."""
+
+import numpy as np
+import pytest
+
+import gyrograv as gg
+from gyrograv import compensation as C
+from gyrograv import errors as E
+from gyrograv.scenario import NOMINAL
+
+
+def test_compensation_with_true_parameters_removes_most_of_the_error():
+    s = NOMINAL
+    t = s.times()
+    psi = gg.simulate(t, R=s.R, A=s.amplitude, beta=s.phase, omega0=s.omega0, xi=s.damping,
+                      disturbance=s.disturbance())
+    raw = gg.fit_lsq(psi, s.sampling_step, s.omega_used)
+    terms = E.error_terms(len(t), s.sampling_step, s.omega_used, A=s.amplitude, beta=s.phase, xi=s.damping,
+                          d_omega=s.frequency_mismatch, D=s.disturbance_D, tau=s.disturbance_tau)
+    compensated = gg.fit_lsq(C.compensate(psi, terms), s.sampling_step, s.omega_used)
+    assert abs(compensated.R - s.R) < 0.1 * abs(raw.R - s.R)
+
+
+def test_fit_compensated_runs_and_validates():
+    s = NOMINAL
+    psi = gg.simulate(s.times(), R=s.R, A=s.amplitude, beta=s.phase, omega0=s.omega0, xi=s.damping)
+    est, terms = C.fit_compensated(psi, 1.0, s.omega0, xi=s.damping, sources=("nonlinearity", "damping", "nonisochronism"))
+    assert set(terms) == {"nonlinearity", "damping", "nonisochronism"}
+    assert abs(est.R - s.R) < abs(gg.fit_lsq(psi, 1.0, s.omega0).R - s.R)
+    with pytest.raises(ValueError, match="unknown error sources"):
+        C.fit_compensated(psi, 1.0, s.omega0, sources=("wind",))
+    with pytest.raises(ValueError, match="iterations"):
+        C.fit_compensated(psi, 1.0, s.omega0, iterations=0)
+    with pytest.raises(ValueError, match="NaN or infinite"):
+        C.fit_compensated(np.where(np.arange(psi.size) == 7, np.nan, psi), 1.0, s.omega0)
+
+
+def test_fit_compensated_batch_equals_record_by_record():
+    s = NOMINAL
+    t, clean, om = s.simulate_record(2.5)
+    records = clean + np.random.default_rng(3).normal(0.0, s.noise_sd, size=(6, t.size))
+    told = dict(xi=1.1 * s.damping, sources=("nonlinearity", "damping", "nonisochronism"))
+    batch, terms = C.fit_compensated(records, 1.0, om, **told)
+    for i, r in enumerate(records):
+        one, one_terms = C.fit_compensated(r, 1.0, om, **told)
+        assert batch.R[i] == pytest.approx(one.R, rel=1e-14, abs=1e-20)
+        assert all(terms[k][i] == pytest.approx(one_terms[k], rel=1e-13) for k in told["sources"])
+
+
+def test_the_compensation_lives_in_its_own_module():
+    """An estimator, not a formula: exported by the package from compensation, and no longer by errors."""
+    assert C.fit_compensated is gg.fit_compensated
+    assert not hasattr(E, "fit_compensated") and not hasattr(E, "compensate")
+
+
+def test_compensate_validates_its_record_and_its_terms():
+    with pytest.raises(ValueError, match="NaN or infinite"):
+        C.compensate(np.array([0.0, np.nan, 1.0, 2.0]), {"damping": 1e-6})
+    with pytest.raises(ValueError, match="error terms must be finite"):
+        C.compensate(np.zeros(10), {"damping": np.inf})
+    assert np.array_equal(C.compensate(np.zeros(4), {"damping": 1.0, "disturbance": 0.5}), np.full(4, -1.5))

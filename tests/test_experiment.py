@@ -1,0 +1,99 @@
+"""Tests for gyrograv.experiment: the Monte Carlo loop the chapters share, its estimators and its readers."""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import gyrograv as gg
+from gyrograv import classical, compensation, errors, experiment as E
+from gyrograv.joint import fit_joint_batch
+from gyrograv.scenario import ARCSEC, NOMINAL
+
+SC = NOMINAL
+DT = SC.sampling_step
+
+
+def test_monte_carlo_is_the_loop_it_replaces():
+    """Same seed, same order: the table holds exactly what the hand-written loop of the chapters computed."""
+    periods = [1.5, 3.0]
+    table = E.monte_carlo(SC, {"LSQ": E.LSQ(DT), "KF": E.Kalman(DT, SC.noise_sd)}, periods, records=7, seed=11)
+    assert list(table.columns) == ["periods", "estimator", "record", "R", "error"] and len(table) == 2 * 2 * 7
+    rng = np.random.default_rng(11)
+    for P in periods:
+        t, clean, omega = SC.simulate_record(P)
+        batch = clean + rng.normal(0.0, SC.noise_sd, size=(7, t.size))
+        rows = table[(table.periods == P) & (table.estimator == "LSQ")]
+        np.testing.assert_array_equal(rows.R.to_numpy(), gg.fit_lsq(batch, DT, omega).R)
+        np.testing.assert_array_equal(rows.error.to_numpy(), gg.fit_lsq(batch, DT, omega).R - SC.R)
+        assert rows.record.tolist() == list(range(7))
+    bias, rms = E.bias_rms(table)
+    assert list(bias) == ["LSQ", "KF"] and bias["LSQ"].shape == (2,)
+    np.testing.assert_allclose(rms["LSQ"], rms["KF"], rtol=1e-6)   # the static filter is LSQ
+    errors_3 = table[(table.periods == 3.0) & (table.estimator == "LSQ")].error.to_numpy() / ARCSEC
+    assert rms["LSQ"][1] == pytest.approx(math.sqrt(np.mean(errors_3 ** 2)), rel=1e-14)
+    assert bias["LSQ"][1] == pytest.approx(np.mean(errors_3), rel=1e-12)
+
+
+def test_sources_reach_the_simulation():
+    table = E.monte_carlo(replace(SC, noise_sd=0.0), {"LSQ": E.LSQ(DT)}, [3.0], records=1, seed=0, sources=())
+    assert abs(table.error.iloc[0]) < 1e-12   # the exact model, no noise: LSQ recovers R
+    table = E.monte_carlo(replace(SC, noise_sd=0.0), {"LSQ": E.LSQ(DT)}, [3.0], records=1, seed=0)
+    assert abs(table.error.iloc[0]) > 1 * ARCSEC   # every source on: biased
+
+
+def test_an_estimator_that_refuses_a_record_has_no_rms_there():
+    per_record = E.PerRecord(classical.fit_turning_points, DT)
+    table = E.monte_carlo(SC, {"turning points": per_record}, [0.5, 3.0], records=3, seed=1)   # half a period: too few turning points
+    bias, rms = E.bias_rms(table)
+    assert np.isnan(bias["turning points"][0]) and np.isnan(rms["turning points"][0]) and np.isfinite(rms["turning points"][1])
+
+
+def test_the_estimators_are_the_library_fits():
+    t, clean, omega = SC.simulate_record(3.0)
+    batch = clean + np.random.default_rng(5).normal(0.0, SC.noise_sd, size=(3, t.size))
+    told = dict(xi=1.1 * SC.damping, sources=("nonlinearity", "damping", "nonisochronism"))
+    np.testing.assert_array_equal(E.Compensated(DT, told)(batch, omega), compensation.fit_compensated(batch, DT, omega, **told)[0].R)
+    np.testing.assert_array_equal(E.MaximumLikelihood(DT)(batch, omega),
+                                  [f.R for f in fit_joint_batch(batch, DT, omega, nonnegative_damping=False)])
+    np.testing.assert_array_equal(E.PerRecord(classical.fit_transit, DT)(batch, omega), [classical.fit_transit(r, DT).R for r in batch])
+    joint = E.Joint(DT, {"disturbance": True}, fallback=True)(batch, omega)
+    assert joint.shape == (3,) and np.all(np.abs(joint - SC.R) < 2 * ARCSEC)
+    clean_true = E.TrueCompensated(SC)(clean[None, :], omega)[0] - SC.R
+    assert abs(clean_true) < 0.02 * abs(gg.fit_lsq(clean, DT, omega).R - SC.R)   # the ideal compensation removes the bias
+
+
+def test_monte_carlo_refuses_bad_input():
+    with pytest.raises(ValueError, match="estimators"):
+        E.monte_carlo(SC, {}, [1.0], records=2, seed=0)
+    with pytest.raises(ValueError, match="records"):
+        E.monte_carlo(SC, {"LSQ": E.LSQ(DT)}, [1.0], records=0, seed=0)
+    with pytest.raises(ValueError, match="periods"):
+        E.monte_carlo(SC, {"LSQ": E.LSQ(DT)}, [-1.0], records=2, seed=0)
+    with pytest.raises(ValueError, match="returned shape"):
+        E.monte_carlo(SC, {"good": E.LSQ(DT), "bad": lambda records, omega: np.zeros(1)}, [1.5], records=2, seed=0)
+    with pytest.raises(ValueError, match="fallback"):
+        E.Joint(DT, fallback=True)
+
+
+def test_readers_of_a_curve():
+    grid = np.array([0.5, 1.0, 1.5, 2.0, 3.0])
+    series = np.array([9.0, 4.0, 6.0, 1.0, 0.5])
+    assert E.nearest(grid, 2.9) == 4 and E.nearest(grid, 0.0) == 0
+    assert E.first_reaching(grid, series, 5.0) == 1.0
+    assert E.first_reaching(grid, series, 5.0, where=grid == np.round(grid)) == 1.0
+    assert E.first_reaching(grid, series, 0.1) == math.inf
+    assert E.settled_from(grid, series, 5.0) == 2.0                         # 1.0 meets it, 1.5 does not
+    assert E.settled_from(grid, np.array([1, 1, np.nan, 1, 1.0]), 5.0) == 2.0   # NaN is not settled
+    assert E.settled_from(grid, series, 0.1) == math.inf
+    with pytest.raises(ValueError, match="grid"):
+        E.nearest([], 1.0)
+
+
+def test_predicted_rms_is_bias_and_spread_in_quadrature():
+    quiet = replace(SC, noise_sd=0.0)
+    bias = sum(errors.error_terms(SC.n_samples(2.0), DT, SC.omega_used, A=SC.amplitude, beta=SC.phase, xi=SC.damping,
+                                  d_omega=SC.frequency_mismatch, D=SC.disturbance_D, tau=SC.disturbance_tau).values())
+    assert E.predicted_rms(quiet, 2.0) == pytest.approx(abs(bias) / ARCSEC, rel=1e-12)
+    assert E.predicted_rms(SC, 2.0) > E.predicted_rms(quiet, 2.0)

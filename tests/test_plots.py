@@ -1,0 +1,58 @@
+"""Tests for gyrograv.plots: the figures of a fit draw what they say (no pixels compared)."""
+
+import matplotlib
+import numpy as np
+import pytest
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+from gyrograv import plots, scenario
+from gyrograv.recording import fit_recording
+from gyrograv.scenario import NOMINAL
+
+
+@pytest.fixture(scope="module")
+def record():
+    t, psi, _ = NOMINAL.simulate_record(3.0, noise=True, rng=np.random.default_rng(4))
+    return t + 1.7e9, psi  # stamps on a logger's clock
+
+
+def test_one_arcsecond_is_the_scenarios():
+    assert plots.ARCSEC == scenario.ARCSEC
+
+
+@pytest.mark.parametrize("method", ["joint", "lsq", "turning-points"])
+def test_recording_fit_draws_data_fit_and_residuals(record, method):
+    t, psi = record
+    fit = fit_recording(psi, t, period=420, method=method, disturbance=False)
+    fig = plots.recording_fit(t, psi, fit, title=method)
+    try:
+        top, bottom = fig.axes
+        assert top.get_title() == method and top.get_ylabel() == "angle [arcsec]"
+        labels = [line.get_label() for line in top.get_lines()]
+        assert "samples" in labels and labels.count("fitted model") == (0 if fit.marks else 1)
+        if not fit.marks:  # the residuals are the data less the fit's own curve
+            residual = bottom.get_lines()[0].get_ydata()
+            np.testing.assert_allclose(residual, (psi - fit.fitted(t)) / scenario.ARCSEC)
+    finally:
+        plt.close(fig)
+
+
+def test_record_fit_draws_any_results_fitted_curve(record):
+    import gyrograv as gg
+
+    t, psi = record
+    est = gg.fit_lsq(psi, t=t, omega=NOMINAL.omega0)
+    fig = plots.record_fit(t - t[0], psi, est.fitted(t - t[0]), title="lsq")
+    try:
+        top, bottom = fig.axes
+        assert [line.get_label() for line in top.get_lines()] == ["samples psi_i", "fitted model"]
+        assert len(bottom.get_lines()) == 1
+    finally:
+        plt.close(fig)
+    fig = plots.record_fit(t - t[0], psi, None, title="no curve")
+    try:
+        assert len(fig.axes[1].get_lines()) == 0
+    finally:
+        plt.close(fig)

@@ -1,0 +1,122 @@
+"""Tests for gyrograv.result: every result type answers R, standard_error, fitted(t) and summary() alike."""
+
+import math
+
+import numpy as np
+import pytest
+
+import gyrograv as gg
+from gyrograv.joint import fit_joint_linearised
+from gyrograv.model import signal
+from gyrograv.result import Result, is_result
+from gyrograv.scenario import ARCSEC, NOMINAL as S
+
+
+@pytest.fixture(scope="module")
+def records():
+    t, clean, omega = S.simulate_record(3.0, sources=("damping",))
+    return t, clean, clean + np.random.default_rng(7).normal(0.0, S.noise_sd, size=(4, t.size)), omega
+
+
+def every_result(t, psi, omega):
+    """One result of every estimator on the record psi (and a batch result of the batched ones)."""
+    batch = np.stack([psi, psi[::-1].copy()])
+    return {
+        "lsq": gg.fit_lsq(psi, 1.0, omega),
+        "lsq batch": gg.fit_lsq(batch, 1.0, omega),
+        "cofactor": gg.fit_lsq_cofactor(psi, 1.0, omega),
+        "joint": gg.fit_joint(psi, 1.0, omega),
+        "kalman static": gg.fit_kalman(psi, 1.0, omega, noise_sd=S.noise_sd),
+        "kalman oscillator": gg.fit_kalman(psi, 1.0, omega, noise_sd=S.noise_sd, variant="oscillator", xi=S.damping),
+        "kalman batch": gg.fit_kalman(batch, 1.0, omega, noise_sd=S.noise_sd),
+        "turning points": gg.fit_turning_points(psi, 1.0),
+        "recording": gg.fit_recording(psi, t, period=420.0, disturbance=False),
+    }
+
+
+def test_every_result_has_the_shared_interface(records):
+    t, _, psi, omega = records
+    for name, result in every_result(t, psi[0], omega).items():
+        assert isinstance(result, Result) and is_result(result), name
+        shape = np.shape(result.R)
+        assert np.shape(result.standard_error) == shape, name
+        assert np.all(np.isfinite(result.standard_error)) and np.all(np.asarray(result.standard_error) > 0), name
+        assert "''" in result.summary(), name
+        if name == "turning points":
+            with pytest.raises(ValueError, match="fits no curve"):
+                result.fitted(t)
+            continue
+        curve = result.fitted(t)
+        assert curve.shape == shape + t.shape and np.all(np.isfinite(curve)), name
+
+
+def test_the_fitted_curves_are_the_models(records):
+    t, _, psi, omega = records
+    r = every_result(t, psi[0], omega)
+    lsq, joint = r["lsq"], r["joint"]
+    np.testing.assert_array_equal(lsq.fitted(t), signal(t, lsq.R, lsq.Ac, lsq.As, omega))
+    np.testing.assert_array_equal(joint.fitted(t), signal(t, joint.R, joint.Ac, joint.As, joint.omega, joint.xi))
+    np.testing.assert_allclose(r["cofactor"].fitted(t), lsq.fitted(t), rtol=0, atol=1e-9 * ARCSEC)
+    # the static filter is least squares computed recursively: its curve is LSQ's
+    np.testing.assert_allclose(r["kalman static"].fitted(t), lsq.fitted(t), rtol=0, atol=1e-6 * ARCSEC)
+    # the oscillator filter's curve passes through its final state, and is the damped oscillation
+    osc = r["kalman oscillator"]
+    assert osc.fitted(t)[-1] == pytest.approx(osc.state[0] + osc.state[1], abs=1e-9 * ARCSEC)
+    assert np.sqrt(np.mean((osc.fitted(t) - joint.fitted(t)) ** 2)) < 0.5 * S.noise_sd
+    # a recording's Fit takes times on the input's clock, the estimators from the first sample
+    fit = gg.fit_recording(psi[0], t + 1e9, period=420.0, disturbance=False)
+    np.testing.assert_allclose(fit.fitted(t + 1e9), r["recording"].fitted(t), rtol=0, atol=1e-6 * ARCSEC)
+
+
+def test_batch_results_have_one_row_per_record(records):
+    t, _, psi, omega = records
+    lsq = gg.fit_lsq(psi, 1.0, omega)
+    assert lsq.fitted(t).shape == (4, t.size) and lsq.standard_error.shape == (4,)
+    for i in range(4):
+        one = gg.fit_lsq(psi[i], 1.0, omega)
+        assert lsq.standard_error[i] == pytest.approx(one.standard_error, rel=1e-12)
+        np.testing.assert_allclose(lsq.fitted(t)[i], one.fitted(t), rtol=0, atol=1e-9 * ARCSEC)
+    batch = fit_joint_linearised(psi, 1.0, omega)
+    assert batch.R.shape == batch.standard_error.shape == (4,) and batch.fitted(t).shape == (4, t.size)
+    for i in range(4):
+        one = batch.estimate(i)
+        assert batch.standard_error[i] == one.standard_error
+        np.testing.assert_allclose(batch.fitted(t)[i], one.fitted(t), rtol=0, atol=1e-9 * ARCSEC)
+    kalman = gg.fit_kalman(psi, 1.0, omega, noise_sd=S.noise_sd, variant="oscillator", xi=S.damping)
+    assert kalman.fitted(t).shape == (4, t.size) and kalman.standard_error.shape == (4,)
+
+
+def test_the_standard_errors_are_the_estimators_own(records):
+    t, clean, psi, omega = records
+    lsq = gg.fit_lsq(psi[0], 1.0, omega)
+    residual = psi[0] - lsq.fitted(t)
+    op = gg.lsq.lsq_operator(t.size, 1.0, omega)
+    sigma = math.sqrt(residual @ residual / (t.size - 3))
+    assert lsq.standard_error == pytest.approx(op.standard_error(noise_sd=sigma), rel=1e-9)
+    assert gg.fit_lsq_cofactor(psi[0], 1.0, omega).standard_error == pytest.approx(lsq.standard_error, rel=1e-9)
+    assert op.standard_error(covariance=np.eye(t.size) * sigma**2) == pytest.approx(op.standard_error(noise_sd=sigma))
+    # with the true noise, least squares' standard error is the bound with the frequency known
+    bound = gg.cramer_rao_bound(t.size, 1.0, omega, A=S.amplitude, beta=S.phase, noise_sd=S.noise_sd)
+    assert op.standard_error(noise_sd=S.noise_sd) == pytest.approx(math.sqrt(bound), rel=1e-9)
+    kalman = gg.fit_kalman(psi[0], 1.0, omega, noise_sd=S.noise_sd)
+    assert kalman.standard_error == math.sqrt(kalman.covariance[0, 0])
+    assert kalman.standard_error == pytest.approx(op.standard_error(noise_sd=S.noise_sd), rel=1e-6)
+    joint = gg.fit_joint(psi[0], 1.0, omega)
+    assert joint.standard_error == joint.standard_errors["R"]
+    with pytest.raises(ValueError, match="give either noise_sd"):
+        op.standard_error()
+
+
+def test_no_residual_no_standard_error():
+    est = gg.fit_lsq(np.array([0.1, 0.2, 0.15]), 1.0, 1.0)
+    assert math.isnan(est.standard_error)
+    assert np.isnan(gg.fit_lsq(np.array([[0.1, 0.2, 0.15]] * 2), 1.0, 1.0).standard_error).all()
+
+
+def test_the_joint_fits_physical_parameters_are_what_a_recording_reports(records):
+    t, _, psi, omega = records
+    j = gg.fit_joint(psi[0], 1.0, omega)
+    params, ses = j.physical_parameters()
+    assert list(params) == ["R", "A", "beta", "omega", "xi", "period"] and list(ses) == list(params)
+    assert params["period"] == 2 * math.pi / j.omega and ses["R"] == j.standard_error
+    assert 0 < ses["A"] < 10 * S.noise_sd and 0 < ses["beta"] < 1e-2
