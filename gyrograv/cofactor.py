@@ -342,8 +342,9 @@ def fit_lsq_cofactor(psi, dt: float, omega: float) -> LSQEstimate:
             f"{worst[i] / max(scale[i], np.finfo(float).tiny):.2g} of the estimate and data because the "
             "normal equations square the condition number; use fit_lsq (QR) for this record"
         )
+    # computed now: the closed-form route keeps no linear map to recheck a changed batch against
     return make_estimate(x, single, omega=float(omega),
-                         standard_error=lambda: residual_standard_error(psi, x, design_matrix(n, gamma), float(M[0, 0])))
+                         standard_error=residual_standard_error(psi, x, design_matrix(n, gamma), float(M[0, 0])))
 
 
 def naive_double_error(n: int, gamma: float) -> float:

@@ -92,9 +92,10 @@ class LSQEstimate(Result):
 
     The standard error of R, ``standard_error``, is that of white noise whose variance is
     estimated from the record's own residuals, sigma-hat^2 = RSS / (n - 3) (NaN for n = 3),
-    times [(H^T H)^-1]_00. It is computed when first asked for, from the record the estimate
-    was made from (which the estimate holds, not a copy of it: a batch fit stays one pass over
-    the data when only R is wanted). ``fitted(t)`` is the fitted model (4) at times ``t`` (s from
+    times [(H^T H)^-1]_00. For one record it is computed with the fit; for a batch, when first
+    asked for, from the records the estimate was made from (which the estimate holds, not a copy:
+    a batch fit stays one pass over the data when only R is wanted). A batch changed in place
+    before its standard error is read is detected, and reading it then raises ``ValueError``. ``fitted(t)`` is the fitted model (4) at times ``t`` (s from
     the first sample).
     """
 
@@ -273,13 +274,20 @@ RESIDUAL_BLOCK_BYTES = 2**18
 """About the most memory :func:`residual_standard_error` uses at a time for the residuals of a batch."""
 
 
-def residual_standard_error(psi: np.ndarray, states: np.ndarray, design: np.ndarray, w00: float):
+def residual_standard_error(psi: np.ndarray, states: np.ndarray, design: np.ndarray, w00: float, *,
+                            weights: np.ndarray | None = None, products: np.ndarray | None = None):
     """The white-noise standard error of R of least-squares states: sigma-hat sqrt(w00).
 
     sigma-hat^2 = RSS / (n - 3) from the residuals psi - states H^T (H = ``design``, n x 3), and
     w00 = [(H^T H)^-1]_00. ``psi`` (n,) or (m, n) and ``states`` (3,) or (m, 3), checked already;
     a float, or an array (m,). NaN for n = 3, where no residual is left. The residuals are formed
     a block of records at a time, so that no copy of a batch is made.
+
+    A batch's standard error is computed when first asked for, from the caller's array, which may
+    have been changed in place since the fit (a Monte Carlo loop reusing its buffer). With
+    ``weights`` (the 4 x n map of the fit) and ``products`` (what it gave, (m, 4)), each block's
+    products are computed again and compared: a record that no longer gives its own estimate
+    raises ``ValueError`` instead of yielding the standard error of other data.
     """
     batch = np.atleast_2d(psi)
     x = np.atleast_2d(states)
@@ -287,9 +295,17 @@ def residual_standard_error(psi: np.ndarray, states: np.ndarray, design: np.ndar
     rss = np.empty(m)
     rows = max(1, RESIDUAL_BLOCK_BYTES // (8 * n))
     for lo in range(0, m, rows):
+        block = batch[lo:lo + rows]
         with np.errstate(over="ignore", invalid="ignore"):
-            r = batch[lo:lo + rows] - x[lo:lo + rows] @ design.T
-        with np.errstate(over="ignore", invalid="ignore"):
+            if weights is not None:
+                again = block @ weights.T
+                # the same products up to the rounding of an n-term dot product (blocking may differ)
+                bound = 8 * n * EPS * (np.abs(block) @ np.abs(weights).T)
+                if not np.all(np.abs(again - products[lo:lo + rows]) <= bound):
+                    raise ValueError("the records were changed in place after the fit, so their standard errors "
+                                     "cannot be computed any more: read standard_error before reusing the array, "
+                                     "or fit a copy")
+            r = block - x[lo:lo + rows] @ design.T
             rss[lo:lo + rows] = np.einsum("mn,mn->m", r, r)
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         se = np.sqrt(rss / (n - 3) * w00) if n > 3 else np.full(m, math.nan)
@@ -355,8 +371,12 @@ class LSQOperator:
                 "for double precision"
             )
         states = x[:, :3]
+        if single:   # one record: computed now, at a cost far below the fit's own checks
+            return make_estimate(states, single, omega=self.omega,
+                                 standard_error=residual_standard_error(arr, states, self.design(), self.w00))
         return make_estimate(states, single, omega=self.omega,
-                             standard_error=lambda: residual_standard_error(arr, states, self.design(), self.w00))
+                             standard_error=lambda: residual_standard_error(arr, states, self.design(), self.w00,
+                                                                            weights=self.weights, products=x))
 
     @property
     def w00(self) -> float:

@@ -236,3 +236,22 @@ def test_the_operator_memo_is_bounded_in_bytes():
     assert again is lsq.memoised_operators()[(n, 1.0 + 31e-3, 2 * np.pi / 420)]  # the most recent is kept
     lsq.clear_operator_memo()
     assert lsq.memoised_operators() == {}
+
+
+def test_a_batch_changed_in_place_before_its_standard_error_is_read_is_refused():
+    """The batch's standard errors are computed lazily from the caller's array: reusing that buffer
+    (as a Monte Carlo loop might) must not yield the standard errors of other data."""
+    n, dt, omega = 600, 1.0, 2 * np.pi / 200
+    rng = np.random.default_rng(4)
+    batch = 0.01 + 0.03 * np.sin(omega * np.arange(n)) + 1e-4 * rng.standard_normal((5, n))
+    kept = g.fit_lsq(batch.copy(), dt, omega)
+    reused = g.fit_lsq(batch, dt, omega)
+    np.testing.assert_array_equal(reused.standard_error, kept.standard_error)   # untouched: read as usual
+    changed = g.fit_lsq(batch, dt, omega)
+    batch[:] = 0.01 + 1e-4 * rng.standard_normal((5, n))                         # the next batch, in place
+    with pytest.raises(ValueError, match="changed in place after the fit"):
+        changed.standard_error  # noqa: B018 - reading it is what is tested
+    single = g.fit_lsq(batch[0], dt, omega)                                      # one record: computed at once
+    se = single.standard_error
+    batch[0] = 0.0
+    assert single.standard_error == se
