@@ -4,6 +4,8 @@
 #               book build with warnings as errors, side by side; then every built page opened
 #               in headless Chromium (installed by .ci/ensure-chromium if missing)
 #   make bench  the benchmark suite (tests/benchmarks): measured cost ratios, no assertions
+#   make notebooks  after executing a notebook: strip its execution timestamps and rewrite its MyST
+#               twin in notebooks/myst/ (tests/test_book.py fails until this is done)
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV   := .venv
 BIN    := $(VENV)/bin
@@ -11,7 +13,7 @@ STAMP  := $(VENV)/.installed
 JB     := $(BIN)/jupyter-book build . --config book/_config.yml --toc book/_toc.yml --path-output book -W -n --keep-going
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
-.PHONY: book test venv unit nbval browser chromium bench clean
+.PHONY: book test venv lint unit nbval browser chromium bench notebooks clean
 
 # pip byte-compiles what it installs one file at a time (20 s of the set-up here); compileall does
 # the same work on every core.
@@ -35,7 +37,10 @@ book: $(STAMP)
 chromium:
 	.ci/ensure-chromium
 
-unit: $(STAMP) chromium
+lint: $(STAMP)
+	$(BIN)/ruff check .
+
+unit: $(STAMP) chromium lint
 	$(BIN)/python -m pytest tests
 
 nbval: $(STAMP)
@@ -43,6 +48,9 @@ nbval: $(STAMP)
 
 browser: $(STAMP) chromium
 	$(BIN)/python tests/browser_check.py book/_build/html
+
+notebooks: $(STAMP)
+	$(BIN)/python -m gyrograv.book notebooks/*.ipynb
 
 bench: $(STAMP)
 	$(BIN)/python tests/benchmarks/run.py

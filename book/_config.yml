@@ -4,7 +4,7 @@ title: "gyrograv: state estimation of a gyroscopic gravimeter"
 author: gyrograv contributors
 copyright: "2026"
 only_build_toc_files: true
-exclude_patterns: [".venv", "book/_build", "tests", "gyrograv", ".ci", "README.md", "*.egg-info", "**/.ipynb_checkpoints", ".pytest_cache", ".hypothesis", "**/.pytest_cache", "**/.hypothesis", "build"]
+exclude_patterns: [".venv", "notebooks/myst", "book/_build", "tests", "gyrograv", ".ci", "README.md", "*.egg-info", "**/.ipynb_checkpoints", ".pytest_cache", ".hypothesis", "**/.pytest_cache", "**/.hypothesis", "build"]
 
 execute:
   execute_notebooks: force   # every notebook runs at every build
