@@ -112,7 +112,7 @@ class KalmanResult(Result):
 
     @property
     def standard_error(self):
-        """The filter's standard deviation of R (class docstring): a float, or an array (m,) for a batch."""
+        """The filter's standard deviation of R, as the class docstring says; a float, or an array (m,) for a batch."""
         sd = np.sqrt(np.maximum(np.asarray(self.covariance)[..., 0, 0], 0.0))
         return float(sd) if sd.ndim == 0 else sd
 

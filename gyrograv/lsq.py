@@ -109,8 +109,8 @@ class LSQEstimate(Result):
 
     @property
     def standard_error(self):
-        """The standard error of R under white noise of the residuals' variance (class docstring):
-        a float, or an array of shape (m,) for a batch."""
+        """The standard error of R under white noise of the residuals' variance, as the class docstring
+        says; a float, or an array of shape (m,) for a batch."""
         se = self._standard_error
         if callable(se):
             se = se()
@@ -380,7 +380,7 @@ class LSQOperator:
 
     @property
     def w00(self) -> float:
-        """[(H^T H)^-1]_00 = |W_0|^2: the variance of R-hat per unit variance of white noise."""
+        """The variance of R-hat per unit variance of white noise, [(H^T H)^-1]_00 = |W_0|^2."""
         w = self.weights[0]
         return float(w @ w)
 
