@@ -672,6 +672,49 @@ class JointBatch(Result):
         return lines(items)
 
 
+def _gauss_newton_reference(psi, t, omega_guess, omega_search, *, damping, nonnegative_damping,
+                            tolerance: float = 1e-7, iterations: int = 20):
+    """The least-squares parameters {R, Ac, As, omega, xi, D=0, tau=inf} of one record without the
+    disturbance, by Gauss-Newton on the full model from the frequency scan of :func:`fit_joint`;
+    None where it does not converge (steps below ``tolerance`` standard errors within
+    ``iterations``) or ends with negative damping under ``nonnegative_damping``: the caller then
+    uses :func:`fit_joint`."""
+    from .model import signal_gradient
+
+    level = float(np.max(np.abs(psi)))
+    if not level > 0 or not math.isfinite(level):
+        return None
+    y = psi / level
+    omega = _scan_omega(y, t, omega_guess, omega_search, False, math.inf, None, raw=y)
+    H = np.column_stack([np.ones(t.size), np.sin(omega * t), np.cos(omega * t)])
+    R, Ac, As = np.linalg.lstsq(H, y, rcond=None)[0]
+    x = np.array([R, Ac, As, omega] + ([0.0] if damping else []))
+    names = ["R", "Ac", "As", "omega"] + (["xi"] if damping else [])
+    for _ in range(iterations):
+        xi = x[4] if damping else 0.0
+        g = signal_gradient(t, x[0], x[1], x[2], x[3], xi, 0.0, math.inf)
+        J = np.column_stack([g[k] for k in names])
+        r = y - signal(t, x[0], x[1], x[2], x[3], xi)
+        scale = np.linalg.norm(J, axis=0)
+        if not np.all(np.isfinite(J)) or not np.all(scale > 0):
+            return None
+        q, rr = np.linalg.qr(J / scale)
+        step = np.linalg.solve(rr, q.T @ r) / scale
+        x = x + step
+        sigma = math.sqrt(max(float(r @ r) - float((q.T @ r) @ (q.T @ r)), 0.0) / max(t.size - len(names), 1))
+        se = sigma * np.linalg.norm(np.linalg.inv(rr), axis=1) / scale
+        if not np.all(np.isfinite(x)):
+            return None
+        if np.all(np.abs(step) <= tolerance * np.maximum(se, 1e-300)):
+            break
+    else:
+        return None
+    if damping and nonnegative_damping and x[4] < 0:
+        return None
+    return {"R": x[0] * level, "Ac": x[1] * level, "As": x[2] * level, "omega": float(x[3]),
+            "xi": float(x[4]) if damping else 0.0, "D": 0.0, "tau": math.inf}
+
+
 def fit_joint_linearised(records, dt: float | None = None, omega_guess: float | None = None, *, t=None,
                          damping: bool = True, disturbance: bool = False, tau_guess: float | None = None,
                          omega_search: float = 0.05, nonnegative_damping: bool = True,
@@ -717,15 +760,22 @@ def fit_joint_linearised(records, dt: float | None = None, omega_guess: float | 
     # on each record's own minimum (the answers agree with fit_joint's to 0.01 SE and better, tested)
     single = _single_fits(n, t, omega_guess, omega_search, tau_guess, damping=damping, disturbance=disturbance,
                           nonnegative_damping=nonnegative_damping)
-    shared = single(reference, raise_on_failure=False, tolerance=1e-8)
-    names = list(shared.names)
+    # Without the disturbance the reference's minimum is found by Gauss-Newton from the frequency scan
+    # of fit_joint (a tenth of fit_joint's cost; the same minimum of the same sum of squares); where
+    # that does not converge cleanly, and with the disturbance, by fit_joint itself.
+    theta = None if disturbance else _gauss_newton_reference(reference, t, omega_guess, omega_search, damping=damping,
+                                                             nonnegative_damping=nonnegative_damping)
+    shared = None
+    if theta is None:
+        shared = single(reference, raise_on_failure=False, tolerance=1e-8)
+        if not shared.converged:
+            raise ValueError(f"the fit of the batch's mean record did not converge ({shared.message}); the records do "
+                             "not share one motion closely enough for a linearised batch: fit them one by one")
+        theta = {"R": shared.R, "Ac": shared.A * math.cos(shared.beta), "As": shared.A * math.sin(shared.beta),
+                 "omega": shared.omega, "xi": shared.xi, "D": shared.D, "tau": shared.tau}
+    names = ["R", "Ac", "As", "omega"] + (["xi"] if damping else []) + (["D", "tau"] if disturbance else [])
     p = len(names)
-    if not shared.converged:
-        raise ValueError(f"the fit of the batch's mean record did not converge ({shared.message}); the records do "
-                         "not share one motion closely enough for a linearised batch: fit them one by one")
-    theta = {"R": shared.R, "Ac": shared.A * math.cos(shared.beta), "As": shared.A * math.sin(shared.beta),
-             "omega": shared.omega, "xi": shared.xi, "D": shared.D, "tau": shared.tau}
-    tau_eval = shared.tau if disturbance else math.inf
+    tau_eval = theta["tau"] if disturbance else math.inf
     g = signal_gradient(t, *(theta[k] for k in ("R", "Ac", "As", "omega", "xi", "D")), tau_eval)
     J = np.column_stack([g[k] for k in names])
     scale = np.linalg.norm(J, axis=0)
@@ -788,8 +838,11 @@ def fit_joint_linearised(records, dt: float | None = None, omega_guess: float | 
         ratio = T / values[:, index["tau"]]
         keep &= (ratio > 1.02 * _TAU_LOWER) & (ratio < 0.98 * _TAU_UPPER)
     converged = np.ones(m, dtype=bool)
-    for i in np.flatnonzero(~keep):
-        j = single(batch[i], raise_on_failure=False, start=shared)
+    fallback = np.flatnonzero(~keep)
+    if fallback.size and shared is None:   # the start of the records fitted on their own
+        shared = single(reference, raise_on_failure=False, tolerance=1e-8)
+    for i in fallback:
+        j = single(batch[i], raise_on_failure=False, start=shared if shared.converged else None)
         if not j.converged:
             j = single(batch[i], raise_on_failure=False)
         values[i] = [j.R, j.A * math.cos(j.beta), j.A * math.sin(j.beta), j.omega] + \

@@ -256,3 +256,37 @@ def test_linearised_batch_refuses_bad_records():
         fit_joint_linearised(psi[0], omega_guess=omega, t=t)
     with pytest.raises(ValueError, match="tolerance must be > 0"):
         fit_joint_linearised(psi[:2, :], omega_guess=omega, t=t, tolerance=0.0)
+
+
+def test_the_gauss_newton_reference_is_fit_joints_minimum():
+    """The linearised batch starts from the reference record's minimum found by Gauss-Newton (a tenth
+    of fit_joint's cost): it must be the minimum fit_joint finds, to far below a standard error."""
+    from gyrograv.joint import _gauss_newton_reference
+
+    t, psi, omega = _records(5, seed=21)
+    for record in psi:
+        gn = _gauss_newton_reference(record, t, omega, 0.05, damping=True, nonnegative_damping=True)
+        ref = fit_joint(record, omega_guess=omega, t=t, tolerance=1e-12)
+        se = ref.standard_errors
+        assert gn is not None
+        assert abs(gn["R"] - ref.R) < 1e-5 * se["R"] and abs(gn["omega"] - ref.omega) < 1e-5 * se["omega"]
+        assert abs(gn["xi"] - ref.xi) < 1e-5 * se["xi"]
+
+
+def test_the_gauss_newton_reference_gives_way_to_fit_joint():
+    """Where Gauss-Newton cannot give the reference (negative damping under the constraint, or no
+    convergence), it says so and the batch's reference comes from fit_joint: the answers still agree."""
+    from gyrograv.joint import _gauss_newton_reference, fit_joint_linearised
+    from gyrograv.model import simulate
+
+    t, _, omega = _records(1, seed=22)
+    rng = np.random.default_rng(23)
+    undamped = np.array([simulate(t, R=S.R, A=S.amplitude, beta=S.phase, omega0=S.omega0, xi=0.0, noise_sd=S.noise_sd,
+                                  rng=rng) for _ in range(12)])
+    median = np.median(undamped, axis=0)
+    free = _gauss_newton_reference(median, t, omega, 0.05, damping=True, nonnegative_damping=False)
+    assert free["xi"] < 0   # this seed's reference has negative damping (measured -1.1e-8 1/s) ...
+    assert _gauss_newton_reference(median, t, omega, 0.05, damping=True, nonnegative_damping=True) is None  # refused
+    assert _gauss_newton_reference(median, t, omega, 0.05, damping=True, nonnegative_damping=False, iterations=1) is None
+    batch = fit_joint_linearised(undamped, omega_guess=omega, t=t)
+    _check_record_by_record(batch, undamped, t, omega)
