@@ -345,6 +345,7 @@ class LSQOperator:
     weights: np.ndarray
     condition: float
     times: np.ndarray | None = field(default=None, repr=False)  # the sample times of a stamped operator
+    design_matrix: np.ndarray | None = field(default=None, repr=False)  # H, kept from the build (read-only)
 
     def apply(self, psi) -> LSQEstimate:
         """The estimate for one record (n,) or a batch (m, n) of records sampled at dt.
@@ -362,8 +363,7 @@ class LSQOperator:
                 f"got an array with shape {arr.shape}"
             )
         single = arr.ndim == 1
-        with np.errstate(over="ignore", invalid="ignore"):
-            x = np.atleast_2d(arr) @ self.weights.T  # (m, 4): one pass over the samples
+        x = self._product(np.atleast_2d(arr))
         if not np.all(np.isfinite(x)):
             v.checked_record(arr)  # non-finite samples: raises with the index of the first one
             raise ValueError(
@@ -378,6 +378,28 @@ class LSQOperator:
                              standard_error=lambda: residual_standard_error(arr, states, self.design(), self.w00,
                                                                             weights=self.weights, products=x))
 
+    def _product(self, batch: np.ndarray) -> np.ndarray:
+        """batch @ weights^T, (m, 4): one pass over the samples.
+
+        BLAS packs its operand before multiplying; on a batch far larger than the cache that costs
+        a second trip through memory (measured 2x the read-once floor). A block of rows of about
+        PRODUCT_BLOCK_BYTES stays in the cache while it is packed and used, which brings the
+        product to 1.0-1.3x the floor for n <= 10000 (``make bench``). Rows longer than
+        PRODUCT_BLOCKED_MAX_N samples gain nothing from it and take the plain product.
+        """
+        m, n = batch.shape
+        with np.errstate(over="ignore", invalid="ignore"):
+            if m == 1 or n > PRODUCT_BLOCKED_MAX_N:
+                return batch @ self.weights.T
+            rows = max(8, PRODUCT_BLOCK_BYTES // (8 * n))
+            if rows >= m:
+                return batch @ self.weights.T
+            out = np.empty((m, self.weights.shape[0]))
+            wt = self.weights.T
+            for lo in range(0, m, rows):
+                np.matmul(batch[lo:lo + rows], wt, out=out[lo:lo + rows])
+            return out
+
     @property
     def w00(self) -> float:
         """The variance of R-hat per unit variance of white noise, [(H^T H)^-1]_00 = |W_0|^2."""
@@ -386,9 +408,16 @@ class LSQOperator:
 
     def design(self) -> np.ndarray:
         """The n x 3 design matrix H: columns 1, sin(omega t), cos(omega t) at this operator's samples."""
+        if self.design_matrix is not None:
+            return self.design_matrix
         if self.times is None:
             return design_matrix(self.n, self.gamma)
         return _stamped_design(self.times, self.omega)
+
+    @property
+    def nbytes(self) -> int:
+        """The memory the operator holds: its weights, its design matrix and its times."""
+        return self.weights.nbytes + sum(a.nbytes for a in (self.design_matrix, self.times) if a is not None)
 
     def standard_error(self, noise_sd: float | None = None, covariance=None) -> float:
         """The standard error of R-hat = W_0 psi under noise of standard deviation ``noise_sd`` (white)
@@ -401,9 +430,18 @@ class LSQOperator:
         return math.sqrt(float(w @ covariance @ w))
 
 
+PRODUCT_BLOCK_BYTES = 2**20
+"""Bytes of records per block of the batched product (:meth:`LSQOperator.apply`): half the 2 MiB
+second-level cache per core of the machine it was measured on, where 1 MiB gave the best ratio to
+the read-once floor."""
+
+PRODUCT_BLOCKED_MAX_N = 30000
+"""Records longer than this take the product unblocked (a block would hold too few rows)."""
+
 OPERATOR_MEMO_BYTES = 64 * 2**20
-"""Most bytes of operator weights :func:`lsq_operator` keeps memoised (the least recently used go
-first; an operator larger than this is not kept): 64 MiB, about 2.8 million samples of grid."""
+"""Most bytes of operators (weights and design matrix, 56 bytes a sample) :func:`lsq_operator` keeps
+memoised (the least recently used go first; an operator larger than this is not kept): 64 MiB,
+about 1.2 million samples of grid."""
 
 _memo: OrderedDict[tuple, LSQOperator] = OrderedDict()
 _memo_lock = threading.Lock()
@@ -424,17 +462,31 @@ def clear_operator_memo() -> None:
 
 def _operator(n: int, dt: float, omega: float) -> LSQOperator:
     """The memoised operator: built once for each (n, dt, omega), kept within OPERATOR_MEMO_BYTES."""
-    key = (n, dt, omega)
+    return _memoised((n, dt, omega), lambda: _build_operator(n, dt, omega))
+
+
+def _stamped_memoised(t: np.ndarray, omega: float) -> LSQOperator:
+    """:func:`stamped_operator`, memoised like the uniform ones: keyed by a digest of the stamps'
+    bytes (a pass over t, far cheaper than the QR it saves), so that batches fitted again and
+    again on one logged grid (a Monte Carlo study, many files of one logger) build its map once."""
+    import hashlib
+
+    t = np.ascontiguousarray(t, dtype=float)
+    key = ("stamps", t.size, hashlib.blake2b(t.tobytes(), digest_size=16).digest(), float(omega))
+    return _memoised(key, lambda: stamped_operator(t, omega))
+
+
+def _memoised(key, build) -> LSQOperator:
     with _memo_lock:
         op = _memo.get(key)
         if op is not None:
             _memo.move_to_end(key)
             return op
-    op = _build_operator(n, dt, omega)
-    if op.weights.nbytes <= OPERATOR_MEMO_BYTES:
+    op = build()
+    if op.nbytes <= OPERATOR_MEMO_BYTES:
         with _memo_lock:
             _memo[key] = op
-            while sum(o.weights.nbytes for o in _memo.values()) > OPERATOR_MEMO_BYTES:
+            while sum(o.nbytes for o in _memo.values()) > OPERATOR_MEMO_BYTES:
                 _memo.popitem(last=False)
     return op
 
@@ -450,7 +502,8 @@ def _build_operator(n: int, dt: float, omega: float) -> LSQOperator:
     weights[:3] = solve_triangular(r, q.T, check_finite=False)
     weights[3] = 1.0
     weights.flags.writeable = False
-    return LSQOperator(n=n, dt=dt, omega=omega, gamma=gamma, weights=weights, condition=condition)
+    H.flags.writeable = False
+    return LSQOperator(n=n, dt=dt, omega=omega, gamma=gamma, weights=weights, condition=condition, design_matrix=H)
 
 
 def lsq_operator(n: int, dt: float, omega: float) -> LSQOperator:
@@ -458,7 +511,7 @@ def lsq_operator(n: int, dt: float, omega: float) -> LSQOperator:
 
     Validates exactly as :func:`fit_lsq` (n >= 3, dt > 0, omega > 0, omega*dt not a multiple
     of pi, condition number <= MAX_CONDITION). The operators last used are memoised, up to
-    :data:`OPERATOR_MEMO_BYTES` of weights: they are immutable (their weights are read-only), so
+    :data:`OPERATOR_MEMO_BYTES` of weights and design matrices: they are immutable (their weights are read-only), so
     the memo changes no result, only the cost of a repeated call.
     """
     n = v.sample_count(n, "n")
@@ -512,7 +565,30 @@ def fit_lsq(psi, dt: float | None = None, omega: float | None = None, *, t=None)
     times, _, step = v.time_grid(arr.shape[-1], dt, t)
     if step is not None:
         return _operator(arr.shape[-1], step, v.positive_finite(omega, "omega"))._apply(arr)
-    return stamped_operator(times, omega)._apply(arr)
+    if arr.ndim == 1:   # one record on stamps of its own: nothing to memoise, so no n x 3 map is formed
+        return _fit_stamped_record(arr, times, omega)
+    return _stamped_memoised(times, v.positive_finite(omega, "omega"))._apply(arr)
+
+
+def _fit_stamped_record(psi: np.ndarray, t: np.ndarray, omega) -> LSQEstimate:
+    """:func:`fit_lsq` of one record (n,) on its own times t (from 0): x = R^-1 (Q^T psi) from the QR
+    of H, refused exactly as :func:`stamped_operator` refuses, without forming its 3 x n weights."""
+    omega = v.positive_finite(omega, "omega")
+    n = t.size
+    H = _stamped_design(t, omega)
+    q, r = np.linalg.qr(H)
+    sv = np.linalg.svd(r, compute_uv=False)
+    condition = float(sv[0] / sv[-1]) if sv[-1] > 0 else np.inf
+    require_conditioning(condition, n, omega * float((t[-1] - t[0]) / (n - 1)))
+    with np.errstate(over="ignore", invalid="ignore"):
+        x = solve_triangular(r, q.T @ psi, check_finite=False)
+    if not np.all(np.isfinite(x)):
+        v.checked_record(psi)  # non-finite samples: raises with the index of the first one
+        raise ValueError("the estimate overflowed to a non-finite value; the samples are too large for double precision")
+    rinv = solve_triangular(r, np.eye(3), check_finite=False)
+    w00 = float(rinv[0] @ rinv[0])   # [(H^T H)^-1]_00 = |row 0 of R^-1|^2
+    states = x[None, :]
+    return make_estimate(states, True, omega=omega, standard_error=residual_standard_error(psi, states, H, w00))
 
 
 def stamped_operator(t, omega: float) -> LSQOperator:
@@ -536,7 +612,9 @@ def stamped_operator(t, omega: float) -> LSQOperator:
     weights[:3] = solve_triangular(r, q.T, check_finite=False)
     weights[3] = 1.0
     weights.flags.writeable = False
-    return LSQOperator(n=n, dt=dt, omega=omega, gamma=omega * dt, weights=weights, condition=condition, times=t)
+    H.flags.writeable = False
+    return LSQOperator(n=n, dt=dt, omega=omega, gamma=omega * dt, weights=weights, condition=condition, times=t,
+                       design_matrix=H)
 
 
 def _stamped_design(t: np.ndarray, omega: float) -> np.ndarray:

@@ -230,7 +230,7 @@ def test_the_operator_memo_is_bounded_in_bytes():
     for k in range(32):
         lsq.lsq_operator(n, 1.0 + k * 1e-3, 2 * np.pi / 420)
     memo = lsq.memoised_operators()
-    held = sum(op.weights.nbytes for op in memo.values())
+    held = sum(op.nbytes for op in memo.values())
     assert 0 < held <= lsq.OPERATOR_MEMO_BYTES and len(memo) < 32
     again = lsq.lsq_operator(n, 1.0 + 31e-3, 2 * np.pi / 420)
     assert again is lsq.memoised_operators()[(n, 1.0 + 31e-3, 2 * np.pi / 420)]  # the most recent is kept
@@ -255,3 +255,55 @@ def test_a_batch_changed_in_place_before_its_standard_error_is_read_is_refused()
     se = single.standard_error
     batch[0] = 0.0
     assert single.standard_error == se
+
+
+def test_one_record_on_its_own_stamps_is_the_stamped_operator():
+    """fit_lsq of one record on stamps solves R x = Q^T psi without forming the 3 x n map: the same
+    estimate as the map to rounding, the same standard error, the same refusals."""
+    rng = np.random.default_rng(8)
+    t = np.cumsum(rng.uniform(0.9, 1.1, 900))
+    omega = 2 * np.pi / 300
+    psi = 1e-3 + 0.02 * np.sin(omega * t + 0.3) + 1e-5 * rng.standard_normal(t.size)
+    one = g.fit_lsq(psi, omega=omega, t=t)
+    op = g.lsq.stamped_operator(t - t[0], omega)
+    mapped = op.apply(psi)
+    for name in ("R", "Ac", "As"):
+        assert getattr(one, name) == pytest.approx(getattr(mapped, name), rel=1e-12, abs=1e-15)
+    assert one.standard_error == pytest.approx(mapped.standard_error, rel=1e-10)
+    assert one.standard_error == pytest.approx(op.standard_error(noise_sd=1.0) * np.sqrt(
+        np.sum((psi - one.fitted(t - t[0])) ** 2) / (t.size - 3)), rel=1e-10)
+    bad = psi.copy()
+    bad[5] = np.nan
+    with pytest.raises(ValueError, match="NaN or infinite"):
+        g.fit_lsq(bad, omega=omega, t=t)
+    with pytest.raises(ValueError, match="numerically singular"):
+        g.fit_lsq(psi[:4], omega=omega, t=t[:4] * 1e-9)
+
+
+def test_the_blocked_batch_product_is_the_plain_product():
+    """A batch larger than PRODUCT_BLOCK_BYTES is multiplied a cache-sized block of rows at a time:
+    the same estimates as one product, to rounding."""
+    n, omega = 1500, 2 * np.pi / 300
+    rows = g.lsq.PRODUCT_BLOCK_BYTES // (8 * n)
+    batch = 1e-3 + 1e-4 * np.random.default_rng(9).standard_normal((3 * rows + 5, n))
+    est = g.fit_lsq(batch, 1.0, omega)
+    plain = batch @ lsq_operator(n, 1.0, omega).weights.T
+    np.testing.assert_allclose(est.R, plain[:, 0], rtol=1e-12, atol=1e-15 * np.abs(batch).max())
+    np.testing.assert_allclose(est.As, plain[:, 2], rtol=1e-12, atol=1e-15 * np.abs(batch).max())
+
+
+def test_stamped_batches_share_one_memoised_map():
+    rng = np.random.default_rng(10)
+    t = np.cumsum(rng.uniform(0.9, 1.1, 700))
+    omega = 2 * np.pi / 250
+    batch = 0.02 * np.sin(omega * t) + 1e-5 * rng.standard_normal((6, t.size))
+    g.lsq.clear_operator_memo()
+    first = g.fit_lsq(batch, omega=omega, t=t)
+    held = [k for k in g.lsq.memoised_operators() if k[0] == "stamps"]
+    again = g.fit_lsq(batch, omega=omega, t=t + 0.0)
+    assert len(held) == 1 and [k for k in g.lsq.memoised_operators() if k[0] == "stamps"] == held
+    np.testing.assert_array_equal(first.R, again.R)
+    g.fit_lsq(batch, omega=omega, t=t * (1 + 1e-9))            # other stamps: another map
+    assert len([k for k in g.lsq.memoised_operators() if k[0] == "stamps"]) == 2
+    op = g.lsq.memoised_operators()[held[0]]
+    assert op.nbytes == op.weights.nbytes + op.design_matrix.nbytes + op.times.nbytes
