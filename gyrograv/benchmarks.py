@@ -22,6 +22,7 @@ that a speed-up is never bought with a different result.
 from __future__ import annotations
 
 import os
+import math
 import time
 import tracemalloc
 
@@ -31,6 +32,7 @@ from .model import sample_times, signal
 
 __all__ = [
     "best_time",
+    "interleaved_best",
     "lsq_costs",
     "lsq_batch_scaling",
     "kalman_costs",
@@ -79,6 +81,36 @@ def _records(m: int, n: int, seed: int) -> np.ndarray:
     return clean + np.random.default_rng(seed).normal(0.0, 1e-5, size=(m, n))
 
 
+def interleaved_best(functions: dict, *, rounds: int = 25, min_seconds: float = 0.005) -> dict:
+    """Seconds per call of each of ``functions`` (name -> f), timed in turn within each of ``rounds``
+    rounds, the minimum over the rounds for each.
+
+    For a ratio of two costs on a machine whose memory bandwidth is shared and noisy: timed
+    one after the other, each f meets the same interference in every round, where timed in two
+    separate runs one of them may get a quiet minute and the other not. Each timing loops f
+    until it takes ``min_seconds``.
+    """
+    loops = {}
+    for name, f in functions.items():
+        count = 1
+        while True:
+            start = time.perf_counter()
+            for _ in range(count):
+                f()
+            if time.perf_counter() - start >= min_seconds or count >= 1 << 20:
+                break
+            count *= 2
+        loops[name] = count
+    best = dict.fromkeys(functions, math.inf)
+    for _ in range(rounds):
+        for name, f in functions.items():
+            start = time.perf_counter()
+            for _ in range(loops[name]):
+                f()
+            best[name] = min(best[name], (time.perf_counter() - start) / loops[name])
+    return best
+
+
 def lsq_costs(n_values=(100, 300, 1000, 3000, 10000), *, records: int = 1000, loop_records: int = 100,
               curve_fit_records: int = 20, seed: int = 0) -> list:
     """Seconds per record of the batched LSQ, the floor, the lstsq loop and curve_fit, for each n.
@@ -110,11 +142,12 @@ def lsq_costs(n_values=(100, 300, 1000, 3000, 10000), *, records: int = 1000, lo
         lstsq_R = np.array([np.linalg.lstsq(H, r, rcond=None)[0][0] for r in loop])
         cf_R = np.array([curve_fit(model, t, r, p0=(0.0, 0.01, 0.01))[0][0] for r in few])
         scale = np.max(np.abs(batch_R))
+        paired = interleaved_best({"floor": lambda: psi.sum(axis=1), "LSQ batch": lambda: fit_lsq(psi, _DT, _OMEGA)})
         rows.append({
             "n": n,
             "records": m,
-            "floor": best_time(lambda: psi.sum(axis=1)) / m,
-            "LSQ batch": best_time(lambda: fit_lsq(psi, _DT, _OMEGA)) / m,
+            "floor": paired["floor"] / m,
+            "LSQ batch": paired["LSQ batch"] / m,
             "lstsq loop": best_time(lambda: [np.linalg.lstsq(H, r, rcond=None) for r in loop], repeat=3) / len(loop),
             "curve_fit": best_time(lambda: [curve_fit(model, t, r, p0=(0.0, 0.01, 0.01)) for r in few], repeat=2) / len(few),
             "lstsq difference": float(np.max(np.abs(batch_R[:loop_records] - lstsq_R)) / scale),
@@ -131,8 +164,8 @@ def lsq_batch_scaling(m_values=(1, 10, 100, 1000, 10000), *, n: int = 1000, seed
     for m in m_values:
         psi = _records(m, n, seed)
         fit_lsq(psi, _DT, _OMEGA)
-        rows.append({"m": m, "n": n, "floor": best_time(lambda: psi.sum(axis=1)),
-                     "LSQ batch": best_time(lambda: fit_lsq(psi, _DT, _OMEGA))})
+        paired = interleaved_best({"floor": lambda: psi.sum(axis=1), "LSQ batch": lambda: fit_lsq(psi, _DT, _OMEGA)})
+        rows.append({"m": m, "n": n, **paired})
     return rows
 
 
@@ -310,6 +343,10 @@ def stamped_costs(periods: float = 3.5, *, records: int = 20, seed: int = 5) -> 
     out["joint, t"] = per_record(lambda: [fit_joint(r, omega_guess=omega, t=stamps) for r in psi])
     out["recording, dt"] = per_record(lambda: [fit_recording(r, dt=sc.sampling_step, period=period) for r in psi])
     out["recording, t"] = per_record(lambda: [fit_recording(r, stamps, period=period) for r in psi])
+    out["recording, no spike search"] = per_record(lambda: [fit_recording(r, stamps, period=period, reject_spikes=False)
+                                                            for r in psi])
+    out["recording, white noise only"] = per_record(lambda: [fit_recording(r, stamps, period=period, noise="white")
+                                                             for r in psi])
     tc, psic, _, _ = departures.recordings("coloured", records, seed=seed, periods=periods)
     out["recording, coloured"] = per_record(lambda: [fit_recording(r, tc, period=period) for r in psic])
     a = [fit_joint(r, sc.sampling_step, omega) for r in psi]
@@ -393,11 +430,15 @@ def report(results: dict) -> str:
     """
     lsq = {row["n"]: row for row in results["lsq"]}
     at = lsq.get(2000) or lsq[max(lsq)]
-    big = [row for row in results["lsq"] if row["n"] >= 1000]
+    big = [row for row in results["lsq"] if 1000 <= row["n"] <= 30000] or [row for row in results["lsq"] if row["n"] >= 1000]
+    huge = [row for row in results["lsq"] if row["n"] > 30000]
     kf = results["kalman"]
     joint = results["joint"]
     ratios = [
-        ("batched LSQ / floor, worst over n >= 1000", max(r["LSQ batch"] / r["floor"] for r in big), "<= 2"),
+        (f"batched LSQ / floor (interleaved), worst over {big[0]['n']} <= n <= {big[-1]['n']}",
+         max(r["LSQ batch"] / r["floor"] for r in big), "<= 1.5"),
+        *[(f"batched LSQ / floor (interleaved) at n = {r['n']} (BLAS packing; no goal)", r["LSQ batch"] / r["floor"], "")
+          for r in huge],
         (f"lstsq loop / batched LSQ at n = {at['n']}", at["lstsq loop"] / at["LSQ batch"], ">= 20"),
         (f"curve_fit / batched LSQ at n = {at['n']}", at["curve_fit"] / at["LSQ batch"], ""),
         ("filterpy loop / vectorised KF, worst over n", min(r["KF filterpy loop"] / r["KF vectorised"] for r in kf), ">= 30"),
@@ -414,6 +455,8 @@ def report(results: dict) -> str:
             ("stamps / uniform, joint fit per record", st["joint, t"] / st["joint, dt"], "<= 3"),
             ("stamps / uniform, fit_recording per record", st["recording, t"] / st["recording, dt"], "<= 3"),
             ("fit_recording, coloured / white noise", st["recording, coloured"] / st["recording, dt"], ""),
+            ("fit_recording: the spike search's share (with / without)", st["recording, t"] / st["recording, no spike search"], ""),
+            ("fit_recording: the noise-model search's share (auto / white)", st["recording, t"] / st["recording, white noise only"], ""),
         ]
     lin = results.get("linearised")
     if lin:
@@ -431,7 +474,9 @@ def report(results: dict) -> str:
            f"vs curve_fit: {max(r['curve_fit difference'] for r in results['lsq']):.1e}",
            f"  largest relative difference, vectorised KF vs filterpy (final states): {max(r['KF difference'] for r in kf):.1e}",
            *([f"  per record on {st['n']} samples: fit_recording {st['recording, dt'] * 1e3:.1f} ms (white), "
-              f"{st['recording, coloured'] * 1e3:.1f} ms (AR(1) noise); joint fit on dt and on the same uniform t differ by "
+              f"{st['recording, coloured'] * 1e3:.1f} ms (AR(1) noise), on stamps {st['recording, t'] * 1e3:.1f} ms, "
+              f"{st['recording, no spike search'] * 1e3:.1f} ms without the spike search, "
+              f"{st['recording, white noise only'] * 1e3:.1f} ms with white noise only; joint fit on dt and on the same uniform t differ by "
               f"{st['joint dt vs t difference / se']:.1e} SE"] if st else []),
            *([f"  linearised batch joint fit: {lin['linearised batch'] * 1e6:.1f} us a record, "
               f"{lin['linearised share']:.1%} of records answered by the batch step, R within "

@@ -64,3 +64,11 @@ def test_linearised_costs_run_and_agree():
     row = B.linearised_costs(records=20, compare=3)
     assert row["linearised batch"] > 0 and row["curve_fit"] > 0 and row["joint cold"] > 0
     assert row["difference / se"] < 0.01 and row["linearised share"] == 1.0
+
+
+def test_interleaved_best_times_each_function_in_turn():
+    calls = []
+    best = B.interleaved_best({"a": lambda: calls.append("a"), "b": lambda: calls.append("b")}, rounds=3, min_seconds=0.0)
+    assert set(best) == {"a", "b"} and all(0 < x < 1 for x in best.values())
+    timed = calls[2:]   # after one calibrating call each, the rounds alternate a, b
+    assert timed == ["a", "b"] * 3

@@ -6,11 +6,15 @@ obvious alternatives. It asserts nothing: the times belong to the machine and th
 (run it on an idle machine; the best of several repeats is reported). ``--json FILE`` also
 writes every measurement. The goals it reports on (issue "Performance"):
 
-- batched LSQ within 2x of the floor for n >= 1000, and >= 20x a loop over numpy.linalg.lstsq
-  at n = 2000;
+- batched LSQ within 1.5x of the floor for 1000 <= n <= 30000, the two timed in turn in each of
+  25 rounds and the minimum of each kept (the machine's memory bandwidth is shared and noisy); at
+  n = 1e5 reported without a goal (BLAS packing costs as much as the product there); and >= 20x a
+  loop over numpy.linalg.lstsq at n = 2000;
+- the linearised batch joint fit >= 100x scipy's curve_fit per record, at 1000 records;
 - the vectorised Kalman filter >= 30x filterpy's per-record loop, with identical results;
 - the joint estimator's cost per record, per record and batched, against scipy's curve_fit;
 - fitting on logged time stamps at most 3x the uniform path per record (issue "Real recordings");
+  the costs of fit_recording's coloured-noise search and spike search printed as shares;
 - the command-line tool on 200 files in one call >= 10x faster per file than 200 separate calls.
 
 Not collected by pytest (no test_ prefix); tests/test_benchmarks.py runs the same code at toy
