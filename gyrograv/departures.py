@@ -174,10 +174,10 @@ def _lsq(t, psi, period):
     from .lsq import stamped_operator
 
     omega = 2 * math.pi / period
-    W = stamped_operator(t - t[0], omega).weights[:3]      # x = W psi, for every record at once
+    op = stamped_operator(t - t[0], omega)
+    W = op.weights[:3]                                     # x = W psi, for every record at once
     est = psi @ W.T
-    H = np.column_stack([np.ones(t.size), np.sin(omega * (t - t[0])), np.cos(omega * (t - t[0]))])
-    res = psi - est @ H.T
+    res = psi - est @ op.design().T
     sigma = np.sqrt(np.einsum("mn,mn->m", res, res) / (t.size - 3))
     se = sigma * math.sqrt(float(W[0] @ W[0]))             # (H^T H)^-1_00 = |row 0 of W|^2
     return est[:, 0], se, np.zeros(len(psi), bool)
