@@ -451,7 +451,7 @@ def report(results: dict) -> str:
     if st:
         ratios += [
             ("stamps / uniform, LSQ batch on one grid", st["lsq batch, t"] / st["lsq batch, dt"], "<= 3"),
-            ("stamps / uniform, LSQ single records (no memo)", st["lsq single, t"] / st["lsq single, dt"], ""),
+            ("stamps / uniform, LSQ single records (no memo)", st["lsq single, t"] / st["lsq single, dt"], "<= 3"),
             ("stamps / uniform, joint fit per record", st["joint, t"] / st["joint, dt"], "<= 3"),
             ("stamps / uniform, fit_recording per record", st["recording, t"] / st["recording, dt"], "<= 3"),
             ("fit_recording, coloured / white noise", st["recording, coloured"] / st["recording, dt"], ""),

@@ -571,25 +571,39 @@ def fit_lsq(psi, dt: float | None = None, omega: float | None = None, *, t=None)
 
 
 def _fit_stamped_record(psi: np.ndarray, t: np.ndarray, omega) -> LSQEstimate:
-    """:func:`fit_lsq` of one record (n,) on its own times t (from 0): x = R^-1 (Q^T psi) from the QR
-    of H, refused exactly as :func:`stamped_operator` refuses, without forming its 3 x n weights."""
+    """:func:`fit_lsq` of one record (n,) on its own times t (from 0), refused exactly as
+    :func:`stamped_operator` refuses, without forming its 3 x n weights: Householder QR of H
+    (LAPACK dgeqrf), Q^T psi applied from the reflectors (dormqr), x = R^-1 (Q^T psi)[:3], and the
+    residual sum of squares |(Q^T psi)[3:]|^2, exact, without forming the residuals."""
+    from scipy.linalg import lapack
+
     omega = v.positive_finite(omega, "omega")
     n = t.size
-    H = _stamped_design(t, omega)
-    q, r = np.linalg.qr(H)
+    H = np.empty((n, 3), order="F")
+    H[:, 0] = 1.0
+    phase = omega * t
+    np.sin(phase, out=H[:, 1])
+    np.cos(phase, out=H[:, 2])
+    reflectors, tau, _, info = lapack.dgeqrf(H, overwrite_a=True)
+    if info != 0:
+        raise ValueError(f"the QR factorisation of the design matrix failed (LAPACK info {info})")
+    r = np.triu(reflectors[:3, :3])
     sv = np.linalg.svd(r, compute_uv=False)
     condition = float(sv[0] / sv[-1]) if sv[-1] > 0 else np.inf
     require_conditioning(condition, n, omega * float((t[-1] - t[0]) / (n - 1)))
     with np.errstate(over="ignore", invalid="ignore"):
-        x = solve_triangular(r, q.T @ psi, check_finite=False)
-    if not np.all(np.isfinite(x)):
+        c, _, info = lapack.dormqr("L", "T", reflectors, tau, psi.reshape(-1, 1).copy(order="F"), 1, overwrite_c=True)
+        c = c[:, 0]
+        x = solve_triangular(r, c[:3], check_finite=False)
+        rss = float(c[3:] @ c[3:])
+    if info != 0 or not np.all(np.isfinite(x)) or not math.isfinite(rss):
         v.checked_record(psi)  # non-finite samples: raises with the index of the first one
         raise ValueError("the estimate overflowed to a non-finite value; the samples are too large for double precision")
-    rinv = solve_triangular(r, np.eye(3), check_finite=False)
-    w00 = float(rinv[0] @ rinv[0])   # [(H^T H)^-1]_00 = |row 0 of R^-1|^2
-    states = x[None, :]
-    return make_estimate(states, True, omega=omega, standard_error=residual_standard_error(psi, states, H, w00))
-
+    (r00, r01, r02), (_, r11, r12), (_, _, r22) = r.tolist()
+    # [(H^T H)^-1]_00 = |row 0 of R^-1|^2, that row written out for the 3 x 3 upper triangle
+    w00 = (1.0 / r00) ** 2 + (r01 / (r00 * r11)) ** 2 + ((r01 * r12 - r02 * r11) / (r00 * r11 * r22)) ** 2
+    se = math.sqrt(rss / (n - 3) * w00) if n > 3 else math.nan
+    return make_estimate(x[None, :], True, omega=omega, standard_error=se)
 
 def stamped_operator(t, omega: float) -> LSQOperator:
     """The LSQ estimator of model (4) on arbitrary sample times ``t`` (s, from 0), as a linear map.
