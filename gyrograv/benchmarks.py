@@ -72,6 +72,20 @@ def best_time(f, *, repeat: int = 5, min_seconds: float = 0.02) -> float:
     return best
 
 
+def _joint_by_curve_fit(r, t, dt, omega):
+    """The joint model (R, Ac, As, omega, xi) of one record by scipy's curve_fit, started from the LSQ
+    state at ``omega``: the alternative a user would pick, against which the joint fits are timed."""
+    from scipy.optimize import curve_fit
+
+    from .lsq import fit_lsq
+
+    def model(t, R, Ac, As, w, xi):
+        return signal(t, R, Ac, As, w, xi)
+
+    start = fit_lsq(r, dt, omega)
+    return curve_fit(model, t, r, p0=(start.R, start.Ac, start.As, omega, 0.0))[0]
+
+
 def _records(m: int, n: int, seed: int) -> np.ndarray:
     """m records of model (4) plus noise (the estimators' cost does not depend on the values)."""
     from .lsq import regressors
@@ -239,10 +253,8 @@ def joint_costs(periods=(1.5, 3.0, 6.0), *, records: int = 30, seed: int = 3) ->
     cold fits and how many curve_fit runs ended elsewhere (more than 1e-3 of a standard error
     away).
     """
-    from scipy.optimize import curve_fit
 
     from .joint import fit_joint, fit_joint_batch
-    from .lsq import fit_lsq
     from .scenario import NOMINAL as sc
 
     rows = []
@@ -251,12 +263,8 @@ def joint_costs(periods=(1.5, 3.0, 6.0), *, records: int = 30, seed: int = 3) ->
         psi = clean + np.random.default_rng(seed).normal(0.0, sc.noise_sd, size=(records, t.size))
         dt = sc.sampling_step
 
-        def model(t, R, Ac, As, w, xi):
-            return signal(t, R, Ac, As, w, xi)
-
         def by_curve_fit(r):
-            start = fit_lsq(r, dt, omega)
-            return curve_fit(model, t, r, p0=(start.R, start.Ac, start.As, omega, 0.0))[0]
+            return _joint_by_curve_fit(r, t, dt, omega)
 
         def cold_fits():
             return [fit_joint(r, dt, omega) for r in psi]
@@ -282,22 +290,16 @@ def linearised_costs(records: int = 1000, *, periods: float = 3.0, compare: int 
     """Seconds per record of the linearised batch joint fit (:func:`gyrograv.joint.fit_joint_linearised`)
     on ``records`` nominal records, against curve_fit and fit_joint per record (timed on ``compare``
     of them), and the largest difference from fit_joint in standard errors over those."""
-    from scipy.optimize import curve_fit
 
     from .joint import fit_joint, fit_joint_linearised
-    from .lsq import fit_lsq
     from .scenario import NOMINAL as sc
 
     t, clean, omega = sc.simulate_record(periods)
     psi = clean + np.random.default_rng(seed).normal(0.0, sc.noise_sd, size=(records, t.size))
     dt = sc.sampling_step
 
-    def model(t, R, Ac, As, w, xi):
-        return signal(t, R, Ac, As, w, xi)
-
     def by_curve_fit(r):
-        start = fit_lsq(r, dt, omega)
-        return curve_fit(model, t, r, p0=(start.R, start.Ac, start.As, omega, 0.0))[0]
+        return _joint_by_curve_fit(r, t, dt, omega)
 
     batch = fit_joint_linearised(psi, dt, omega)
     some = psi[:compare]
