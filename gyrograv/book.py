@@ -67,13 +67,14 @@ def twin_text(notebook_path) -> str:
 
 def sync(paths) -> list:
     """Strip execution timestamps from each notebook and (re)write its twin. Returns the files written."""
-    import json
     from pathlib import Path
+
+    import nbformat
     written = []
     for path in map(Path, paths):
-        notebook = json.loads(path.read_text(encoding="utf-8"))
+        notebook = nbformat.read(path, as_version=nbformat.NO_CONVERT)
         if strip_execution_metadata(notebook):
-            path.write_text(json.dumps(notebook, indent=1, sort_keys=True, separators=(",", ": "), ensure_ascii=False) + "\n", encoding="utf-8")  # as nbformat writes
+            nbformat.write(notebook, path)
             written.append(path)
         twin, text = twin_path(path), twin_text(path)
         if not twin.is_file() or twin.read_text(encoding="utf-8") != text:

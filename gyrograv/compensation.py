@@ -4,8 +4,7 @@ The paper removes the errors of its least-squares estimate by computing them (it
 derived again in :mod:`gyrograv.errors`) and subtracting them from the record,
 psi_tilde = psi - sum_j Delta R_j. :func:`compensate` is that subtraction; :func:`fit_compensated`
 runs it as an instrument must, with the amplitude and phase the terms need taken from the fit of
-the record itself. (Both were in :mod:`gyrograv.errors`, which holds the formulas; they are still
-importable from there.)
+the record itself. (Both were in :mod:`gyrograv.errors`, which now holds only the formulas.)
 
 Units: radians, seconds, rad/s, 1/s.
 """
@@ -47,7 +46,7 @@ def fit_compensated(psi, dt: float, omega: float, *, xi: float = 0.0, d_omega: f
     what the instrument is told; ``sources`` selects which terms are subtracted.
 
     ``psi`` may be one record (n,) or a batch (m, n): the closed forms are evaluated three
-    times per call (:func:`error_state_map`), whatever m is.
+    times, once (:func:`error_state_map`), and the map then ``iterations`` + 1 times, whatever m is.
 
     Returns (estimate of the compensated record(s), the terms subtracted: floats for one
     record, arrays of shape (m,) for a batch).
@@ -56,6 +55,8 @@ def fit_compensated(psi, dt: float, omega: float, *, xi: float = 0.0, d_omega: f
     unknown = set(sources) - set(SOURCES)
     if unknown:
         raise ValueError(f"unknown error sources {sorted(unknown)}; allowed: {list(SOURCES)}")
+    if not tuple(sources):
+        raise ValueError(f"sources must name at least one error source to compensate, of {list(SOURCES)}")
     if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 1:
         raise ValueError(f"iterations must be an integer >= 1, got {iterations!r}")
     raw = fit_lsq(psi, dt, omega)

@@ -77,17 +77,32 @@ class Compensated:
 
 @dataclass(frozen=True)
 class TrueCompensated:
-    """LSQ minus the five first-order error terms evaluated with the scenario's true parameters: the
-    ideal compensation the paper implies, which no instrument can run (it would need to know them)."""
+    """LSQ minus the first-order error terms evaluated with the scenario's true parameters: the ideal
+    compensation the paper implies, which no instrument can run (it would need to know them).
+
+    ``sources`` must be the sources the records were simulated with (:func:`monte_carlo`'s; default
+    all of them): only their terms are subtracted, at the frequency the estimator is told."""
     scenario: Any
+    sources: tuple = ("nonlinearity", "damping", "frequency_mismatch", "disturbance")
+
+    def __post_init__(self):
+        from .scenario import RECORD_SOURCES
+        unknown = set(self.sources) - set(RECORD_SOURCES)
+        if unknown:
+            raise ValueError(f"unknown sources {sorted(unknown)}; allowed: {sorted(RECORD_SOURCES)}")
 
     def __call__(self, records, omega):
         from .errors import error_terms
         from .lsq import fit_lsq
-        sc = self.scenario
-        terms = error_terms(np.shape(records)[-1], sc.sampling_step, sc.omega_used, A=sc.amplitude, beta=sc.phase, xi=sc.damping,
-                            d_omega=sc.frequency_mismatch, D=sc.disturbance_D, tau=sc.disturbance_tau)
-        return np.atleast_1d(fit_lsq(records, sc.sampling_step, omega).R) - sum(terms.values())
+        sc, on = self.scenario, set(self.sources)
+        terms = error_terms(np.shape(records)[-1], sc.sampling_step, omega, A=sc.amplitude, beta=sc.phase,
+                            xi=sc.damping if "damping" in on else 0.0,
+                            d_omega=sc.frequency_mismatch if "frequency_mismatch" in on else 0.0,
+                            D=sc.disturbance_D if "disturbance" in on else 0.0, tau=sc.disturbance_tau)
+        # the pendulum's sin(phi) ("nonlinearity" when simulating) brings both of its first-order terms
+        kept = {"nonlinearity", "nonisochronism"} if "nonlinearity" in on else set()
+        kept |= on & {"damping", "frequency_mismatch", "disturbance"}
+        return np.atleast_1d(fit_lsq(records, sc.sampling_step, omega).R) - sum(terms[k] for k in terms if k in kept)
 
 
 @dataclass(frozen=True)
@@ -112,8 +127,8 @@ class PerRecord:
 class Joint:
     """The warm-started joint fit of a batch (:func:`gyrograv.joint.fit_joint_batch`) with ``options``
     (``disturbance=True``, ...); NaN where a fit does not converge. With ``fallback=True`` (only
-    with the disturbance modelled) the records whose fit cannot identify D and tau are fitted
-    again without it."""
+    with the disturbance modelled) every record whose fit did not converge (most often: D and tau
+    cannot be identified) is fitted again without the disturbance."""
     dt: float
     options: dict = field(default_factory=dict)
     fallback: bool = False
@@ -144,7 +159,8 @@ class MaximumLikelihood:
 
     def __call__(self, records, omega):
         from .joint import fit_joint_batch
-        return np.array([f.R for f in fit_joint_batch(records, self.dt, omega, nonnegative_damping=False)])
+        fits = fit_joint_batch(records, self.dt, omega, nonnegative_damping=False, raise_on_failure=False)
+        return np.array([f.R if f.converged else np.nan for f in fits])
 
 
 def monte_carlo(scenario, estimators: dict, periods, *, records: int, seed: int, sources=None):
@@ -243,13 +259,12 @@ def settled_from(grid, series, target: float) -> float:
 
 def predicted_rms(scenario, observation_periods: float, unit: float = ARCSEC) -> float:
     """RMS error of the uncompensated LSQ estimate predicted without simulation: the first-order bias of
-    the five sources (:func:`gyrograv.errors.error_terms`) and the noise-limited spread
+    the five sources (:func:`gyrograv.errors.summed_error`) and the noise-limited spread
     sigma_R (the cofactor inverse, in 40 digits) added in quadrature, in ``unit``."""
     from .cofactor import cramer_inverse
-    from .errors import error_terms
+    from .errors import summed_error
     sc = scenario
     n = sc.n_samples(observation_periods)
-    bias = sum(error_terms(n, sc.sampling_step, sc.omega_used, A=sc.amplitude, beta=sc.phase, xi=sc.damping,
-                           d_omega=sc.frequency_mismatch, D=sc.disturbance_D, tau=sc.disturbance_tau).values())
+    bias = summed_error(sc, observation_periods)
     spread = sc.noise_sd * math.sqrt(cramer_inverse(n, sc.omega_used * sc.sampling_step, dps=40)[0][0, 0])
     return math.hypot(bias, spread) / unit

@@ -124,7 +124,8 @@ class JointEstimate(Result):
                     + [("residual_rms", angle(self.residual_rms)), ("converged", self.converged)])
 
     def summary(self) -> str:
-        """A readable report: arcseconds, seconds, 1/s; the standard errors assume white noise."""
+        """A readable report: arcseconds, seconds, 1/s; the standard errors are those of the noise model
+        the fit was whitened by (white noise unless ``whiten`` was given)."""
         from ._display import angle, lines
 
         return lines([("method", "joint fit" + ("" if self.converged else "  (NOT converged: " + self.message + ")"))]
@@ -722,9 +723,10 @@ def fit_joint_linearised(records, dt: float | None = None, omega_guess: float | 
     """The joint fit of m records of one motion at the cost of a few matrix products over the batch.
 
     Records of one motion differ only by noise, so their parameters lie within a few standard
-    errors of the fit of a typical one. From the fit theta_0 of a reference record (``fit_joint`` on
-    the sample-by-sample median of up to 31 records spread over the batch, which a minority of
-    outlying records does not move) each record's least-squares answer is theta_0 + delta with::
+    errors of the fit of a typical one. From the fit theta_0 of a reference record (the
+    sample-by-sample median of up to 31 records spread over the batch, which a minority of
+    outlying records does not move; fitted by Gauss-Newton from :func:`fit_joint`'s frequency scan,
+    or by :func:`fit_joint` itself where that does not converge cleanly and with the disturbance) each record's least-squares answer is theta_0 + delta with::
 
         delta_1 = J^+ (psi - s(theta_0))                         (one product over the batch)
         delta   = delta_1 + (J'J)^-1 [ sum_l delta_l H_.l' r_1 - 1/2 J' H(delta_1, delta_1) ]
@@ -769,7 +771,7 @@ def fit_joint_linearised(records, dt: float | None = None, omega_guess: float | 
     if theta is None:
         shared = single(reference, raise_on_failure=False, tolerance=1e-8)
         if not shared.converged:
-            raise ValueError(f"the fit of the batch's mean record did not converge ({shared.message}); the records do "
+            raise ValueError(f"the fit of the batch's reference (median) record did not converge ({shared.message}); the records do "
                              "not share one motion closely enough for a linearised batch: fit them one by one")
         theta = {"R": shared.R, "Ac": shared.A * math.cos(shared.beta), "As": shared.A * math.sin(shared.beta),
                  "omega": shared.omega, "xi": shared.xi, "D": shared.D, "tau": shared.tau}
@@ -827,7 +829,9 @@ def fit_joint_linearised(records, dt: float | None = None, omega_guess: float | 
             gram[:, :, j] += update
     with np.errstate(all="ignore"):
         cov_unit = np.linalg.inv(gram)
-    se = sigma[:, None] * np.sqrt(np.abs(np.diagonal(cov_unit, axis1=1, axis2=2)))
+    variances = np.diagonal(cov_unit, axis1=1, axis2=2)
+    # a first-order J'J that is not positive definite gives no standard error: NaN sends the record to fit_joint
+    se = sigma[:, None] * np.sqrt(np.where(variances > 0, variances, np.nan))
     rms = np.sqrt(r1_squared / n)
     keep = np.all(np.abs(correction) <= tolerance * se, axis=1) & np.all(np.isfinite(values), axis=1) \
         & np.all(np.isfinite(se), axis=1)

@@ -374,9 +374,11 @@ class LSQOperator:
         if single:   # one record: computed now, at a cost far below the fit's own checks
             return make_estimate(states, single, omega=self.omega,
                                  standard_error=residual_standard_error(arr, states, self.design(), self.w00))
+        # the guard compares against copies: the estimate's R, Ac, As are views of x, which a caller may change
+        kept = x.copy()
         return make_estimate(states, single, omega=self.omega,
-                             standard_error=lambda: residual_standard_error(arr, states, self.design(), self.w00,
-                                                                            weights=self.weights, products=x))
+                             standard_error=lambda: residual_standard_error(arr, kept[:, :3], self.design(), self.w00,
+                                                                            weights=self.weights, products=kept))
 
     def _product(self, batch: np.ndarray) -> np.ndarray:
         """batch @ weights^T, (m, 4): one pass over the samples.

@@ -50,4 +50,6 @@ class Result:
 def is_result(obj) -> bool:
     """Whether ``obj`` answers the shared interface: it has every name of :data:`INTERFACE`, with
     ``fitted`` and ``summary`` callable."""
-    return all(hasattr(obj, name) for name in INTERFACE) and callable(obj.fitted) and callable(obj.summary)
+    kind = type(obj)   # looked up on the type: reading a property (a lazy standard error) would compute it
+    return all(hasattr(kind, name) or name in getattr(obj, "__dict__", {}) for name in INTERFACE) \
+        and callable(getattr(kind, "fitted", None)) and callable(getattr(kind, "summary", None))

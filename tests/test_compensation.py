@@ -59,3 +59,8 @@ def test_compensate_validates_its_record_and_its_terms():
     with pytest.raises(ValueError, match="error terms must be finite"):
         C.compensate(np.zeros(10), {"damping": np.inf})
     assert np.array_equal(C.compensate(np.zeros(4), {"damping": 1.0, "disturbance": 0.5}), np.full(4, -1.5))
+
+
+def test_fit_compensated_needs_a_source():
+    with pytest.raises(ValueError, match="at least one error source"):
+        C.fit_compensated(np.zeros((2, 50)) + 1e-3, 1.0, 2 * np.pi / 40, sources=())

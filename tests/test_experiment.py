@@ -97,3 +97,15 @@ def test_predicted_rms_is_bias_and_spread_in_quadrature():
                                   d_omega=SC.frequency_mismatch, D=SC.disturbance_D, tau=SC.disturbance_tau).values())
     assert E.predicted_rms(quiet, 2.0) == pytest.approx(abs(bias) / ARCSEC, rel=1e-12)
     assert E.predicted_rms(SC, 2.0) > E.predicted_rms(quiet, 2.0)
+
+
+def test_true_compensation_subtracts_only_the_simulated_sources():
+    quiet = replace(SC, noise_sd=0.0)
+    t, exact, omega = quiet.simulate_record(3.0, sources=())
+    assert E.TrueCompensated(quiet, sources=())(exact[None, :], omega)[0] == E.LSQ(DT)(exact[None, :], omega)[0]
+    t, damped, omega = quiet.simulate_record(3.0, sources=("damping",))
+    raw = E.LSQ(DT)(damped[None, :], omega)[0] - SC.R
+    ideal = E.TrueCompensated(quiet, sources=("damping",))(damped[None, :], omega)[0] - SC.R
+    assert abs(ideal) < 0.05 * abs(raw)
+    with pytest.raises(ValueError, match="unknown sources"):
+        E.TrueCompensated(quiet, sources=("wind",))

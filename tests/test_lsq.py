@@ -251,6 +251,9 @@ def test_a_batch_changed_in_place_before_its_standard_error_is_read_is_refused()
     batch[:] = 0.01 + 1e-4 * rng.standard_normal((5, n))                         # the next batch, in place
     with pytest.raises(ValueError, match="changed in place after the fit"):
         changed.standard_error  # noqa: B018 - reading it is what is tested
+    own = g.fit_lsq(batch, dt, omega)
+    own.R[:] -= 1.0                                    # the caller changes the estimate, not the records:
+    np.testing.assert_array_equal(own.standard_error, g.fit_lsq(batch.copy(), dt, omega).standard_error)  # no refusal
     single = g.fit_lsq(batch[0], dt, omega)                                      # one record: computed at once
     se = single.standard_error
     batch[0] = 0.0

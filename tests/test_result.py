@@ -120,3 +120,12 @@ def test_the_joint_fits_physical_parameters_are_what_a_recording_reports(records
     assert list(params) == ["R", "A", "beta", "omega", "xi", "period"] and list(ses) == list(params)
     assert params["period"] == 2 * math.pi / j.omega and ses["R"] == j.standard_error
     assert 0 < ses["A"] < 10 * S.noise_sd and 0 < ses["beta"] < 1e-2
+
+
+def test_is_result_does_not_compute_a_lazy_standard_error():
+    import gyrograv as gg
+    from gyrograv.result import is_result
+
+    batch = 0.01 + 1e-4 * np.random.default_rng(1).standard_normal((4, 300))
+    est = gg.fit_lsq(batch, 1.0, 2 * np.pi / 100)
+    assert is_result(est) and callable(est._standard_error)   # still to be computed
