@@ -427,6 +427,45 @@ def ljung_box(x, lags: int) -> float:
     return float(chdtrc(lags, q))
 
 
+LOW_FREQUENCY_ORDERS = (1, 2, 3, 4, 6, 8, 12)
+"""The lowest Fourier frequencies (k / n cycles per sample, k = 1..K) whose summed power
+:func:`low_frequency_p` tests, for each K here."""
+
+
+def low_frequency_p(x) -> float:
+    """p-value of the test that ``x`` (whitened residuals) has no more power at the record's
+    longest time scales than white noise: small p says it has.
+
+    For white x of variance s^2 the periodogram ordinates I_k = |sum_j x_j e^(-2 pi i jk/n)|^2 / n,
+    k = 1..n/2-1, are independent, each s^2 times an exponential variable of mean 1, so
+    S_K = sum_{k<=K} I_k / s^2 is Gamma(K, 1) and P(Gamma(K) >= S_K) is exact to O(1/n). Noise
+    with more power at long scales than its model allows (1/f-like noise, a wander of the zero
+    slower than the record) lifts the first few ordinates; the test takes the smallest of these
+    p-values over K in :data:`LOW_FREQUENCY_ORDERS`, times their number (Bonferroni: the level
+    holds for any correlation between them). The Ljung-Box test over 20 lags hardly sees a
+    correlation that spans hundreds of samples; this one is made for it. Residuals of a fit are
+    orthogonal to the fitted constant, drift and transient, whose power sits at the lowest
+    frequencies, so under the model the test is conservative (chapter 7 measures its false-alarm
+    rate).
+    """
+    from scipy.special import gammaincc
+
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
+    n = x.size
+    kmax = max(LOW_FREQUENCY_ORDERS)
+    if n < 4 * kmax:
+        return math.nan
+    c = x - x.mean()
+    s2 = float(c @ c) / n
+    if not s2 > 0.0:
+        return math.nan
+    power = np.abs(np.fft.rfft(c)[1:kmax + 1]) ** 2 / (n * s2)
+    cumulative = np.cumsum(power)
+    p = min(float(gammaincc(K, cumulative[K - 1])) for K in LOW_FREQUENCY_ORDERS)
+    return min(1.0, len(LOW_FREQUENCY_ORDERS) * p)
+
+
 def whiteness(residuals) -> dict:
     """Residual diagnostics: RMS, lag-1 autocorrelation and the Ljung-Box p-value over 20 lags (or n/5)."""
     e = np.asarray(residuals, dtype=float)

@@ -48,7 +48,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _validation as v
-from .noise import KINDS, WALK_EVIDENCE, WHITE, NoiseModel, estimate_noise, loglikelihood, whiteness
+from .noise import KINDS, WALK_EVIDENCE, WHITE, NoiseModel, estimate_noise, loglikelihood, low_frequency_p, whiteness
 from .result import Result
 from .scenario import ARCSEC
 
@@ -588,6 +588,7 @@ def _fit_joint(psi, t, omega, disturbance, noise, start=None, drift="auto"):
                      f"(weight {weights[0]:.2f} on the best): a rival of weight {w:.2f} ({_signal_name(o['key'])}, "
                      f"{o['model'].kind} noise) disagrees on R by more than their standard errors; the spread between "
                      "them is added to the variance")
+    warnings += _drift_or_transient(best, options, white_fits)
     if best["hac"]:
         notes.append("the whitened residuals fail the whiteness test (Ljung-Box p < "
                      f"{ADEQUATE_P:g}): the standard error is the larger of the noise model's and the HAC sandwich's")
@@ -597,6 +598,33 @@ def _fit_joint(psi, t, omega, disturbance, noise, start=None, drift="auto"):
     if noise == "auto":
         notes.append("noise model chosen by the BIC from the residuals among " + ", ".join(KINDS))
     return chosen, model, wres, notes, warnings, R, standard_error
+
+
+def _drift_or_transient(best, options, white_fits) -> list:
+    """The warning where a drift under coloured noise was chosen and a settling transient puts R elsewhere.
+
+    A settling transient on coloured noise and a drift on it are the pair the criterion confuses
+    most (chapter 7's "all at once": the drift wins some records, and R, then the zero at the
+    first sample, lands 4-6'' from the transient's asymptote, 7-9 SE). The transient's fit often
+    runs to the longest tau there, so it is no candidate of the average; its R, where it differs
+    from the drift's by more than twice their standard errors together, is named in a warning.
+    """
+    if not best["key"][1] or best["model"].kind == "white":
+        return []
+    rivals = [(o["R"], o["se"], f"{o['model'].kind} noise") for o in options if o["key"][0] and not o["key"][1]]
+    j = white_fits.get((True, False))
+    if j is not None and not any(o["key"] == (True, False) for o in options):
+        se = float(j.standard_errors.get("R", math.nan))
+        rivals.append((float(j.R), se if math.isfinite(se) else best["se"], "white noise, tau at its longest"))
+    far = [r for r in rivals if abs(r[0] - best["R"]) > 2.0 * (r[1] + best["se"])]
+    if not far:
+        return []
+    R, se, how = max(far, key=lambda r: abs(r[0] - best["R"]))
+    return [f"a drift and a settling transient describe this record's slow part about equally well but put R apart: "
+            f"the drift (R the zero at the first sample, {best['model'].kind} noise) gives {best['R'] / ARCSEC:.4g}'' "
+            f"+/- {best['se'] / ARCSEC:.2g}'', a transient D exp(-t/tau) ({how}) its asymptote at {R / ARCSEC:.4g}'' "
+            f"+/- {se / ARCSEC:.2g}''; the record cannot tell which R is meant (a longer record, or the instrument's "
+            "known settling, can)"]
 
 
 def model_average(bics, values, standard_errors):
@@ -633,6 +661,13 @@ both hold, under 1 % of records)."""
 
 _EXTRA_NOISE_PARAMETERS = {"white": 0, "ar1": 1, "rw+white": 1, "ar1+white": 2}
 """Parameters each noise model adds, for the BIC that chooses the signal and noise model together."""
+
+LOW_FREQUENCY_ALPHA = 0.1
+"""Level of :func:`gyrograv.noise.low_frequency_p` on the whitened residuals below which a fit is warned
+that its noise has more power at long time scales than its model (1/f-like noise, a slow wander). Measured
+on seeded records (chapter 7b): it flags about half of the 1/f records and about 5 % of white ones (the
+test is conservative under the fitted models, whose residuals are orthogonal to the slow columns); a
+warning on a sound fit costs a reader a look, a small error bar that lies costs more."""
 
 ADEQUATE_P = 0.05
 """Ljung-Box p-value of the whitened residuals at or above which the best one-component noise model
@@ -813,6 +848,12 @@ def _diagnostics(wres):
         warnings.append(f"the residuals are still correlated after whitening (Ljung-Box p = {d['whiteness_p_value']:.1g}, "
                         f"lag-1 autocorrelation {d['lag1_autocorrelation']:.2f}): the noise or the model is not what the "
                         "standard error assumes, which may then be too small")
+    low = low_frequency_p(wres)
+    if math.isfinite(low) and low < LOW_FREQUENCY_ALPHA:
+        warnings.append(f"the whitened residuals have more power at the record's longest time scales than the noise model "
+                        f"allows (low-frequency test p = {low:.1g}): 1/f-like noise or a wander of the zero slower than the "
+                        "record; such noise also moves the zero over scales longer than the record, which no fit of it "
+                        "can tell from R, and the standard error, which does not include it, may be several times too small")
     return d, warnings
 
 

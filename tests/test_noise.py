@@ -182,3 +182,31 @@ def test_residuals_whose_squares_overflow_are_refused():
     e[0] = 1e300
     with pytest.raises(ValueError, match="residuals reach 1e\\+300"):
         noise.estimate_noise(e, t, kinds=("white", "ar1"))
+
+
+def test_low_frequency_test_keeps_its_level_on_white_noise():
+    """On white noise the test's false-alarm rate is at most its level (Bonferroni over the K's makes it
+    conservative). 400 seeded records of 1,471 samples: at level 0.1 the share below must stay under
+    0.1 + 3 binomial standard errors, sqrt(0.1 x 0.9 / 400) = 0.015, i.e. 0.145."""
+    x = np.random.default_rng(5).normal(size=(400, 1471))
+    p = np.array([noise.low_frequency_p(r) for r in x])
+    assert np.all((p >= 0) & (p <= 1))
+    assert np.mean(p < 0.1) < 0.145
+    # a test that never rejects would pass the line above: measured 0.04 here (the Bonferroni factor
+    # over correlated K's halves the level); 4 of 400 or fewer has probability under 1 % at 0.04
+    assert np.mean(p < 0.1) > 0.01
+
+
+def test_low_frequency_test_sees_power_at_long_scales():
+    """White noise plus a random walk of a tenth of its sd per sqrt(sample): the first ordinates carry
+    most of the walk's power, and the test rejects at 0.1 on nearly every record of 1,471 samples (a
+    power of 0.8 has a binomial sd of 0.04 over 100: the floor 0.8 is 5 sd under the 1.0 measured)."""
+    rng = np.random.default_rng(6)
+    x = rng.normal(size=(100, 1471)) + np.cumsum(0.1 * rng.normal(size=(100, 1471)), axis=1)
+    p = np.array([noise.low_frequency_p(r) for r in x])
+    assert np.mean(p < 0.1) >= 0.8
+
+
+def test_low_frequency_test_on_too_short_or_constant_input_is_nan():
+    assert math.isnan(noise.low_frequency_p(np.ones(1000)))
+    assert math.isnan(noise.low_frequency_p(np.arange(40.0)))

@@ -355,3 +355,24 @@ def test_model_uncertainty_is_not_hidden_by_a_choice():
         assert "disagrees on R by more than their standard errors" in note and math.isfinite(f.standard_error)
         assert any("disagree on R" in w and "BIC-weighted average" in w for w in f.warnings)
         assert abs(f.R - R) <= 2 * f.standard_error  # the averaged interval covers the truth
+
+
+def test_a_drift_chosen_where_a_transient_on_coloured_noise_puts_R_elsewhere_is_warned():
+    """Chapter 7's "all at once" (a transient on AR(1) noise, with every other departure): on records 35 and
+    95 of its 200 the drift under AR(1)+white noise wins, and R, the zero at the first sample, is 7-8 SE
+    from the transient's asymptote. They went unwarned before; the warning names both values."""
+    t, psi, period, R = dp.recordings("all at once", 200, seed=2011, periods=3.5)
+    start = fit_recording(psi.mean(axis=0), t, period=period)
+    for i in (35, 95):
+        f = fit_recording(psi[i], t, period=period, start=start)
+        assert "r" in f.parameters and abs(f.R - R) > 5 * f.standard_error  # the case the warning is for
+        assert any("a drift and a settling transient" in w and "cannot tell which R" in w for w in f.warnings)
+
+
+def test_1f_noise_is_warned_of_on_most_records():
+    """1/f-like noise (chapter 7b) leaves power at the record's longest scales that the four noise models do
+    not take: the low-frequency test warns on about 65 % of its records (measured on 60). Tolerance: at
+    least 4 of 12; at a true rate of 0.65 fewer happen with probability 0.6 %."""
+    t, psi, period, _ = dp.recordings("1/f noise", 12, seed=41, periods=3.25)
+    warned = [any("longest time scales" in w for w in fit_recording(r, t, period=period).warnings) for r in psi]
+    assert sum(warned) >= 4
