@@ -157,6 +157,38 @@ class JointEstimate(Result):
                      + self._items() + [("residual RMS", angle(self.residual_rms))])
 
 
+@dataclass(frozen=True)
+class Start:
+    """Where a joint fit's search starts: the frequency, the damping and the disturbance's time constant of a
+    fit of a record of the same motion (what :func:`fit_joint`'s ``start`` takes from it).
+
+    Parameters
+    ----------
+    omega : float
+        Angular frequency, rad/s.
+    xi : float
+        Damping, 1/s.
+    tau : float
+        The disturbance's time constant, s (inf: none).
+
+    Examples
+    --------
+    >>> from gyrograv.joint import Start
+    >>> Start(omega=0.01496, xi=2.5e-5, tau=180.0).tau
+    180.0
+    """
+
+    omega: float
+    xi: float
+    tau: float = math.inf
+
+    def __post_init__(self):
+        v.positive_finite(self.omega, "omega")
+        v.nonnegative_finite(abs(self.xi), "xi")
+        if not (self.tau > 0):
+            raise ValueError(f"tau must be > 0 (inf: no disturbance), got {self.tau!r}")
+
+
 def _theta(z, omega_start, T, damping, disturbance):
     """(omega, xi, tau) from the scaled search variables z = T (omega - omega_start, xi[, 1/tau])."""
     omega = omega_start + z[0] / T
@@ -441,8 +473,11 @@ def _fit_joint(psi, t, omega_guess, omega_search, tau0, *, damping, disturbance,
         omega0, xi0 = _scan_omega(target, t, omega_guess, omega_search, disturbance, tau0, whiten, raw=psi, drift=drift,
                                   delta=delta), 0.0
     else:
-        if not isinstance(start, JointEstimate) or not start.converged:
-            raise ValueError("start must be a converged JointEstimate")
+        if isinstance(start, JointEstimate):
+            if not start.converged:
+                raise ValueError("start must be a converged JointEstimate (or a Start)")
+        elif not isinstance(start, Start):
+            raise ValueError("start must be a converged JointEstimate (or a Start)")
         if disturbance and not math.isfinite(start.tau):
             raise ValueError("start has no disturbance time constant; fit it with disturbance=True")
         omega0, xi0 = start.omega, (start.xi if damping else 0.0)

@@ -102,6 +102,12 @@ class NoiseModel:
         if self.kind in ("ar1+white", "rw+white"):
             v.positive_finite(self.ratio, "ratio")
 
+    @property
+    def parameter_count(self) -> int:
+        """The parameters this model adds to a fit's (0 for white: its scale is profiled out in every model),
+        for a criterion (BIC) that weighs signal and noise models together."""
+        return _EXTRA_PARAMETERS[self.kind]
+
     def whitener(self, t):
         """The whitening map on the grid ``t``: a function of arrays (..., n) -> (..., n); None if white."""
         if self.kind == "white":

@@ -48,11 +48,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _validation as v
-from .noise import KINDS, WALK_EVIDENCE, WHITE, NoiseModel, estimate_noise, loglikelihood, low_frequency_p, whiteness
+from .noise import KINDS, NoiseModel, estimate_noise, low_frequency_p, whiteness
 from .result import Result
+from .selection import LINEAR_SWING_FRACTION, MIN_PERIODS_DISTURBANCE, select
+from .selection import kinds as _kinds
 from .scenario import ARCSEC
 
-__all__ = ["Fit", "fit_recording", "model_average", "METHODS", "MIN_SAMPLES_PER_PERIOD", "MAX_PERIODS", "PERIOD_MISMATCH",
+__all__ = ["Fit", "fit_recording", "METHODS", "MIN_SAMPLES_PER_PERIOD", "MAX_PERIODS", "PERIOD_MISMATCH",
            "MIN_PERIODS_DISTURBANCE", "WHITENESS_ALPHA"]
 
 METHODS = ("joint", "lsq", "cofactor", "kalman", "turning-points", "transit")
@@ -66,15 +68,6 @@ MAX_PERIODS = 1000.0
 
 PERIOD_MISMATCH = 0.2
 """Largest relative difference between the told period and the one the zero crossings give."""
-
-MIN_PERIODS_DISTURBANCE = 2.0
-"""Shortest record, in periods, on which the settling transient D e^{-t/tau} is fitted: over one
-period its decay and the oscillation's damping trade off, and fits converge to false minima
-with standard errors far below the Cramer-Rao bound at the truth."""
-
-SOLVER_TOLERANCE = 1e-10
-"""xtol, ftol and gtol of the joint fits here: R within 1e-5 of a standard error of the tightest
-solution (tests/test_recording.py), in about a third of the solver's evaluations."""
 
 WHITENESS_ALPHA = 1e-3
 """A Ljung-Box p-value below this on the whitened residuals gives the 'still correlated' warning."""
@@ -311,11 +304,6 @@ def _time_unit_hint(ratio):
     return ""
 
 
-def _kinds(noise):
-    """The noise models a ``noise=`` argument allows: "auto" all of them, else exactly the one named."""
-    return KINDS if noise == "auto" else (noise,)
-
-
 def _drop_spikes(psi, t, reject):
     if not reject:
         return psi, t, 0
@@ -363,316 +351,12 @@ def _residual_spikes(r, w=None):
     return bad
 
 
-# --- the joint fit with model choice ---------------------------------------------------------
-
-def _joint_jacobian(t, j):
-    from .model import signal_jacobian
-
-    disturbance = math.isfinite(j.tau)
-    case = "frequency_damping_disturbance_unknown" if disturbance else "frequency_and_damping_unknown"
-    J = signal_jacobian(t, R=j.R, A=j.A, beta=j.beta, omega=j.omega, xi=j.xi, D=j.D,
-                        tau=j.tau if disturbance else math.inf, case=case)
-    return np.column_stack([J, t]) if "r" in j.names else J
-
-
-def _whitened_rss(psi, t, j, whiten):
-    r = psi - j.fitted(t)
-    if whiten is not None:
-        r = whiten(r)
-    return float(r @ r), r
-
-
-def _warm_starts(start, T):
-    """JointEstimate starts for each signal model (keyed (transient, drift)), from a previous Fit."""
-    from .joint import JointEstimate
-
-    if start is None:
-        return None
-    if not isinstance(start, Fit) or start.method != "joint" or not start.converged:
-        raise ValueError("start must be a converged Fit of method 'joint' (of a record of the same motion)")
-    p = start.parameters
-    tau = min(p.get("tau", T / 3), 0.9 * LONGEST_TAU * T)
-
-    def estimate(tau_):
-        return JointEstimate(R=p["R"], A=p["A"], beta=p["beta"], omega=p["omega"], xi=p["xi"], D=p.get("D", 0.0),
-                             tau=tau_, covariance=np.zeros((1, 1)), names=(), standard_errors={}, residual_rms=0.0,
-                             converged=True, message="warm start")
-
-    return {(False, False): estimate(math.inf), (True, False): estimate(tau), (False, True): estimate(math.inf),
-            (True, True): estimate(tau)}
-
-
-def _signal_name(key) -> str:
-    transient, drift = key
-    return {(False, False): "no transient", (True, False): "transient D exp(-t/tau)",
-            (False, True): "drift R + r t", (True, True): "transient and drift"}[key]
-
-
-def _candidates(disturbance, drift, periods):
-    """The signal models (transient, drift) to try, and the notes that say why some were not."""
-    notes = []
-    long_enough = periods >= MIN_PERIODS_DISTURBANCE
-    transients = [True] if disturbance is True else [False] if disturbance is False else \
-        ([False, True] if long_enough else [False])
-    drifts = [True] if drift is True else [False] if drift is False else ([False, True] if long_enough else [False])
-    if not long_enough and "auto" in (disturbance, drift):
-        notes.append(f"the disturbance D exp(-t/tau) was not tried, nor the drift r t: the record spans {periods:.2g} "
-                     f"periods, fewer than the {MIN_PERIODS_DISTURBANCE:g} they need")
-    keys = [(d, r) for d in transients for r in drifts
-            if not (d and r and disturbance == "auto" and drift == "auto")]  # both at once only when asked for
-    return keys, notes
-
-
-def _fit_joint(psi, t, omega, disturbance, noise, start=None, drift="auto"):
-    """The joint fits of every candidate signal x noise model, and their combination.
-
-    Returns (best fit, its noise model, its whitened residuals, notes, warnings, R, standard error,
-    whitened design of the best fit)."""
-    from .joint import _TAU_AT_BOUND, fit_joint
-    from .noise import hac_standard_error
-
-    warnings = []
-    periods = float(t[-1]) * omega / (2 * math.pi)
-    keys, notes = _candidates(disturbance, drift, periods)
-
-    swing = {"harmonic": False, "chirp": None}  # the pendulum's nonlinearity, where the swing needs it (below)
-
-    def one_fit(key, whiten, start):
-        j = None
-        common = dict(omega_guess=omega, t=t, disturbance=key[0], drift=key[1], whiten=whiten, raise_on_failure=False,
-                      tolerance=SOLVER_TOLERANCE, longest_tau=LONGEST_TAU, **swing)
-        if start is not None:
-            j = fit_joint(psi, start=start, **common)
-        if j is None or not j.converged:
-            j = fit_joint(psi, **common)
-        return j
-
-    n = psi.size
-
-    def option(key, j, kinds, walk=False):
-        """A candidate (BIC, key, fit, noise model, whiteness p, R, SE) of one signal model under the noise
-        chosen among ``kinds`` (with ``walk``: under the random walk plus white noise, whatever its evidence)."""
-        model = WHITE
-        if kinds == ("white",) and j.message.startswith("at the bound"):
-            return None
-        if walk:
-            from .noise import _fit_rw_white
-
-            _, r = _whitened_rss(psi, t, j, None)
-            model, _ = _fit_rw_white(r, t, _joint_jacobian(t, j))
-            j = one_fit(key, model.whitener(t), j)
-            if not j.converged:
-                return None
-        elif kinds != ("white",):  # feasible GLS in two steps: the noise from the white fit's residuals, then refit
-            _, r = _whitened_rss(psi, t, j, None)
-            model, _ = estimate_noise(r, t, dof=n - len(j.names), design=_joint_jacobian(t, j), kinds=kinds)
-            if model.kind == "white" and j.message.startswith("at the bound"):
-                return None
-            if model.kind != "white":
-                j = one_fit(key, model.whitener(t), j)
-                if not j.converged:
-                    return None
-        raw = psi - j.fitted(t)
-        whiten = model.whitener(t)
-        w = raw if whiten is None else whiten(raw)
-        p = whiteness(w)["whiteness_p_value"]
-        k = len(j.names) + _EXTRA_NOISE_PARAMETERS[model.kind]
-        se = float(j.standard_errors["R"])
-        if math.isfinite(p) and p < ADEQUATE_P:
-            # the whitened residuals are not white: the model's standard error may be too small, and the
-            # HAC sandwich on them (gyrograv.noise.hac_standard_error) is taken where it is larger
-            J = _joint_jacobian(t, j)
-            Jw = J if whiten is None else whiten(J.T).T
-            se = max(se, hac_standard_error(w, Jw))
-        # A zero that moves from the first sample needs WALK_EVIDENCE more than the rest: the walk (as in
-        # gyrograv.noise: a settling transient on AR(1) noise reads as the first steps of a walk), and the drift
-        # under a two-component noise model, whose slow part already describes a slowly moving zero (there a
-        # settling transient on coloured noise reads as a drift, and R as the transient's starting level)
-        slow = model.kind == "rw+white" or (key[1] and model.kind == "ar1+white")
-        margin = WALK_EVIDENCE if slow else 0.0
-        return {"bic": -2.0 * loglikelihood(raw, t, model) + k * math.log(n) + margin, "key": key, "fit": j, "model": model,
-                "p": p, "R": float(j.R), "se": se, "hac": se > float(j.standard_errors["R"])}
-
-    starts = _warm_starts(start, float(t[-1]))
-    white_fits = {}
-    for key in keys:
-        j = one_fit(key, None, starts.get(key) if starts else None)
-        if j.converged:
-            white_fits[key] = j
-        elif key[0] and j.message == _TAU_AT_BOUND and np.all(np.isfinite([j.R, j.A, j.omega, j.xi, j.D, j.tau])):
-            # Under white noise a transient on coloured noise can run to the longest tau (its slow noise
-            # pulls tau out): no candidate under white noise, but the start of its fits under coloured noise
-            white_fits[key] = dataclasses.replace(j, converged=True, message="at the bound of tau under white noise")
-    plain = white_fits.get((False, False)) or next(iter(white_fits.values()), None)
-    if plain is not None and plain.A**3 / 192.0 > LINEAR_SWING_FRACTION * plain.standard_error:
-        # A large swing: the small-oscillation model's misfit (the third harmonic A^3/192 and the frequency
-        # that rises as the swing decays) is fitted, from the first fit's amplitude, frequency and damping
-        swing.update(harmonic=True, chirp=(-plain.omega * plain.A**2 / 16.0, plain.xi))
-        notes.append(f"the swing of {math.degrees(plain.A):.3g} degrees needs the pendulum's nonlinearity "
-                     f"(its third harmonic A^3/192 = {plain.A**3 / 192.0 / ARCSEC:.3g}'' exceeds "
-                     f"{LINEAR_SWING_FRACTION:g} SE of R): fitted with the first-order Lindstedt solution, "
-                     "its third harmonic and its phase bent as the decaying swing speeds up")
-        refits = {key: one_fit(key, None, j) for key, j in white_fits.items()}
-        white_fits = {key: j for key, j in refits.items() if j.converged}
-    kinds = _kinds(noise)
-    one = tuple(k for k in kinds if k in ("white", "ar1")) if noise == "auto" else kinds
-    options = [o for o in (option(d, j, one) for d, j in white_fits.items()) if o is not None]
-    # The two-component noise models (a two-parameter search each) only when no signal model's best
-    # one-component description leaves white residuals (Ljung-Box p >= ADEQUATE_P): then for every
-    # signal model, since a walk can stand in for a transient and the criterion must compare them.
-    if noise == "auto" and (not options or min(options, key=lambda o: o["bic"])["p"] < ADEQUATE_P):
-        options += [o for o in (option(d, j, kinds) for d, j in white_fits.items()) if o is not None]
-    # A wandering zero that the residuals' whiteness test does not see (a slow curve under the noise) is
-    # what the walk describes, with R as the zero at the first sample: the walk is always a candidate
-    # of the signal model without the transient, so that the criterion weighs it against a drift.
-    if noise == "auto" and "rw+white" in kinds and (False, False) in white_fits \
-            and not any(o["key"] == (False, False) and o["model"].kind == "rw+white" for o in options):
-        walk = option((False, False), white_fits[(False, False)], kinds, walk=True)
-        options += [walk] if walk is not None else []
-    if not options:
-        j = one_fit(keys[0], None, None)
-        warnings.append(f"the joint fit did not converge: {j.message}")
-        _, wres = _whitened_rss(psi, t, j, None)
-        return j, WHITE, wres, notes, warnings, float(j.R), math.nan
-    options.sort(key=lambda o: o["bic"])
-    seen, unique = set(), []
-    for o in options:  # one candidate per (signal model, noise model): the best-scoring fit of it
-        if (o["key"], o["model"].kind) not in seen:
-            seen.add((o["key"], o["model"].kind))
-            unique.append(o)
-    options = unique
-    best = options[0]
-    chosen, model = best["fit"], best["model"]
-    if len(keys) > 1:
-        tried = [_signal_name(k) for k in keys]
-        dropped = [_signal_name(k) for k in keys if not any(o["key"] == k for o in options)]
-        notes.append(f"signal models tried: {', '.join(tried)}" + (
-            f" ({', '.join(dropped)}: not supported by this record, whose fit did not settle or whose tau ran to "
-            f"the longest the record can tell from a drift, {LONGEST_TAU:g} record length)" if dropped else "")
-            + f"; the best by the BIC of signal and noise model together: {_signal_name(best['key'])}")
-        other = [o for o in options if o["key"][0] != best["key"][0]]
-        if disturbance == "auto" and other:
-            notes.append(f"disturbance D exp(-t/tau) {'kept' if best['key'][0] else 'not kept'}: the BIC of signal and "
-                         f"noise model together is lower by {other[0]['bic'] - best['bic']:.3g} "
-                         f"{'with' if best['key'][0] else 'without'} it")
-    if best["key"][1]:
-        notes.append("R is the zero at the first sample (the model's drift R + r (t - t0) has no other level a record "
-                     "can define)")
-    elif best["key"][0]:
-        notes.append("R is the asymptote of the transient D exp(-t/tau), which the record determines: tau is at most "
-                     f"{LONGEST_TAU:g} record length")
-    # Model uncertainty: BIC weights over the candidates, R averaged and the spread between them added
-    # to the variance (Bayesian model averaging with the BIC approximation to the evidence)
-    # Model uncertainty (the rule): BIC weights over the candidates; where a rival of weight >= MODEL_WEIGHT
-    # disagrees with the best on R by more than their standard errors together, R and its SE are the
-    # BIC-weighted average with the spread between the models added (model_average); by more than
-    # twice that, a warning also names both. Where the candidates agree within their errors, the best
-    # one's R and SE are reported (averaging them then only mixes in the less precise models' noise).
-    _, _, weights = model_average([o["bic"] for o in options], [o["R"] for o in options], [o["se"] for o in options])
-    rivals = [(o, w) for o, w in zip(options[1:], weights[1:])
-              if w >= MODEL_WEIGHT and abs(o["R"] - best["R"]) > o["se"] + best["se"]]
-    R, standard_error = best["R"], best["se"]
-    if rivals:
-        R, standard_error, _ = model_average([o["bic"] for o in options], [o["R"] for o in options],
-                                             [o["se"] for o in options])
-    o, w = max(rivals, key=lambda x: x[1]) if rivals else (None, 0.0)
-    if o is not None and abs(o["R"] - best["R"]) > 2 * (o["se"] + best["se"]):
-        warnings.append(
-            f"two models fit this record almost equally well but disagree on R: {_signal_name(best['key'])} with "
-            f"{best['model'].kind} noise gives {best['R'] / ARCSEC:.4g}'' +/- {best['se'] / ARCSEC:.2g}'' (BIC weight "
-            f"{weights[0]:.2f}), {_signal_name(o['key'])} with {o['model'].kind} noise {o['R'] / ARCSEC:.4g}'' +/- "
-            f"{o['se'] / ARCSEC:.2g}'' (weight {w:.2f}); R and its standard error are their BIC-weighted average "
-            "with the spread between them added")
-    if rivals:
-        notes.append(f"R is the BIC-weighted average over {len(options)} candidate signal x noise models "
-                     f"(weight {weights[0]:.2f} on the best): a rival of weight {w:.2f} ({_signal_name(o['key'])}, "
-                     f"{o['model'].kind} noise) disagrees on R by more than their standard errors; the spread between "
-                     "them is added to the variance")
-    warnings += _drift_or_transient(best, options, white_fits)
-    if best["hac"]:
-        notes.append("the whitened residuals fail the whiteness test (Ljung-Box p < "
-                     f"{ADEQUATE_P:g}): the standard error is the larger of the noise model's and the HAC sandwich's")
-    whiten = model.whitener(t)
-    rss, wres = _whitened_rss(psi, t, chosen, whiten)
-    model = NoiseModel(model.kind, model.correlation_time, model.ratio, math.sqrt(rss / max(n - len(chosen.names), 1)))
-    if noise == "auto":
-        notes.append("noise model chosen by the BIC from the residuals among " + ", ".join(KINDS))
-    return chosen, model, wres, notes, warnings, R, standard_error
-
-
-def _drift_or_transient(best, options, white_fits) -> list:
-    """The warning where a drift under coloured noise was chosen and a settling transient puts R elsewhere.
-
-    A settling transient on coloured noise and a drift on it are the pair the criterion confuses
-    most (chapter 7's "all at once": the drift wins some records, and R, then the zero at the
-    first sample, lands 4-6'' from the transient's asymptote, 7-9 SE). The transient's fit often
-    runs to the longest tau there, so it is no candidate of the average; its R, where it differs
-    from the drift's by more than twice their standard errors together, is named in a warning.
-    """
-    if not best["key"][1] or best["model"].kind == "white":
-        return []
-    rivals = [(o["R"], o["se"], f"{o['model'].kind} noise") for o in options if o["key"][0] and not o["key"][1]]
-    j = white_fits.get((True, False))
-    if j is not None and not any(o["key"] == (True, False) for o in options):
-        se = float(j.standard_errors.get("R", math.nan))
-        rivals.append((float(j.R), se if math.isfinite(se) else best["se"], "white noise, tau at its longest"))
-    far = [r for r in rivals if abs(r[0] - best["R"]) > 2.0 * (r[1] + best["se"])]
-    if not far:
-        return []
-    R, se, how = max(far, key=lambda r: abs(r[0] - best["R"]))
-    return [f"a drift and a settling transient describe this record's slow part about equally well but put R apart: "
-            f"the drift (R the zero at the first sample, {best['model'].kind} noise) gives {best['R'] / ARCSEC:.4g}'' "
-            f"+/- {best['se'] / ARCSEC:.2g}'', a transient D exp(-t/tau) ({how}) its asymptote at {R / ARCSEC:.4g}'' "
-            f"+/- {se / ARCSEC:.2g}''; the record cannot tell which R is meant (a longer record, or the instrument's "
-            "known settling, can)"]
-
-
-def model_average(bics, values, standard_errors):
-    """Bayesian model averaging with BIC weights: (value, standard error, weights).
-
-    w_i = exp(-(BIC_i - BIC_min)/2) / sum_j exp(-(BIC_j - BIC_min)/2) (the BIC approximation of each
-    model's posterior probability under equal priors); the value is sum w_i x_i and its variance
-    sum w_i (SE_i^2 + (x_i - x)^2): each model's own variance plus the spread between the models,
-    so that models that fit almost equally well but disagree widen the interval to cover both.
-    """
-    bics = np.asarray(bics, dtype=float)
-    x = np.asarray(values, dtype=float)
-    se = np.asarray(standard_errors, dtype=float)
-    if not (bics.ndim == 1 and bics.size >= 1 and bics.shape == x.shape == se.shape):
-        raise ValueError("bics, values and standard_errors must be 1-D arrays of one length >= 1")
-    w = np.exp(-0.5 * (bics - bics.min()))
-    w /= w.sum()
-    mean = float(w @ x)
-    return mean, math.sqrt(float(w @ (se**2 + (x - mean) ** 2))), w
-
-
-LONGEST_TAU = 1.0 / 3.0
-"""Longest time constant of the settling transient the default route fits, in record lengths: a
-"transient" slower than this decays by less than e^-1 over the record and is, to the record, a
-drift of the zero (the drift model R + r t describes it with one parameter fewer); its fit is then
-not kept, so that no asymptote the record cannot determine is reported."""
-
-MODEL_WEIGHT = 0.05
-"""BIC weight at or above which a rival candidate model that disagrees with the best on R by more
-than their standard errors (their sum: the two +/-1 SE intervals do not overlap) makes R the models'
-BIC-weighted average; by more than twice their sum, a warning names both (for two nested models that
-both hold, under 1 % of records)."""
-
-
-_EXTRA_NOISE_PARAMETERS = {"white": 0, "ar1": 1, "rw+white": 1, "ar1+white": 2}
-"""Parameters each noise model adds, for the BIC that chooses the signal and noise model together."""
-
 LOW_FREQUENCY_ALPHA = 0.1
 """Level of :func:`gyrograv.noise.low_frequency_p` on the whitened residuals below which a fit is warned
 that its noise has more power at long time scales than its model (1/f-like noise, a slow wander). Measured
 on seeded records (chapter 7b): it flags about half of the 1/f records and about 5 % of white ones (the
 test is conservative under the fitted models, whose residuals are orthogonal to the slow columns); a
 warning on a sound fit costs a reader a look, a small error bar that lies costs more."""
-
-ADEQUATE_P = 0.05
-"""Ljung-Box p-value of the whitened residuals at or above which the best one-component noise model
-(white or AR(1)) is taken as adequate and the two-component models are not tried."""
-
 
 # --- the entry point -------------------------------------------------------------------------
 
@@ -754,6 +438,9 @@ def _fit_recording(psi, t=None, *, dt: float | None = None, period: float | None
     _check(psi, times, period, method, disturbance)
     _check_oscillates(psi, times)
     given = times + epoch  # the samples' times as given, to name the rejected ones at the end
+    if method == "joint" and start is not None and (not isinstance(start, Fit) or start.method != "joint"
+                                                    or not start.converged):
+        raise ValueError("start must be a converged Fit of method 'joint' (of a record of the same motion)")
     fit, kept = _fit_after_checks(psi, times, epoch, period, method, disturbance, noise, reject_spikes, start, drift)
     return _with_spikes(fit, given, kept)
 
@@ -761,8 +448,6 @@ def _fit_recording(psi, t=None, *, dt: float | None = None, period: float | None
 def _with_spikes(fit, given, kept):
     """The fit with the indices of the rejected samples: the given times that no kept sample has (each kept
     time is the given one to a few ulps after the shifts of the origin; the steps are far larger)."""
-    import dataclasses
-
     if not fit.rejected:
         return dataclasses.replace(fit, spikes=np.zeros(0, int))
     k = np.clip(np.searchsorted(given, kept), 1, given.size - 1)
@@ -813,14 +498,6 @@ MAX_SWING = math.pi
 """Largest half-range of a record (1st to 99th percentile) :func:`fit_recording` takes, rad: a swing
 over pi rad is not a pendulum about north, and almost always an angle in other units read as radians."""
 
-LINEAR_SWING_FRACTION = 0.5
-"""The small-oscillation model is used while the pendulum's third harmonic A^3/192 (chapter 2) is
-at most this fraction of R's standard error (at 2'' noise over 3.5 periods of 1 s samples, up to a
-swing of about 2.4 degrees); above it the joint fit takes the first-order Lindstedt solution
-(the harmonic, and the phase bent by the frequency that rises as the swing decays), and a result
-warns where the next order, a fifth harmonic of about A^5/20480, exceeds that fraction of the SE
-(from about 30 degrees at 2'' noise)."""
-
 RMS_OVER_NOISE = 10.0
 """Residual RMS, in units of the sample-to-sample noise, above which a result warns of misfit."""
 
@@ -858,9 +535,10 @@ def _diagnostics(wres):
 
 
 def _joint_result(psi, t, epoch, period, disturbance, noise, rejected, notes, start=None, drift="auto"):
-    j, model, wres, more_notes, warnings, R, standard_error = _fit_joint(psi, t, 2 * math.pi / period, disturbance,
-                                                                         noise, start, drift)
-    notes = notes + more_notes
+    chosen = select(psi, t, 2 * math.pi / period, disturbance=disturbance, noise=noise, start=start, drift=drift)
+    j, model, wres, R, standard_error = chosen.fit, chosen.model, chosen.whitened, chosen.R, chosen.standard_error
+    notes = notes + list(chosen.notes)
+    warnings = list(chosen.warnings)
     d, more = _diagnostics(wres)
     warnings += more + _misfit_warning(psi - j.fitted(t), j.residual_rms)
     params, ses = j.physical_parameters()

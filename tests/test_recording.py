@@ -198,18 +198,18 @@ def test_a_record_the_model_cannot_describe_is_warned_of(sample):
 
 
 def test_the_route_s_solver_tolerance_costs_nothing_in_R(sample):
-    """fit_recording stops its joint fits at 1e-10 (recording.SOLVER_TOLERANCE); the tight 1e-15
+    """fit_recording stops its joint fits at 1e-10 (selection.SOLVER_TOLERANCE); the tight 1e-15
     answer is within 1e-5 of a standard error of it."""
-    from gyrograv import recording
+    from gyrograv import selection
 
     t, psi, period, _ = sample
     loose = fit_recording(psi, t, period=period)
-    tight_value = recording.SOLVER_TOLERANCE
+    tight_value = selection.SOLVER_TOLERANCE
     try:
-        recording.SOLVER_TOLERANCE = 1e-15
+        selection.SOLVER_TOLERANCE = 1e-15
         tight = fit_recording(psi, t, period=period)
     finally:
-        recording.SOLVER_TOLERANCE = tight_value
+        selection.SOLVER_TOLERANCE = tight_value
     assert abs(loose.R - tight.R) < 1e-5 * tight.standard_error
     assert loose.standard_error == pytest.approx(tight.standard_error, rel=1e-6)
 
@@ -288,7 +288,7 @@ def test_a_linear_drift_is_fitted_and_r_is_the_zero_at_the_first_sample():
 def test_a_transient_slower_than_the_record_is_not_kept():
     """tau is bounded by LONGEST_TAU record lengths: on a drifting zero the transient's fit runs to that
     bound (it would report an asymptote far outside the record) and the drift describes it instead."""
-    from gyrograv.recording import LONGEST_TAU
+    from gyrograv.selection import LONGEST_TAU
 
     t, psi, period, _ = dp.recordings("linear drift", 1, seed=9, periods=3.25)
     fit = fit_recording(psi[0], t, period=period)
@@ -332,7 +332,7 @@ def test_a_large_swing_is_fitted_with_the_pendulums_nonlinearity():
 
 
 def test_model_average_adds_the_spread_between_models():
-    from gyrograv.recording import model_average
+    from gyrograv.selection import model_average
 
     R, se, w = model_average([10.0, 10.0], [0.0, 10.0], [1.0, 1.0])  # equally good, 10 SE apart
     assert R == pytest.approx(5.0) and se == pytest.approx(math.sqrt(1 + 25)) and w == pytest.approx([0.5, 0.5])

@@ -1,0 +1,102 @@
+"""Tests for gyrograv.selection: the choice of signal and noise model together, and its model uncertainty."""
+
+import math
+
+import numpy as np
+import pytest
+
+from gyrograv import departures as dp
+from gyrograv import selection
+from gyrograv.joint import Start, fit_joint
+from gyrograv.noise import WHITE, NoiseModel
+from gyrograv.recording import fit_recording
+from gyrograv.scenario import ARCSEC, NOMINAL
+from gyrograv.selection import Candidate, Selection, select
+
+
+def test_select_returns_every_candidate_best_first():
+    t, psi, period, R = dp.recordings("white", 1, seed=4)
+    s = select(psi[0], t, 2 * math.pi / period)
+    assert isinstance(s, Selection) and s.candidates
+    bics = [c.bic for c in s.candidates]
+    assert bics == sorted(bics) and s.fit is s.candidates[0].fit
+    assert len({(c.key, c.model.kind) for c in s.candidates}) == len(s.candidates)   # one per pair
+    assert s.model.kind == "white" and abs(s.R - R) < 4 * s.standard_error
+    assert s.whitened.shape == psi[0].shape
+
+
+def test_the_route_is_select_plus_its_checks():
+    """fit_recording's R, SE and noise model are select's on the same (clean) record."""
+    t, psi, period, _ = dp.recordings("coloured", 1, seed=8)
+    s = select(psi[0], t, 2 * math.pi / period)
+    f = fit_recording(psi[0], t, period=period)
+    assert (f.R, f.standard_error) == (s.R, s.standard_error) and f.noise_model == s.model.describe()
+
+
+def _candidate(key, kind, bic, R, se):
+    model = WHITE if kind == "white" else NoiseModel(kind, 10.0 if "ar1" in kind else 0.0, 1.0)
+    return Candidate(key=key, fit=None, model=model, bic=bic, p=0.5, R=R, se=se, hac=False)
+
+
+def test_a_moving_zero_kept_out_only_by_its_margin_widens_the_error_bar():
+    best = _candidate((False, False), "ar1+white", 0.0, 1.0, 0.1)
+    # raw: 1 worse, inside the tie; with the margin its BIC weight e^-3.5 is under MODEL_WEIGHT (no average)
+    walk = _candidate((False, False), "rw+white", selection.WALK_EVIDENCE + 1.0, 0.4, 0.3)
+    R, se, notes, warnings = selection._model_uncertainty([best, walk])
+    assert R == 1.0 and se == pytest.approx(1.0 - (0.4 - 0.3))          # covers [0.1, 1.1]
+    assert any("moves from the first sample" in n for n in notes) and not warnings
+    far = _candidate((False, False), "rw+white", selection.WALK_EVIDENCE + selection.MOVING_ZERO_TIE + 0.1, 0.4, 0.3)
+    assert selection._model_uncertainty([best, far]) == (1.0, 0.1, [], [])   # not tied: the best as it is
+    apart = _candidate((False, False), "rw+white", selection.WALK_EVIDENCE, -1.0, 0.1)
+    R, se, _, warnings = selection._model_uncertainty([best, apart])
+    assert se == pytest.approx(2.1) and any("fit about equally well but put R" in w for w in warnings)
+    # the best itself a moving zero: nothing to widen for
+    first = _candidate((False, False), "rw+white", 0.0, 0.4, 0.3)
+    assert selection._model_uncertainty([first, _candidate((False, False), "ar1", 20.0, 1.0, 0.1)]) == (0.4, 0.3, [], [])
+
+
+def test_a_walking_zero_that_the_margin_kept_out_is_covered():
+    """Chapter 7's drifting zero, record 51 of 200 (seed 2011): AR(1)+white noise wins by the walk's margin
+    alone, and its R was 5.6 SE from the zero at the first sample, unwarned. The SE now covers both."""
+    t, psi, period, R = dp.recordings("random walk", 200, seed=2011)
+    start = fit_recording(psi.mean(axis=0), t, period=period)
+    f = fit_recording(psi[51], t, period=period, start=start)
+    assert abs(f.R - R) <= 2 * f.standard_error
+    assert any("moves from the first sample" in n for n in f.notes)
+
+
+def test_a_start_is_a_small_typed_value():
+    t, psi, period, _ = dp.recordings("white", 1, seed=2)
+    cold = fit_joint(psi[0], t=t, omega_guess=2 * math.pi / period)
+    warm = fit_joint(psi[0], t=t, omega_guess=2 * math.pi / period, start=Start(cold.omega, cold.xi))
+    assert warm.converged and abs(warm.R - cold.R) < 1e-4 * cold.standard_error
+    with pytest.raises(ValueError, match="omega"):
+        Start(-1.0, 0.0)
+    with pytest.raises(ValueError, match="tau"):
+        Start(0.01, 0.0, 0.0)
+    with pytest.raises(ValueError, match="start must be"):
+        fit_joint(psi[0], t=t, omega_guess=2 * math.pi / period, start=(cold.omega, cold.xi))
+
+
+def test_warm_starts_hold_tau_inside_the_longest():
+    t, psi, period, _ = dp.recordings("transient", 1, seed=3)
+    f = fit_recording(psi[0], t, period=period)
+    starts = selection.warm_starts(f, float(t[-1]))
+    assert set(starts) == {(False, False), (True, False), (False, True), (True, True)}
+    assert all(isinstance(s, Start) for s in starts.values())
+    assert starts[(True, False)].tau <= 0.9 * selection.LONGEST_TAU * float(t[-1])
+    assert math.isinf(starts[(False, False)].tau)
+
+
+def test_a_noise_model_knows_its_parameter_count():
+    assert [NoiseModel(k, 10.0, 1.0).parameter_count for k in ("ar1", "rw+white", "ar1+white")] == [1, 1, 2]
+    assert WHITE.parameter_count == 0
+
+
+def test_candidate_keys_follow_the_arguments():
+    keys, notes = selection.candidate_keys("auto", "auto", 3.5)
+    assert keys == [(False, False), (False, True), (True, False)] and not notes
+    keys, notes = selection.candidate_keys("auto", "auto", 1.5)
+    assert keys == [(False, False)] and "fewer than the 2" in notes[0]
+    assert selection.candidate_keys(True, True, 3.5)[0] == [(True, True)]
+    assert NOMINAL.precession_period > 0 and ARCSEC > 0 and np.isfinite(ARCSEC)
