@@ -62,7 +62,7 @@ lint: $(STAMP)
 	$(BIN)/ruff check .
 
 unit: $(STAMP) chromium lint
-	$(BIN)/python -m pytest tests
+	$(BIN)/python -m pytest tests gyrograv
 
 NBVAL := $(BIN)/python -m pytest --nbval --nbval-sanitize-with tests/nbval_sanitize.cfg -W default
 nbval: $(STAMP)

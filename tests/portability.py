@@ -58,7 +58,7 @@ def variants() -> dict:
 
 
 COMMANDS = {
-    "unit": [PYTHON, "-m", "pytest", "tests", "-q", "-p", "no:cacheprovider"],
+    "unit": [PYTHON, "-m", "pytest", "tests", "gyrograv", "-q", "-p", "no:cacheprovider"],
     "nbval": [PYTHON, "-m", "pytest", "--nbval", "notebooks", "--nbval-sanitize-with", "tests/nbval_sanitize.cfg",
               "-W", "default", "-q"],
 }
