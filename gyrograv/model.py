@@ -94,6 +94,12 @@ def sample_times(n: int, dt: float) -> np.ndarray:
     -------
     numpy.ndarray
         Shape ``(n,)``, starting at 0.
+
+    Examples
+    --------
+    >>> import gyrograv as gg
+    >>> gg.sample_times(4, 0.5)
+    array([0. , 0.5, 1. , 1.5])
     """
     n = v.sample_count(n, "n")
     dt = v.positive_finite(dt, "dt")
@@ -106,6 +112,29 @@ def damped_frequency(omega0: float, xi: float = 0.0) -> float:
     """Circular frequency of the damped oscillation, omega = sqrt(omega0**2 - xi**2) (below (2)).
 
     Raises ``ValueError`` unless 0 <= xi < omega0 (otherwise there is no oscillation).
+
+    Parameters
+    ----------
+    omega0 : float
+        Circular frequency of small undamped oscillations, rad/s, > 0.
+    xi : float
+        Damping parameter, 1/s, 0 <= xi < omega0.
+
+    Returns
+    -------
+    float
+        omega, rad/s.
+
+    Raises
+    ------
+    ValueError
+        omega0 not finite and positive, or xi not in [0, omega0).
+
+    Examples
+    --------
+    >>> from gyrograv.model import damped_frequency
+    >>> round(damped_frequency(0.05, 0.03), 12)
+    0.04
     """
     omega0 = v.positive_finite(omega0, "omega0")
     xi = v.nonnegative_finite(xi, "xi")
@@ -131,6 +160,18 @@ def exponential_disturbance(D: float, tau: float) -> Callable[[np.ndarray], np.n
     -------
     callable
         ``delta(t)`` accepting an array of times.
+
+    Raises
+    ------
+    ValueError
+        D not a finite real, or tau not finite and positive.
+
+    Examples
+    --------
+    >>> import gyrograv as gg
+    >>> delta = gg.exponential_disturbance(10 * gg.ARCSEC, tau=200.0)
+    >>> [round(float(d / gg.ARCSEC), 3) for d in delta([0.0, 200.0])]
+    [10.0, 3.679]
     """
     D = v.finite_real(D, "D")
     tau = v.positive_finite(tau, "tau")
@@ -160,6 +201,32 @@ def signal(t, R, Ac, As, omega, xi=0.0, D=0.0, tau=math.inf) -> np.ndarray:
     ``D`` of 0 is no disturbance. Parameters that are arrays of shape (m,) (a batch's estimates,
     one per record) give an array of shape (m, len(t)), one fitted curve per record. Nothing is
     validated: this is the inner loop of the fits.
+
+    Parameters
+    ----------
+    t : array_like, (n,)
+        Times from the first sample, s.
+    R, Ac, As : float or array_like, (m,)
+        Offset and the oscillation's sine and cosine components, rad.
+    omega : float or array_like, (m,)
+        Circular frequency, rad/s.
+    xi : float or array_like, (m,)
+        Damping, 1/s.
+    D, tau : float or array_like, (m,)
+        The disturbance's magnitude (rad) and time constant (s).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (n,), or (m, n) for parameters of shape (m,).
+
+    Examples
+    --------
+    >>> from gyrograv.model import signal
+    >>> signal([0.0, 1.0], R=1.0, Ac=0.0, As=2.0, omega=0.0)
+    array([3., 3.])
+    >>> signal([0.0], R=[0.0, 1.0], Ac=0.0, As=1.0, omega=1.0).shape
+    (2, 1)
     """
     t = np.asarray(t, dtype=float)
     if not any(np.ndim(p) for p in (R, Ac, As, omega, xi, D, tau)):
@@ -182,6 +249,27 @@ def signal_gradient(t, R: float, Ac: float, As: float, omega: float, xi: float =
     import sympy; ``tests/test_model.py`` holds it to sympy's derivatives of s taken symbolically.
     A ``tau`` of ``math.inf`` (no disturbance) gives zero columns for D and tau. Overflow of
     exp(-xi t) for a negative ``xi`` is left to the caller (it gives inf, not an exception).
+
+    Parameters
+    ----------
+    t : array_like
+        Times from the first sample, s.
+    R, Ac, As, omega, xi, D, tau : float
+        The point of :func:`signal` at which to differentiate.
+
+    Returns
+    -------
+    dict
+        Parameter name -> derivative, an array shaped like ``t``.
+
+    Examples
+    --------
+    >>> from gyrograv.model import signal_gradient
+    >>> g = signal_gradient([0.0, 1.0], R=0.0, Ac=1.0, As=0.0, omega=0.5)
+    >>> list(g)
+    ['R', 'Ac', 'As', 'omega', 'xi', 'D', 'tau']
+    >>> g["As"]
+    array([1.        , 0.87758256])
     """
     t = np.asarray(t, dtype=float)
     with np.errstate(over="ignore"):
@@ -202,6 +290,24 @@ def signal_hessian(t, R: float, Ac: float, As: float, omega: float, xi: float = 
     :data:`SIGNAL_PARAMETERS` (s is linear in R, Ac, As and D, so only pairs with omega, xi or tau
     appear). ``tests/test_model.py`` holds them to sympy's. A ``tau`` of ``math.inf`` leaves out the
     disturbance's pairs.
+
+    Parameters
+    ----------
+    t : array_like
+        Times from the first sample, s.
+    R, Ac, As, omega, xi, D, tau : float
+        The point of :func:`signal` at which to differentiate.
+
+    Returns
+    -------
+    dict
+        (name, name) -> second derivative, an array shaped like ``t``.
+
+    Examples
+    --------
+    >>> from gyrograv.model import signal_hessian
+    >>> sorted(signal_hessian([0.0, 1.0], R=0.0, Ac=1.0, As=0.0, omega=0.5))[:3]
+    [('Ac', 'omega'), ('Ac', 'xi'), ('As', 'omega')]
     """
     t = np.asarray(t, dtype=float)
     with np.errstate(over="ignore"):
@@ -233,7 +339,29 @@ same order). ``"frequency_known"`` is the paper's setting (omega and xi told); t
 frequency, then the damping, then the disturbance D exp(-t / tau) to the unknowns."""
 
 def case_name(case: str) -> str:
-    """``case`` itself if it names a case of :data:`CASES`; raises ``ValueError`` listing the names otherwise."""
+    """``case`` itself if it names a case of :data:`CASES`; raises ``ValueError`` listing the names otherwise.
+
+    Parameters
+    ----------
+    case : str
+        A key of :data:`CASES`.
+
+    Returns
+    -------
+    str
+        ``case``.
+
+    Raises
+    ------
+    ValueError
+        ``case`` is not a key of :data:`CASES`.
+
+    Examples
+    --------
+    >>> from gyrograv.model import case_name
+    >>> case_name("frequency_known")
+    'frequency_known'
+    """
     if not isinstance(case, str) or case not in CASES:
         raise ValueError(f"case must be one of {list(CASES)}, got {case!r}")
     return case
@@ -245,6 +373,32 @@ def signal_jacobian(t, *, R: float, A: float, beta: float, omega: float, xi: flo
 
     The columns are :func:`signal_gradient`'s, in the order of ``CASES[case]``; Ac = A cos beta and
     As = A sin beta. The disturbance case needs a finite tau > 0.
+
+    Parameters
+    ----------
+    t : array_like, (n,)
+        Times from the first sample, s.
+    R, A, beta, omega, xi, D, tau : float
+        The point at which to differentiate (rad, rad, rad, rad/s, 1/s, rad, s).
+    case : str
+        Which parameters are unknown, a key of :data:`CASES`.
+
+    Returns
+    -------
+    numpy.ndarray, (n, len(CASES[case]))
+
+    Raises
+    ------
+    ValueError
+        An unknown ``case``, or the disturbance case with a tau that is not finite and positive.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.model import signal_jacobian
+    >>> J = signal_jacobian(np.arange(5.0), R=0.0, A=0.01, beta=0.3, omega=0.1, case="frequency_unknown")
+    >>> J.shape
+    (5, 4)
     """
     case = case_name(case)
     t = np.asarray(t, dtype=float)
@@ -308,6 +462,38 @@ def integrate_precession(
 
     Integration: scipy's DOP853 with ``rtol=INTEGRATION_RTOL`` and
     ``atol=INTEGRATION_ATOL``, output by its dense interpolant.
+
+    Parameters
+    ----------
+    t : array_like, (n,)
+        Times, s, strictly increasing, from >= 0.
+    A, beta : float
+        Amplitude (rad, below pi) and initial phase (rad) of (2).
+    omega0 : float
+        Circular frequency of small undamped oscillations, rad/s.
+    xi : float
+        Damping, 1/s, 0 <= xi < omega0.
+    nonlinear : bool
+        Restoring term sin(phi) (True) or phi (False).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        phi(t) (rad) and phi'(t) (rad/s), each of shape (n,).
+
+    Raises
+    ------
+    ValueError
+        Times that are not increasing or start before 0, an amplitude of pi or more, xi >= omega0,
+        or more than ``MAX_SIMULATED_PERIODS`` periods.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.model import integrate_precession
+    >>> phi, rate = integrate_precession([0.0, 25.0], A=0.01, beta=0.0, omega0=2 * np.pi / 100)
+    >>> [round(float(x), 6) for x in phi]
+    [0.0, 0.01]
     """
     t = _times(t)
     A = v.finite_real(A, "A")
@@ -407,6 +593,26 @@ def simulate(
     Returns
     -------
     numpy.ndarray, shape (n,)
+
+    Raises
+    ------
+    ValueError
+        Arguments out of range (the message names the argument), ``noise_sd > 0`` without
+        ``rng``, or a ``disturbance`` that does not return finite values shaped like ``t``.
+
+    Examples
+    --------
+    A record of three 100 s periods, 2 arcsec of noise, seeded:
+
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> t = gg.sample_times(300, 1.0)
+    >>> psi = gg.simulate(t, R=60 * gg.ARCSEC, A=0.02, beta=0.6, omega0=2 * np.pi / 100,
+    ...                   noise_sd=2 * gg.ARCSEC, rng=np.random.default_rng(1))
+    >>> psi.shape
+    (300,)
+    >>> round(float(psi.mean() / gg.ARCSEC))
+    60
     """
     R = v.finite_real(R, "R")
     noise_sd = v.nonnegative_finite(noise_sd, "noise_sd")
