@@ -58,7 +58,45 @@ def _checked(n, dt, omega, A, beta, xi, noise_sd, D=0.0, tau=math.inf):
 
 def fisher_information(n: int, dt: float, omega: float, *, A: float, beta: float, noise_sd: float,
                        xi: float = 0.0, D: float = 0.0, tau: float = math.inf, case: str = "frequency_known") -> np.ndarray:
-    """I = J^T J / sigma^2 for n samples at t_i = (i-1) dt (R does not enter J)."""
+    """I = J^T J / sigma^2 for n samples at t_i = (i-1) dt (R does not enter J).
+
+    Parameters
+    ----------
+    n : int
+        Number of samples, >= 3.
+    dt : float
+        Sampling step, s, > 0.
+    omega : float
+        Circular frequency, rad/s, > 0.
+    A, beta : float
+        Amplitude and initial phase of the oscillation, rad.
+    noise_sd : float
+        Standard deviation of the white noise, rad, > 0.
+    xi : float
+        Damping, 1/s.
+    D, tau : float
+        The disturbance D exp(-t / tau) (rad, s); ``tau = inf`` for none.
+    case : str
+        Which parameters are unknown, a key of :data:`gyrograv.model.CASES`.
+
+    Returns
+    -------
+    numpy.ndarray, (p, p)
+        Over the unknowns of ``case``, in its order (R first), in their units.
+
+    Raises
+    ------
+    ValueError
+        Arguments out of range (the message names the argument).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> info = gg.fisher_information(300, 1.0, 2 * np.pi / 100, A=0.02, beta=0.6, noise_sd=2 * gg.ARCSEC)
+    >>> info.shape, round(float(info[0, 0] * (2 * gg.ARCSEC) ** 2), 9)
+    ((3, 3), 300.0)
+    """
     n, dt, omega, A, beta, xi, noise_sd = _checked(n, dt, omega, A, beta, xi, noise_sd, D, tau)
     D, tau = float(D), float(tau)
     J = signal_jacobian(sample_times(n, dt), R=0.0, A=A, beta=beta, omega=omega, xi=xi, D=D, tau=tau, case=case)
@@ -71,6 +109,37 @@ def cramer_rao_bound(n: int, dt: float, omega: float, *, A: float, beta: float, 
 
     Raises ``ValueError`` where the Fisher information is singular (e.g. A = 0 with the frequency
     unknown: a vanishing oscillation says nothing about its frequency).
+
+    Parameters
+    ----------
+    n, dt, omega, A, beta, noise_sd, xi, D, tau, case
+        As :func:`fisher_information`.
+
+    Returns
+    -------
+    float
+        The bound on the variance of R, rad^2; its square root is the smallest standard error.
+
+    Raises
+    ------
+    ValueError
+        Arguments out of range, or a singular Fisher information.
+
+    Examples
+    --------
+    With the frequency known the bound is that of a mean, sigma / sqrt(n) here (whole periods);
+    estimating the frequency and the damping too costs little:
+
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> w = 2 * np.pi / 100
+    >>> known = gg.cramer_rao_bound(300, 1.0, w, A=0.02, beta=0.6, noise_sd=2 * gg.ARCSEC)
+    >>> f"{np.sqrt(known) / gg.ARCSEC:.4f}''"
+    "0.1155''"
+    >>> unknown = gg.cramer_rao_bound(300, 1.0, w, A=0.02, beta=0.6, noise_sd=2 * gg.ARCSEC, xi=1e-3,
+    ...                               case="frequency_and_damping_unknown")
+    >>> f"{np.sqrt(unknown) / gg.ARCSEC:.3f}''"
+    "0.120''"
     """
     n, dt, omega, A, beta, xi, noise_sd = _checked(n, dt, omega, A, beta, xi, noise_sd, D, tau)
     D, tau = float(D), float(tau)

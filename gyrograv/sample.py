@@ -23,7 +23,21 @@ OBSERVATION_PERIODS = 3.5
 
 
 def make_sample() -> tuple[str, str]:
-    """The CSV text and the JSON text of the sample recording."""
+    """The CSV text and the JSON text of the sample recording.
+
+    Returns
+    -------
+    tuple of str
+        The CSV text (time in s, angle in arcsec, one sample a line) and the JSON text of the
+        parameters.
+
+    Examples
+    --------
+    >>> from gyrograv.sample import make_sample
+    >>> csv_text, json_text = make_sample()
+    >>> csv_text.splitlines()[0]
+    'time,angle'
+    """
     rng = np.random.default_rng(SEED)
     t, psi, omega = NOMINAL.simulate_record(OBSERVATION_PERIODS, noise=True, rng=rng)
     lines = ["time,angle"] + [f"{ti:.1f},{p / ARCSEC:.4f}" for ti, p in zip(t, psi)]
@@ -36,12 +50,39 @@ def make_sample() -> tuple[str, str]:
 
 
 def sample_path():
-    """Path of the shipped sample recording (CSV: time in s, angle in arcsec)."""
+    """Path of the shipped sample recording (CSV: time in s, angle in arcsec).
+
+    Returns
+    -------
+    importlib.resources.abc.Traversable
+        The file inside the installed package; ``str()`` of it, or the object itself, opens with
+        :func:`gyrograv.read_recording <gyrograv.csvfile.read_recording>`.
+
+    Examples
+    --------
+    >>> import gyrograv as gg
+    >>> gg.sample_path().name
+    'sample_recording.csv'
+    """
     return resources.files("gyrograv") / "data" / "sample_recording.csv"
 
 
 def sample_parameters() -> dict:
-    """The parameters that generated the shipped sample recording."""
+    """The parameters that generated the shipped sample recording.
+
+    Returns
+    -------
+    dict
+        The scenario's fields (``"scenario"``, SI units), the seed, the sources switched on and the
+        true R in arcseconds (``"true_R_arcsec"``).
+
+    Examples
+    --------
+    >>> import gyrograv as gg
+    >>> p = gg.sample_parameters()
+    >>> p["seed"], p["true_R_arcsec"]
+    (2011, 60.0)
+    """
     return json.loads((resources.files("gyrograv") / "data" / "sample_recording.json").read_text())
 
 

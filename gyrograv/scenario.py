@@ -60,6 +60,21 @@ class Scenario:
         The true offset R^N, rad. Nominal 60 arcsec, arbitrary (the estimators are equivariant in R).
     observation_periods : float
         T_C / T0. Nominal 3, the paper's recommended minimum.
+
+    Raises
+    ------
+    ValueError
+        A period, step, time constant or observation length that is not finite and positive; an
+        amplitude, damping or noise that is negative; any value that is not finite.
+
+    Examples
+    --------
+    >>> import gyrograv as gg
+    >>> short = gg.Scenario(precession_period=100.0, observation_periods=2.0)
+    >>> short.n_samples()
+    201
+    >>> round(gg.NOMINAL.R / gg.ARCSEC)
+    60
     """
 
     precession_period: float = 420.0
@@ -84,25 +99,85 @@ class Scenario:
 
     @property
     def omega0(self) -> float:
-        """Small-oscillation circular frequency of the gyro, 2 pi / T0, rad/s."""
+        """Small-oscillation circular frequency of the gyro, 2 pi / T0, rad/s.
+
+        Examples
+        --------
+        >>> import gyrograv as gg
+        >>> f"{gg.NOMINAL.omega0:.4g}"
+        '0.01496'
+        """
         return 2 * math.pi / self.precession_period
 
     @property
     def omega_used(self) -> float:
-        """Frequency the estimator assumes, omega0 - Delta omega, rad/s."""
+        """Frequency the estimator assumes, omega0 - Delta omega, rad/s.
+
+        Examples
+        --------
+        >>> import gyrograv as gg
+        >>> f"{gg.NOMINAL.omega_used / gg.NOMINAL.omega0:.4f}"
+        '0.9990'
+        """
         return self.omega0 - self.frequency_mismatch
 
     def n_samples(self, observation_periods: float | None = None) -> int:
-        """n = T_C / dt + 1 for an observation of the given number of periods (default: nominal)."""
+        """n = T_C / dt + 1 for an observation of the given number of periods (default: nominal).
+
+        Parameters
+        ----------
+        observation_periods : float, optional
+            T_C / T0, > 0; default ``observation_periods``.
+
+        Returns
+        -------
+        int
+
+        Examples
+        --------
+        >>> import gyrograv as gg
+        >>> gg.NOMINAL.n_samples(), gg.NOMINAL.n_samples(1.0)
+        (1261, 421)
+        """
         periods = self.observation_periods if observation_periods is None else v.positive_finite(observation_periods, "observation_periods")
         return int(round(periods * self.precession_period / self.sampling_step)) + 1
 
     def times(self, observation_periods: float | None = None) -> np.ndarray:
-        """Sampling instants of an observation of the given number of periods."""
+        """Sampling instants of an observation of the given number of periods.
+
+        Parameters
+        ----------
+        observation_periods : float, optional
+            T_C / T0, > 0; default ``observation_periods``.
+
+        Returns
+        -------
+        numpy.ndarray, (n,)
+            t_i = (i-1) dt, s.
+
+        Examples
+        --------
+        >>> import gyrograv as gg
+        >>> t = gg.NOMINAL.times(1.0)
+        >>> float(t[-1])
+        420.0
+        """
         return sample_times(self.n_samples(observation_periods), self.sampling_step)
 
     def disturbance(self):
-        """The exponential disturbance delta(t) of this scenario."""
+        """The exponential disturbance delta(t) of this scenario.
+
+        Returns
+        -------
+        callable
+            ``delta(t)``, as :func:`gyrograv.model.exponential_disturbance` returns.
+
+        Examples
+        --------
+        >>> import gyrograv as gg
+        >>> round(float(gg.NOMINAL.disturbance()(0.0) / gg.ARCSEC), 6)
+        10.0
+        """
         return exponential_disturbance(self.disturbance_D, self.disturbance_tau)
 
     def simulate_record(self, observation_periods: float | None = None, *,
@@ -116,6 +191,35 @@ class Scenario:
         ``"frequency_mismatch"`` (the estimator is then told ``omega_used``) and
         ``"disturbance"``. Returns
         (t, psi, omega the estimator should use).
+
+        Parameters
+        ----------
+        observation_periods : float, optional
+            T_C / T0, > 0; default ``observation_periods``.
+        sources : iterable of str
+            The error sources to switch on, a subset of ``RECORD_SOURCES`` (default all).
+        noise : bool
+            Add the scenario's white noise (then ``rng`` is required).
+        rng : numpy.random.Generator, optional
+            Source of the noise.
+
+        Returns
+        -------
+        tuple
+            ``(t, psi, omega)``: times (s), the record (rad) and the frequency the estimator is told (rad/s).
+
+        Raises
+        ------
+        ValueError
+            An unknown source, or ``noise=True`` without ``rng``.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import gyrograv as gg
+        >>> t, psi, omega = gg.NOMINAL.simulate_record(1.0, noise=True, rng=np.random.default_rng(0))
+        >>> len(t), omega == gg.NOMINAL.omega_used
+        (421, True)
         """
         from .model import simulate
 
@@ -131,7 +235,18 @@ class Scenario:
         return t, psi, self.omega_used if "frequency_mismatch" in sources else self.omega0
 
     def describe(self) -> str:
-        """One line for a figure caption."""
+        """One line for a figure caption.
+
+        Returns
+        -------
+        str
+
+        Examples
+        --------
+        >>> import gyrograv as gg
+        >>> gg.NOMINAL.describe()
+        "T0 = 7 min, A = 1.5 deg, beta = 0.6 rad, xi = 2.5e-05 1/s, dw/w0 = 0.001, D = 10'', tau = 210 s, dt = 1 s, noise = 2''"
+        """
         return (f"T0 = {self.precession_period / 60:g} min, A = {math.degrees(self.amplitude):g} deg, "
                 f"beta = {self.phase:g} rad, xi = {self.damping:.2g} 1/s, dw/w0 = {self.frequency_mismatch / self.omega0:.1g}, "
                 f"D = {self.disturbance_D / ARCSEC:g}'', tau = {self.disturbance_tau:g} s, dt = {self.sampling_step:g} s, "
