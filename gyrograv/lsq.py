@@ -168,6 +168,23 @@ def amplitude_phase(Ac, As):
     beta = arcsin(As/A) when Ac >= 0 and pi - arcsin(As/A) when Ac < 0. This
     is computed as atan2(As, Ac) mapped into (-pi/2, 3 pi/2], which is the
     same angle but does not lose accuracy where |As/A| is near 1.
+
+    Parameters
+    ----------
+    Ac, As : float or array_like
+        A cos(beta) and A sin(beta), radians.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        The amplitude A >= 0 and the phase beta in (-pi/2, 3 pi/2], radians.
+
+    Examples
+    --------
+    >>> from gyrograv.lsq import amplitude_phase
+    >>> A, beta = amplitude_phase(-1.0, 0.0)
+    >>> float(A), round(float(beta), 6)
+    (1.0, 3.141593)
     """
     Ac = np.asarray(Ac, dtype=float)
     As = np.asarray(As, dtype=float)
@@ -197,6 +214,22 @@ def is_solvable(n: int, gamma: float) -> bool:
         Number of samples (any integer; n < 3 is simply not solvable).
     gamma : float
         omega * dt, radians (finite).
+
+    Returns
+    -------
+    bool
+
+    Raises
+    ------
+    ValueError
+        ``n`` not an integer, or ``gamma`` not a finite real.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> gg.is_solvable(300, 0.5), gg.is_solvable(300, np.pi), gg.is_solvable(2, 0.5)
+    (True, False, False)
     """
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
         raise ValueError(f"n must be an integer, got {n!r}")
@@ -213,7 +246,33 @@ def is_solvable(n: int, gamma: float) -> bool:
 
 def check_gamma(n: int, dt: float, omega: float) -> float:
     """gamma = omega * dt, checked: dt > 0, omega > 0, gamma finite and > 0, and the normal equations (6)
-    solvable for n samples (:func:`is_solvable`); raises ``ValueError`` saying which fails."""
+    solvable for n samples (:func:`is_solvable`); raises ``ValueError`` saying which fails.
+
+    Parameters
+    ----------
+    n : int
+        Number of samples.
+    dt : float
+        Sampling step, s.
+    omega : float
+        Circular frequency, rad/s.
+
+    Returns
+    -------
+    float
+        gamma = omega dt, radians.
+
+    Raises
+    ------
+    ValueError
+        Any of the conditions above fails (the message says which).
+
+    Examples
+    --------
+    >>> from gyrograv.lsq import check_gamma
+    >>> check_gamma(300, 2.0, 0.25)
+    0.5
+    """
     dt = v.positive_finite(dt, "dt")
     omega = v.positive_finite(omega, "omega")
     gamma = omega * dt
@@ -236,6 +295,25 @@ def regressors(n: int, gamma: float) -> tuple[np.ndarray, np.ndarray]:
     The product gamma*k is formed exactly as a sum of two doubles (gamma is
     split into a 26-bit head and a tail, Dekker's splitting), so the rounding
     of gamma*k, which grows like k*eps*gamma, does not enter the regressors.
+
+    Parameters
+    ----------
+    n : int
+        Number of samples.
+    gamma : float
+        omega dt, radians.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        sin(gamma k) and cos(gamma k), each of shape (n,).
+
+    Examples
+    --------
+    >>> from gyrograv.lsq import regressors
+    >>> s, c = regressors(3, 0.5)
+    >>> s
+    array([0.        , 0.47942554, 0.84147098])
     """
     k = np.arange(n, dtype=float)
     if n <= 2**27:
@@ -253,7 +331,30 @@ def regressors(n: int, gamma: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def design_matrix(n: int, gamma: float) -> np.ndarray:
-    """The n x 3 design matrix H of model (4): columns 1, sin(gamma k), cos(gamma k)."""
+    """The n x 3 design matrix H of model (4): columns 1, sin(gamma k), cos(gamma k).
+
+    Parameters
+    ----------
+    n : int
+        Number of samples, >= 3.
+    gamma : float
+        omega dt, radians.
+
+    Returns
+    -------
+    numpy.ndarray, (n, 3)
+
+    Raises
+    ------
+    ValueError
+        ``n`` below 3 or ``gamma`` not finite.
+
+    Examples
+    --------
+    >>> from gyrograv.lsq import design_matrix
+    >>> design_matrix(4, 0.5).shape
+    (4, 3)
+    """
     n = v.sample_count(n, "n")
     gamma = v.finite_real(gamma, "gamma")
     s, c = regressors(n, gamma)
@@ -265,6 +366,34 @@ def make_estimate(x: np.ndarray, single: bool, *, omega: float = math.nan, stand
 
     ``omega`` is the frequency the estimator assumed; ``standard_error`` the standard error of R,
     or a function of no arguments that computes it when it is first asked for.
+
+    Parameters
+    ----------
+    x : numpy.ndarray, (m, 3)
+        States [R, Ac, As], radians.
+    single : bool
+        Return floats (one record) rather than arrays of shape (m,).
+    omega : float
+        The frequency the estimator assumed, rad/s.
+    standard_error : float, numpy.ndarray or callable
+        The standard error of R, or a function of no arguments returning it.
+
+    Returns
+    -------
+    LSQEstimate
+
+    Raises
+    ------
+    ValueError
+        A non-finite state.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.lsq import make_estimate
+    >>> est = make_estimate(np.array([[1e-4, 0.0, 0.01]]), True, omega=0.05)
+    >>> est.R, est.amplitude
+    (0.0001, 0.01)
     """
     if not np.all(np.isfinite(x)):
         raise ValueError(
@@ -296,6 +425,44 @@ def residual_standard_error(psi: np.ndarray, states: np.ndarray, design: np.ndar
     ``weights`` (the 4 x n map of the fit) and ``products`` (what it gave, (m, 4)), each block's
     products are computed again and compared: a record that no longer gives its own estimate
     raises ``ValueError`` instead of yielding the standard error of other data.
+
+    Parameters
+    ----------
+    psi : numpy.ndarray, (n,) or (m, n)
+        The records, radians.
+    states : numpy.ndarray, (3,) or (m, 3)
+        Their least-squares states [R, Ac, As].
+    design : numpy.ndarray, (n, 3)
+        The design matrix H.
+    w00 : float
+        [(H^T H)^-1]_00.
+    weights, products : numpy.ndarray, optional
+        The fit's map and what it gave, for the check described above.
+
+    Returns
+    -------
+    float or numpy.ndarray, (m,)
+        Radians.
+
+    Raises
+    ------
+    ValueError
+        Records changed in place since the fit (with ``weights`` and ``products``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> t = gg.sample_times(300, 1.0)
+    >>> w = 2 * np.pi / 100
+    >>> psi = gg.simulate(t, R=60 * gg.ARCSEC, A=0.02, beta=0.6, omega0=w, nonlinear=False,
+    ...                   noise_sd=2 * gg.ARCSEC, rng=np.random.default_rng(1))
+    >>> from gyrograv.lsq import lsq_operator, residual_standard_error
+    >>> op = lsq_operator(300, 1.0, w)
+    >>> est = op.apply(psi)
+    >>> se = residual_standard_error(psi, np.array([est.R, est.Ac, est.As]), op.design(), op.w00)
+    >>> abs(se - est.standard_error) < 1e-9 * se
+    True
     """
     batch = np.atleast_2d(psi)
     x = np.atleast_2d(states)
@@ -344,6 +511,20 @@ class LSQOperator:
         the data without a second pass (a NaN or infinity anywhere makes that sum non-finite).
     condition : float
         2-norm condition number of the design matrix H.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> t = gg.sample_times(300, 1.0)
+    >>> w = 2 * np.pi / 100
+    >>> psi = gg.simulate(t, R=60 * gg.ARCSEC, A=0.02, beta=0.6, omega0=w, nonlinear=False,
+    ...                   noise_sd=2 * gg.ARCSEC, rng=np.random.default_rng(1))
+    >>> from gyrograv.lsq import lsq_operator
+    >>> op = lsq_operator(300, 1.0, w)
+    >>> batch = op.apply(np.stack([psi, psi + 10 * gg.ARCSEC]))
+    >>> [round(float(r / gg.ARCSEC), 1) for r in batch.R]
+    [59.8, 69.8]
     """
 
     n: int
@@ -360,6 +541,34 @@ class LSQOperator:
 
         Raises ``ValueError`` for a record of another length, non-finite samples (located
         only when the one-pass check fails) and overflow of the estimate.
+
+        Parameters
+        ----------
+        psi : array_like, (n,) or (m, n)
+            One record or a batch, radians.
+
+        Returns
+        -------
+        LSQEstimate
+            Floats for one record, arrays of shape (m,) for a batch.
+
+        Raises
+        ------
+        ValueError
+            As above.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import gyrograv as gg
+        >>> t = gg.sample_times(300, 1.0)
+        >>> w = 2 * np.pi / 100
+        >>> psi = gg.simulate(t, R=60 * gg.ARCSEC, A=0.02, beta=0.6, omega0=w, nonlinear=False,
+        ...                   noise_sd=2 * gg.ARCSEC, rng=np.random.default_rng(1))
+        >>> from gyrograv.lsq import lsq_operator
+        >>> est = lsq_operator(300, 1.0, w).apply(psi)
+        >>> abs(est.R - 60 * gg.ARCSEC) < 3 * est.standard_error
+        True
         """
         return self._apply(v.real_array(psi, "psi", "an array of real numbers (radians)"))
 
@@ -412,12 +621,35 @@ class LSQOperator:
 
     @property
     def w00(self) -> float:
-        """The variance of R-hat per unit variance of white noise, [(H^T H)^-1]_00 = |W_0|^2."""
+        """The variance of R-hat per unit variance of white noise, [(H^T H)^-1]_00 = |W_0|^2.
+
+        Examples
+        --------
+        Over whole periods it is 1/n, that of a mean:
+
+        >>> import numpy as np
+        >>> from gyrograv.lsq import lsq_operator
+        >>> round(lsq_operator(300, 1.0, 2 * np.pi / 100).w00 * 300, 9)
+        1.0
+        """
         w = self.weights[0]
         return float(w @ w)
 
     def design(self) -> np.ndarray:
-        """The n x 3 design matrix H: columns 1, sin(omega t), cos(omega t) at this operator's samples."""
+        """The n x 3 design matrix H: columns 1, sin(omega t), cos(omega t) at this operator's samples.
+
+        Returns
+        -------
+        numpy.ndarray, (n, 3)
+            Read-only where the operator kept it.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from gyrograv.lsq import lsq_operator
+        >>> lsq_operator(300, 1.0, 2 * np.pi / 100).design().shape
+        (300, 3)
+        """
         if self.design_matrix is not None:
             return self.design_matrix
         if self.times is None:
@@ -426,12 +658,47 @@ class LSQOperator:
 
     @property
     def nbytes(self) -> int:
-        """The memory the operator holds: its weights, its design matrix and its times."""
+        """The memory the operator holds: its weights, its design matrix and its times.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from gyrograv.lsq import lsq_operator
+        >>> lsq_operator(300, 1.0, 2 * np.pi / 100).nbytes   # 56 bytes a sample
+        16800
+        """
         return self.weights.nbytes + sum(a.nbytes for a in (self.design_matrix, self.times) if a is not None)
 
     def standard_error(self, noise_sd: float | None = None, covariance=None) -> float:
         """The standard error of R-hat = W_0 psi under noise of standard deviation ``noise_sd`` (white)
-        or of covariance matrix ``covariance`` (n x n): sqrt(W_0 Sigma W_0^T). Give exactly one."""
+        or of covariance matrix ``covariance`` (n x n): sqrt(W_0 Sigma W_0^T). Give exactly one.
+
+        Parameters
+        ----------
+        noise_sd : float, optional
+            Standard deviation of white noise, radians.
+        covariance : array_like, (n, n), optional
+            Covariance matrix of the noise, rad^2.
+
+        Returns
+        -------
+        float
+            Radians.
+
+        Raises
+        ------
+        ValueError
+            Both or neither of ``noise_sd`` and ``covariance``.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import gyrograv as gg
+        >>> from gyrograv.lsq import lsq_operator
+        >>> se = lsq_operator(300, 1.0, 2 * np.pi / 100).standard_error(2 * gg.ARCSEC)
+        >>> f"{se / gg.ARCSEC:.4f}''"
+        "0.1155''"
+        """
         if (noise_sd is None) == (covariance is None):
             raise ValueError("give either noise_sd (white noise) or covariance (an n x n matrix), not both or neither")
         w = self.weights[0]
@@ -459,13 +726,35 @@ _memo_lock = threading.Lock()
 
 def memoised_operators() -> dict:
     """The operators :func:`lsq_operator` keeps memoised, {(n, dt, omega): operator}, least recently used first
-    (a copy of the memo: changing it changes nothing)."""
+    (a copy of the memo: changing it changes nothing).
+
+    Returns
+    -------
+    dict
+        (n, dt, omega) -> :class:`LSQOperator`.
+
+    Examples
+    --------
+    >>> from gyrograv.lsq import clear_operator_memo, lsq_operator, memoised_operators
+    >>> clear_operator_memo()
+    >>> op = lsq_operator(10, 1.0, 0.5)
+    >>> list(memoised_operators())
+    [(10, 1.0, 0.5)]
+    """
     with _memo_lock:
         return dict(_memo)
 
 
 def clear_operator_memo() -> None:
-    """Forget every memoised operator (they are rebuilt when next asked for; no result changes)."""
+    """Forget every memoised operator (they are rebuilt when next asked for; no result changes).
+
+    Examples
+    --------
+    >>> from gyrograv.lsq import clear_operator_memo, memoised_operators
+    >>> clear_operator_memo()
+    >>> memoised_operators()
+    {}
+    """
     with _memo_lock:
         _memo.clear()
 
@@ -523,6 +812,31 @@ def lsq_operator(n: int, dt: float, omega: float) -> LSQOperator:
     of pi, condition number <= MAX_CONDITION). The operators last used are memoised, up to
     :data:`OPERATOR_MEMO_BYTES` of weights and design matrices: they are immutable (their weights are read-only), so
     the memo changes no result, only the cost of a repeated call.
+
+    Parameters
+    ----------
+    n : int
+        Number of samples, >= 3.
+    dt : float
+        Sampling step, s, > 0.
+    omega : float
+        Circular frequency the estimator assumes, rad/s, > 0.
+
+    Returns
+    -------
+    LSQOperator
+
+    Raises
+    ------
+    ValueError
+        As :func:`fit_lsq`.
+
+    Examples
+    --------
+    >>> from gyrograv.lsq import lsq_operator
+    >>> op = lsq_operator(300, 1.0, 0.05)
+    >>> op.weights.shape, op is lsq_operator(300, 1.0, 0.05)
+    ((4, 300), True)
     """
     n = v.sample_count(n, "n")
     dt = v.positive_finite(dt, "dt")
@@ -566,6 +880,25 @@ def fit_lsq(psi, dt: float | None = None, omega: float | None = None, *, t=None)
         multiple of pi, decreasing or repeated times, or a design matrix so
         ill-conditioned (condition number > MAX_CONDITION) that no
         double-precision answer is meaningful.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> t = gg.sample_times(300, 1.0)
+    >>> w = 2 * np.pi / 100
+    >>> psi = gg.simulate(t, R=60 * gg.ARCSEC, A=0.02, beta=0.6, omega0=w, nonlinear=False,
+    ...                   noise_sd=2 * gg.ARCSEC, rng=np.random.default_rng(1))
+    >>> est = gg.fit_lsq(psi, 1.0, w)
+    >>> abs(est.R - 60 * gg.ARCSEC) < 3 * est.standard_error
+    True
+    >>> round(est.R / gg.ARCSEC, 1), round(est.amplitude, 4)
+    (59.8, 0.02)
+
+    Times as logged, with an epoch, give the same R:
+
+    >>> round(gg.fit_lsq(psi, t=t + 1000.0, omega=w).R / gg.ARCSEC, 1)
+    59.8
     """
     arr = v.real_array(psi, "psi", "an array of real numbers (radians)")
     if arr.ndim not in (1, 2) or arr.size == 0 or arr.shape[-1] < v.MIN_SAMPLES:
@@ -621,6 +954,30 @@ def stamped_operator(t, omega: float) -> LSQOperator:
     The design matrix has columns 1, sin(omega t_i), cos(omega t_i); it is factorised by QR and
     refused, as on a uniform grid, when its condition number exceeds MAX_CONDITION. The
     operator's ``dt`` is the mean step and ``gamma`` is omega times it (for information only).
+
+    Parameters
+    ----------
+    t : array_like, (n,)
+        Sample times, s, from 0.
+    omega : float
+        Circular frequency the estimator assumes, rad/s, > 0.
+
+    Returns
+    -------
+    LSQOperator
+
+    Raises
+    ------
+    ValueError
+        ``omega`` not positive, fewer than 3 samples, or a condition number above MAX_CONDITION.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.lsq import stamped_operator
+    >>> op = stamped_operator(np.array([0.0, 1.0, 2.5, 3.0, 4.2]), 0.5)
+    >>> op.n, round(op.dt, 6)
+    (5, 1.05)
     """
     t = np.asarray(t, dtype=float)
     omega = v.positive_finite(omega, "omega")
@@ -650,6 +1007,25 @@ def require_conditioning(condition: float, n: int, gamma: float) -> None:
     """Raise ``ValueError`` when the design matrix's condition number exceeds MAX_CONDITION.
 
     Shared by every LSQ route so that they refuse the same records.
+
+    Parameters
+    ----------
+    condition : float
+        The design matrix's condition number.
+    n : int
+        Number of samples (for the message).
+    gamma : float
+        omega dt, radians (for the message).
+
+    Raises
+    ------
+    ValueError
+        ``condition`` above MAX_CONDITION (or NaN).
+
+    Examples
+    --------
+    >>> from gyrograv.lsq import require_conditioning
+    >>> require_conditioning(10.0, 300, 0.5)   # returns None: well conditioned
     """
     if not condition <= MAX_CONDITION:
         raise ValueError(
