@@ -96,6 +96,18 @@ def closed_form_sums(n: int, gamma: float, dps: int | None = None) -> dict:
     -------
     dict
         Keys ``"sin"``, ``"cos"``, ``"sin2"``, ``"cos2"``, ``"sincos"``.
+
+    Raises
+    ------
+    ValueError
+        ``n`` below 3 or ``gamma`` not finite.
+
+    Examples
+    --------
+    >>> from gyrograv.cofactor import closed_form_sums
+    >>> sums = closed_form_sums(3, 0.5)
+    >>> round(sums["cos"], 6)   # 1 + cos 0.5 + cos 1
+    2.417885
     """
     return _closed_form_sums(v.sample_count(n, "n"), v.finite_real(gamma, "gamma"), dps)
 
@@ -129,6 +141,31 @@ def normal_matrix(n: int, gamma: float, dps: int | None = None):
 
     Rows and columns are ordered (1, sin, cos), matching x = [R, Ac, As].
     Entries are floats (dps None) or mpmath numbers.
+
+    Parameters
+    ----------
+    n : int
+        Number of samples, >= 3.
+    gamma : float
+        omega dt, radians.
+    dps : int, optional
+        As :func:`closed_form_sums`.
+
+    Returns
+    -------
+    list of list
+
+    Raises
+    ------
+    ValueError
+        ``n`` below 3 or ``gamma`` not finite.
+
+    Examples
+    --------
+    >>> from gyrograv.cofactor import normal_matrix
+    >>> c = normal_matrix(3, 0.5)
+    >>> c[0][0], round(c[0][2], 6)
+    (3, 2.417885)
     """
     return _normal_matrix(v.sample_count(n, "n"), v.finite_real(gamma, "gamma"), dps)
 
@@ -159,7 +196,25 @@ def _cofactors(c):
 def cramer(c):
     """Cramer's rule on a 3x3 matrix ``c`` (nested lists): (c^-1 as nested lists, det c), in the arithmetic of
     its entries (floats, or mpmath numbers at the working precision). Row j of the inverse holds the
-    cofactors of column j of c over det c, so that x = c^-1 z."""
+    cofactors of column j of c over det c, so that x = c^-1 z.
+
+    Parameters
+    ----------
+    c : list of list
+        A 3x3 matrix, floats or mpmath numbers.
+
+    Returns
+    -------
+    tuple
+        (c^-1 as nested lists, det c).
+
+    Examples
+    --------
+    >>> from gyrograv.cofactor import cramer
+    >>> inverse, det = cramer([[2.0, 0, 0], [0, 4.0, 0], [0, 0, 5.0]])
+    >>> det, inverse[1][1]
+    (40.0, 0.25)
+    """
     A = _cofactors(c)
     det = c[0][0] * A[0][0] + c[0][1] * A[0][1] + c[0][2] * A[0][2]
     # x_j = (det c)^-1 sum_i A_ij z_i: row j of the inverse is column j of A.
@@ -174,6 +229,32 @@ def cramer_inverse(n: int, gamma: float, dps: int | None = None) -> tuple[np.nda
     column j of c divided by det c) and det c, both rounded to double.
     ``dps=None`` computes everything in double precision (the naive route);
     an integer computes in mpmath at that many digits.
+
+    Parameters
+    ----------
+    n : int
+        Number of samples, >= 3.
+    gamma : float
+        omega dt, radians.
+    dps : int, optional
+        None for double precision, else mpmath digits.
+
+    Returns
+    -------
+    tuple
+        (numpy.ndarray of shape (3, 3), float).
+
+    Raises
+    ------
+    ValueError
+        ``n`` below 3, ``gamma`` not finite, or a singular matrix.
+
+    Examples
+    --------
+    >>> from gyrograv.cofactor import cramer_inverse
+    >>> M, det = cramer_inverse(300, 0.05, dps=40)
+    >>> M.shape, f"{det:.4g}"
+    ((3, 3), '6.535e+06')
     """
     return _cramer_inverse(v.sample_count(n, "n"), v.finite_real(gamma, "gamma"), dps)
 
@@ -216,6 +297,32 @@ def paper_R_coefficients(n: int, gamma: float, dps: int | None = None):
 
     Derived (and checked equal to Cramer's rule) in :mod:`gyrograv.symbolic`.
     Floats for ``dps=None``, mpmath numbers otherwise.
+
+    Parameters
+    ----------
+    n : int
+        Number of samples, >= 3.
+    gamma : float
+        omega dt, radians.
+    dps : int, optional
+        None for double precision, else mpmath digits.
+
+    Returns
+    -------
+    tuple
+        (k1, k2, k3, K).
+
+    Raises
+    ------
+    ValueError
+        ``n`` below 3 or ``gamma`` not finite.
+
+    Examples
+    --------
+    >>> from gyrograv.cofactor import paper_R_coefficients
+    >>> k1, k2, k3, K = paper_R_coefficients(300, 0.05)
+    >>> f"{k1:.4g} {K:.4g}"
+    '0.009775 2.845'
     """
     n = v.sample_count(n, "n")
     gamma = v.finite_real(gamma, "gamma")
@@ -248,6 +355,26 @@ def paper_readings(n: int, gamma: float, dps: int = 40) -> dict:
     "k2, k3 without 4 cos(gamma/2)" divides k2 and k3 by that factor; "K without sin(gamma/2)"
     and "K without sin^2(n gamma/2)" drop one of the two sines of K's second term. Returns
     {reading: (k1, k2, k3, K)} in the order of :data:`PAPER_READINGS`.
+
+    Parameters
+    ----------
+    n : int
+        Number of samples, >= 3.
+    gamma : float
+        omega dt, radians.
+    dps : int
+        mpmath digits for the derived coefficients.
+
+    Returns
+    -------
+    dict
+        Reading -> (k1, k2, k3, K), floats.
+
+    Examples
+    --------
+    >>> from gyrograv.cofactor import paper_readings
+    >>> list(paper_readings(300, 0.05))[:2]
+    ['derived', 'k2, k3 without 4 cos(gamma/2)']
     """
     k1, k2, k3, K = (float(q) for q in paper_R_coefficients(n, gamma, dps=dps))
     h = gamma / 2
@@ -263,7 +390,32 @@ def paper_readings(n: int, gamma: float, dps: int = 40) -> dict:
 def R_from_coefficients(psi, gamma: float, coefficients) -> float:
     """R = (k1 S1 + k2 S2 + k3 S3) / K for a record on a uniform grid, with the sums S1 = sum psi_k,
     S2 = sum psi_k sin(gamma k), S3 = sum psi_k cos(gamma k) and ``coefficients`` = (k1, k2, k3, K),
-    e.g. one reading of :func:`paper_readings`."""
+    e.g. one reading of :func:`paper_readings`.
+
+    Parameters
+    ----------
+    psi : array_like, (n,)
+        One record, radians.
+    gamma : float
+        omega dt, radians.
+    coefficients : tuple of float
+        (k1, k2, k3, K).
+
+    Returns
+    -------
+    float
+        R, radians.
+
+    Examples
+    --------
+    A constant record is its own R:
+
+    >>> import numpy as np
+    >>> from gyrograv.cofactor import R_from_coefficients, paper_readings
+    >>> derived = paper_readings(300, 0.05)["derived"]
+    >>> round(float(R_from_coefficients(np.full(300, 1e-4), 0.05, derived)), 12)
+    0.0001
+    """
     psi = np.asarray(psi, dtype=float)
     k1, k2, k3, K = coefficients
     k = np.arange(psi.size)
@@ -283,6 +435,30 @@ def cofactor_error_bound(M: np.ndarray, batch: np.ndarray, s: np.ndarray, c: np.
     few ulps, so |dz_j| <= (log2(n) + 30) eps sum_i |h_ij psi_i| (numpy's
     pairwise sum works in blocks of 128 with 8 partial sums, hence the
     constant). Then |dx| <= |M| |dz| + 3 eps |M| |z|.
+
+    Parameters
+    ----------
+    M : numpy.ndarray, (3, 3)
+        c^-1, rounded to double.
+    batch : numpy.ndarray, (m, n)
+        The records, radians.
+    s, c : numpy.ndarray, (n,)
+        The regressors sin(gamma k) and cos(gamma k).
+
+    Returns
+    -------
+    numpy.ndarray, (m, 3)
+        Bounds on the errors of R, Ac and As, radians.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.cofactor import cofactor_error_bound, cramer_inverse
+    >>> M, _ = cramer_inverse(300, 0.05, dps=40)
+    >>> k = np.arange(300)
+    >>> bound = cofactor_error_bound(M, np.full((1, 300), 1e-4), np.sin(0.05 * k), np.cos(0.05 * k))
+    >>> bound.shape, bool(bound.max() < 1e-17)
+    ((1, 3), True)
     """
     n = batch.shape[1]
     with np.errstate(over="ignore"):  # a bound beyond double range is inf, and the record is refused
@@ -311,6 +487,18 @@ def fit_lsq_cofactor(psi, dt: float, omega: float) -> LSQEstimate:
         ``COFACTOR_RTOL`` times ``max(|R|, |Ac|, |As|, max |psi_i|)``: the normal equations
         square the condition number, so where the problem is ill conditioned
         this route cannot be accurate and says so instead of answering.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> t = gg.sample_times(300, 1.0)
+    >>> w = 2 * np.pi / 100
+    >>> psi = gg.simulate(t, R=60 * gg.ARCSEC, A=0.02, beta=0.6, omega0=w, nonlinear=False,
+    ...                   noise_sd=2 * gg.ARCSEC, rng=np.random.default_rng(1))
+    >>> paper, qr = gg.fit_lsq_cofactor(psi, 1.0, w), gg.fit_lsq(psi, 1.0, w)
+    >>> abs(paper.R - qr.R) < 1e-12 * abs(qr.R)
+    True
     """
     psi = v.checked_record(psi)
     single = psi.ndim == 1
@@ -355,6 +543,30 @@ def naive_double_error(n: int, gamma: float) -> float:
     the largest entry of the accurate one. ``inf`` where det c came out as
     exactly 0 (total cancellation). For the notebook's map; the estimator
     itself never takes this route.
+
+    Parameters
+    ----------
+    n : int
+        Number of samples, >= 3.
+    gamma : float
+        omega dt, radians.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        ``n`` below 3 or ``gamma`` not finite.
+
+    Examples
+    --------
+    The closed forms lose digits as gamma shrinks:
+
+    >>> from gyrograv.cofactor import naive_double_error
+    >>> naive_double_error(300, 1e-2) < 1e-14, naive_double_error(300, 1e-4) > 1e-9
+    (True, True)
     """
     n, gamma = v.sample_count(n, "n"), v.finite_real(gamma, "gamma")
     exact = _accurate_inverse(n, gamma)
