@@ -193,6 +193,28 @@ class VariableProjection:
     theta = (omega, xi[, 1/tau]) is scaled to z (see :func:`_theta`) so that every z is of order
     one. The evaluation is :func:`_batch_projection` on a batch of one; the last one is kept,
     since least_squares asks for r and J at the same z.
+
+    Parameters
+    ----------
+    psi : numpy.ndarray, (n,)
+        The record, radians (whitened with ``whiten``).
+    t : numpy.ndarray, (n,)
+        Its times from the first sample, s.
+    omega_start : float
+        The frequency z[0] = 0 stands for, rad/s.
+    damping, disturbance, drift, harmonic : bool
+        Which terms the model has (as :func:`fit_joint`).
+    whiten : callable, optional
+        As :func:`fit_joint`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.joint import VariableProjection
+    >>> t = np.arange(300.0)
+    >>> problem = VariableProjection(np.sin(0.0628 * t), t, 0.0628, damping=True, disturbance=False)
+    >>> problem.residual(np.zeros(2)).shape, problem.jacobian(np.zeros(2)).shape
+    ((300,), (300, 2))
     """
 
     def __init__(self, psi, t, omega_start, damping, disturbance, whiten=None, drift=False, harmonic=False):
@@ -204,6 +226,28 @@ class VariableProjection:
         self._z = None
 
     def theta(self, z):
+        """The search variables z as (omega, xi, tau).
+
+        Parameters
+        ----------
+        z : array_like
+            The scaled search variables.
+
+        Returns
+        -------
+        tuple
+            (omega, xi, tau): rad/s, 1/s, s (tau None without the disturbance).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from gyrograv.joint import VariableProjection
+        >>> t = np.arange(300.0)
+        >>> problem = VariableProjection(np.sin(0.0628 * t), t, 0.0628, damping=True, disturbance=False)
+        >>> omega, xi, tau = problem.theta(np.zeros(2))
+        >>> float(omega), float(xi), tau
+        (0.0628, 0.0, None)
+        """
         return _theta(z, self.omega_start, self.T, self.damping, self.disturbance)
 
     def _evaluate(self, z):
@@ -216,10 +260,53 @@ class VariableProjection:
         self._z, self.res, self.coef, self.jac = z, res[0], coef[0], jac[0]
 
     def residual(self, z):
+        """The residual r(z) of the projected fit.
+
+        Parameters
+        ----------
+        z : array_like
+            The scaled search variables.
+
+        Returns
+        -------
+        numpy.ndarray, (n,)
+            The residual of the linear parameters' least-squares fit at theta(z).
+
+        Examples
+        --------
+        A pure sine at the start frequency leaves no residual:
+
+        >>> import numpy as np
+        >>> from gyrograv.joint import VariableProjection
+        >>> t = np.arange(300.0)
+        >>> problem = VariableProjection(np.sin(0.0628 * t), t, 0.0628, damping=True, disturbance=False)
+        >>> bool(np.abs(problem.residual(np.zeros(2))).max() < 1e-12)
+        True
+        """
         self._evaluate(z)
         return self.res
 
     def jacobian(self, z):
+        """The exact Jacobian dr/dz.
+
+        Parameters
+        ----------
+        z : array_like
+            The scaled search variables.
+
+        Returns
+        -------
+        numpy.ndarray, (n, len(z))
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from gyrograv.joint import VariableProjection
+        >>> t = np.arange(300.0)
+        >>> problem = VariableProjection(np.sin(0.0628 * t), t, 0.0628, damping=True, disturbance=False)
+        >>> problem.jacobian(np.zeros(2)).shape
+        (300, 2)
+        """
         self._evaluate(z)
         return self.jac
 
@@ -341,6 +428,37 @@ def fit_joint(psi, dt: float | None = None, omega_guess: float | None = None, *,
         pendulum, whose swing speeds up as it decays, less its mean (which omega takes), with
         c = -omega0 A^2 / 16 and xi_c = xi from a first fit (:func:`gyrograv.recording.fit_recording`
         does this for a large swing). The derivatives by omega and xi treat delta as fixed.
+
+    tau_guess : float, optional
+        Start of the disturbance's time constant, s.
+    omega_search : float
+        Relative half-width of the frequency scan (default 0.05).
+
+    Returns
+    -------
+    JointEstimate
+
+    Raises
+    ------
+    ValueError
+        Arguments out of range (the message names the argument), a record spanning too few
+        periods of ``omega_guess``, or (with ``raise_on_failure``) a fit that does not converge.
+
+    Examples
+    --------
+    The period told to 2 %, the damping unknown:
+
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> t = gg.sample_times(300, 1.0)
+    >>> w = 2 * np.pi / 100
+    >>> psi = gg.simulate(t, R=60 * gg.ARCSEC, A=0.02, beta=0.6, omega0=w, xi=1e-3,
+    ...                   noise_sd=2 * gg.ARCSEC, rng=np.random.default_rng(1))
+    >>> fit = gg.fit_joint(psi, 1.0, 0.98 * w)
+    >>> fit.converged, abs(fit.R - 60 * gg.ARCSEC) < 3 * fit.standard_error
+    (True, True)
+    >>> f"{fit.standard_error / gg.ARCSEC:.2f}'', period {2 * np.pi / fit.omega:.2f} s"
+    "0.11'', period 100.01 s"
     """
     psi = v.checked_record(psi)
     if psi.ndim != 1:
@@ -494,7 +612,29 @@ def _at_bound(t_over_tau: float, tau_lower: float | None = None) -> bool:
 def chirp_phase(t, c: float, xi_c: float):
     """delta(t) = c ((1 - e^{-2 xi_c t}) / (2 xi_c) - t), c t^2 xi_c to first order (0 where c is 0):
     the phase that a damped pendulum's amplitude-dependent frequency adds to a constant-frequency
-    swing (see :func:`fit_joint`'s ``chirp``)."""
+    swing (see :func:`fit_joint`'s ``chirp``).
+
+    Parameters
+    ----------
+    t : array_like
+        Times from the first sample, s.
+    c : float
+        Rate, rad/s (c = -omega0 A^2 / 16 for the pendulum).
+    xi_c : float
+        Damping of the amplitude, 1/s.
+
+    Returns
+    -------
+    numpy.ndarray
+        delta(t), radians, shaped like ``t``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.joint import chirp_phase
+    >>> [round(float(d), 6) + 0.0 for d in chirp_phase(np.array([0.0, 100.0]), -1e-3, 1e-3)]
+    [0.0, 0.009365]
+    """
     if c == 0.0:
         return 0.0
     t = np.asarray(t, dtype=float)
@@ -750,6 +890,24 @@ def fit_joint_batch(records, dt: float | None = None, omega_guess: float | None 
     Returns
     -------
     list of JointEstimate, one per record, in order.
+
+    Raises
+    ------
+    ValueError
+        As :func:`fit_joint`; records that are not a 2-D array.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> t = gg.sample_times(300, 1.0)
+    >>> w = 2 * np.pi / 100
+    >>> rng = np.random.default_rng(2)
+    >>> records = np.stack([gg.simulate(t, R=60 * gg.ARCSEC, A=0.02, beta=0.6, omega0=w, xi=1e-3,
+    ...                                 noise_sd=2 * gg.ARCSEC, rng=rng) for _ in range(4)])
+    >>> fits = gg.fit_joint_batch(records, 1.0, w)
+    >>> [abs(f.R - 60 * gg.ARCSEC) < 3 * f.standard_error for f in fits]
+    [True, True, True, True]
     """
     batch = v.checked_record(records, "records")
     if batch.ndim != 2:
@@ -930,6 +1088,30 @@ def fit_joint_linearised(records, dt: float | None = None, omega_guess: float | 
     noise, as :func:`fit_joint`'s, with J'J taken at each record's own parameters to first order.
 
     Parameters as :func:`fit_joint_batch`; ``tolerance`` > 0 (default ``LINEARISED_TOLERANCE`` = 0.05).
+
+    Returns
+    -------
+    JointBatch
+
+    Raises
+    ------
+    ValueError
+        As :func:`fit_joint_batch`; ``tolerance`` not positive.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> t = gg.sample_times(300, 1.0)
+    >>> w = 2 * np.pi / 100
+    >>> rng = np.random.default_rng(2)
+    >>> records = np.stack([gg.simulate(t, R=60 * gg.ARCSEC, A=0.02, beta=0.6, omega0=w, xi=1e-3,
+    ...                                 noise_sd=2 * gg.ARCSEC, rng=rng) for _ in range(4)])
+    >>> batch = gg.fit_joint_linearised(records, 1.0, w)
+    >>> batch.names
+    ('R', 'Ac', 'As', 'omega', 'xi')
+    >>> bool(np.all(np.abs(batch.R - 60 * gg.ARCSEC) < 3 * batch.standard_error)), int(batch.linearised.sum())
+    (True, 4)
     """
     from scipy.linalg import solve_triangular
 
@@ -1057,6 +1239,40 @@ def ml_estimate(psi, dt: float, omega_guess: float, *, xi_guess: float | None = 
     Cramer-Rao bound asymptotically, used to check the bound by Monte Carlo and as a second route
     to :func:`fit_joint_batch` with ``nonnegative_damping=False``. With ``xi_guess`` None the damping
     is not estimated (fixed at 0). Raises ``ValueError`` if the solver does not converge.
+
+    Parameters
+    ----------
+    psi : array_like, (n,)
+        One record at t_i = (i-1) dt, radians.
+    dt : float
+        Sampling step, s.
+    omega_guess : float
+        Start of the frequency, rad/s.
+    xi_guess : float, optional
+        Start of the damping, 1/s; None fixes it at 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        [R, Ac, As, omega] or [R, Ac, As, omega, xi].
+
+    Raises
+    ------
+    ValueError
+        Bad arguments, or a solver that does not converge.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> t = gg.sample_times(300, 1.0)
+    >>> w = 2 * np.pi / 100
+    >>> psi = gg.simulate(t, R=60 * gg.ARCSEC, A=0.02, beta=0.6, omega0=w, xi=1e-3,
+    ...                   noise_sd=2 * gg.ARCSEC, rng=np.random.default_rng(1))
+    >>> from gyrograv.joint import ml_estimate
+    >>> x = ml_estimate(psi, 1.0, w, xi_guess=0.0)
+    >>> len(x), bool(abs(x[0] - gg.fit_joint(psi, 1.0, w).R) < 1e-3 * gg.ARCSEC)
+    (5, True)
     """
     from .lsq import fit_lsq
 

@@ -163,6 +163,29 @@ def oscillator_transition(omega, xi, dt):
 
     ``omega`` is omega0 (undamped); xi < omega. Arrays (``dt`` too) broadcast: returns shape
     (..., 2, 2).
+
+    Parameters
+    ----------
+    omega : float or array_like
+        omega0, rad/s.
+    xi : float or array_like
+        Damping, 1/s, below omega.
+    dt : float or array_like
+        Time step, s.
+
+    Returns
+    -------
+    numpy.ndarray, (..., 2, 2)
+
+    Examples
+    --------
+    A quarter period, undamped, turns the angle into the rate:
+
+    >>> import numpy as np
+    >>> from gyrograv.kalman import oscillator_transition
+    >>> np.round(oscillator_transition(0.5, 0.0, np.pi), 12) + 0.0
+    array([[ 0. ,  2. ],
+           [-0.5,  0. ]])
     """
     omega = np.asarray(omega, dtype=float)
     xi = np.asarray(xi, dtype=float)
@@ -222,7 +245,28 @@ def initial_samples(times, omega, step=None):
     sample at or after one period 2 pi / omega of the assumed frequency, counted in time (a gap
     counts for the time it spans), at least three, so that the covariance recursion that follows
     starts well conditioned. On a uniform grid t_k >= 2 pi / omega exactly when
-    k >= 2 pi / (omega dt)."""
+    k >= 2 pi / (omega dt).
+
+    Parameters
+    ----------
+    times : numpy.ndarray, (n,)
+        Sample times from the first, s.
+    omega : float
+        Assumed frequency, rad/s.
+    step : float, optional
+        The uniform step, s, if there is one.
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.kalman import initial_samples
+    >>> int(initial_samples(np.arange(300.0), 2 * np.pi / 100, step=1.0))
+    101
+    """
     n = times.size
     if step is not None:
         k = np.ceil(2 * np.pi / (omega * step))
@@ -485,6 +529,29 @@ def fit_kalman(psi, dt: float | None = None, omega: float | None = None, *, t=No
         strictly increasing (the message names the first offending index); for "static", a
         record least squares refuses (omega dt a multiple of pi, or a design matrix condition
         number above :data:`gyrograv.lsq.MAX_CONDITION`); a filter that diverged.
+
+    Returns
+    -------
+    KalmanResult
+        Floats for one record, arrays of shape (m,) for a batch.
+
+    Examples
+    --------
+    The static filter with a diffuse prior is least squares; the oscillator filter, told the
+    damping, allows for it:
+
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> t = gg.sample_times(300, 1.0)
+    >>> w = 2 * np.pi / 100
+    >>> psi = gg.simulate(t, R=60 * gg.ARCSEC, A=0.02, beta=0.6, omega0=w, xi=1e-3,
+    ...                   noise_sd=2 * gg.ARCSEC, rng=np.random.default_rng(1))
+    >>> static = gg.fit_kalman(psi, 1.0, w, noise_sd=2 * gg.ARCSEC)
+    >>> abs(static.R - gg.fit_lsq(psi, 1.0, w).R) < 1e-9 * gg.ARCSEC
+    True
+    >>> osc = gg.fit_kalman(psi, 1.0, w, noise_sd=2 * gg.ARCSEC, variant="oscillator", xi=1e-3)
+    >>> abs(osc.R - 60 * gg.ARCSEC) < 3 * osc.standard_error
+    True
     """
     psi = v.checked_record(psi)
     single = psi.ndim == 1
