@@ -203,6 +203,19 @@ def turning_points(psi, dt=None, *, t=None) -> tuple[np.ndarray, np.ndarray]:
         than five samples (a gap at a turning point: the quartic cannot be fitted), or if a
         turning point inside the record cannot be located (the sequence of turning points
         would otherwise skip one and the Schuler means pair the wrong readings).
+
+    Examples
+    --------
+    Four periods of 100 s have eight turning points, 50 s apart:
+
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> t = gg.sample_times(400, 1.0)
+    >>> psi = gg.simulate(t, R=60 * gg.ARCSEC, A=0.02, beta=0.6, omega0=2 * np.pi / 100,
+    ...                   noise_sd=2 * gg.ARCSEC, rng=np.random.default_rng(1))
+    >>> times, readings = gg.turning_points(psi, 1.0)
+    >>> len(times), [round(float(s)) for s in np.diff(times)[:3]]
+    (8, [50, 50, 50])
     """
     psi, grid, epoch, step = _record(psi, dt, t, "turning_points")
     times, u = _turning_points(psi, grid, step, epoch)
@@ -311,6 +324,13 @@ def band_mean_standard_error(parts) -> tuple[float, int]:
     crossing j, so to first order its error is proportional to f_j + 2 f_{j+1} + f_{j+2} with
     f_j = (-1)^(j+1) e_j, e_j the independent errors of the crossing times (of nearly equal
     variance: linear interpolation between two samples).
+
+    Examples
+    --------
+    >>> from gyrograv.classical import band_mean_standard_error
+    >>> se, dof = band_mean_standard_error([1.0, 2.0, 1.5, 1.2, 1.8])
+    >>> round(se, 3), dof
+    (0.629, 3)
     """
     parts = np.asarray(parts, dtype=float)
     K = parts.size
@@ -326,7 +346,24 @@ def band_mean_standard_error(parts) -> tuple[float, int]:
 
 
 def band_matrix(K):
-    """The K x (K + 2) band matrix with rows [1 2 1]."""
+    """The K x (K + 2) band matrix with rows [1 2 1].
+
+    Parameters
+    ----------
+    K : int
+        Number of rows (parts).
+
+    Returns
+    -------
+    numpy.ndarray, (K, K + 2)
+
+    Examples
+    --------
+    >>> from gyrograv.classical import band_matrix
+    >>> band_matrix(2)
+    array([[1., 2., 1., 0.],
+           [0., 1., 2., 1.]])
+    """
     M = np.zeros((K, K + 2))
     for k in range(K):
         M[k, k:k + 3] = (1.0, 2.0, 1.0)
@@ -357,6 +394,22 @@ def fit_turning_points(psi, dt=None, *, t=None, reject_spikes: bool = True) -> C
     -------
     ClassicalEstimate
         With the standard error of :func:`band_mean_standard_error`.
+
+    Raises
+    ------
+    ValueError
+        As :func:`turning_points`, and for fewer than three turning points.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> t = gg.sample_times(400, 1.0)
+    >>> psi = gg.simulate(t, R=60 * gg.ARCSEC, A=0.02, beta=0.6, omega0=2 * np.pi / 100,
+    ...                   noise_sd=2 * gg.ARCSEC, rng=np.random.default_rng(1))
+    >>> est = gg.fit_turning_points(psi, 1.0)
+    >>> len(est.parts), est.dof, abs(est.R - 60 * gg.ARCSEC) < 3 * est.standard_error
+    (6, 4, True)
     """
     psi, grid, epoch, step = _record(psi, dt, t, "fit_turning_points")
     level = _level(psi)
@@ -377,6 +430,32 @@ def fit_transit(psi, dt=None, *, t=None, reject_spikes: bool = True) -> Classica
     Needs the zero within the swing and at least three zero crossings (one full period), and
     five (three parts) for a finite standard error. Parameters as :func:`fit_turning_points`; the standard error allows for the crossings that
     consecutive parts share (:func:`band_mean_standard_error`).
+
+    Parameters
+    ----------
+    psi, dt, t, reject_spikes
+        As :func:`fit_turning_points`.
+
+    Returns
+    -------
+    ClassicalEstimate
+
+    Raises
+    ------
+    ValueError
+        A swing that does not cross the zero, fewer than three crossings, or as
+        :func:`turning_points`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> t = gg.sample_times(400, 1.0)
+    >>> psi = gg.simulate(t, R=60 * gg.ARCSEC, A=0.02, beta=0.6, omega0=2 * np.pi / 100,
+    ...                   noise_sd=2 * gg.ARCSEC, rng=np.random.default_rng(1))
+    >>> est = gg.fit_transit(psi, 1.0)
+    >>> est.method, abs(est.R - 60 * gg.ARCSEC) < 3 * est.standard_error
+    ('transit', True)
     """
     psi, grid, epoch, step = _record(psi, dt, t, "fit_transit")
     level = _level(psi)
@@ -423,6 +502,34 @@ def model_bias(method: str, curve, t, R: float) -> float:
     record (the joint fit's curve, noise-free), the method's result minus the model's R is that
     bias, to first order in the misfit. ``method`` is ``"transit"`` or ``"turning-points"``.
     Returns NaN where the method cannot run on the curve.
+
+    Parameters
+    ----------
+    method : {"transit", "turning-points"}
+    curve : array_like, (n,)
+        A noiseless record, radians.
+    t : array_like, (n,)
+        Its times, s.
+    R : float
+        The curve's R, radians.
+
+    Returns
+    -------
+    float
+        Radians (NaN where the method cannot run).
+
+    Examples
+    --------
+    On a swing damped by 1e-3 1/s the transit method is biased by a few arcseconds, the
+    turning-point method far less:
+
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> from gyrograv.classical import model_bias
+    >>> t = gg.sample_times(400, 1.0)
+    >>> curve = gg.simulate(t, R=60 * gg.ARCSEC, A=0.02, beta=0.6, omega0=2 * np.pi / 100, xi=1e-3)
+    >>> [round(model_bias(m, curve, t, 60 * gg.ARCSEC) / gg.ARCSEC, 1) for m in ("turning-points", "transit")]
+    [0.1, 3.2]
     """
     if method not in ("transit", "turning-points"):
         raise ValueError(f"method must be 'transit' or 'turning-points', got {method!r}")

@@ -81,6 +81,25 @@ def parse_angle(text: str, units: str | None = None) -> float:
 
     Raises ``ValueError`` for a malformed reading, minutes or seconds of 60 or more, or a decimal
     reading without ``units`` (``179.0156`` could be degrees or D.MMSS: the caller must say).
+
+    Parameters
+    ----------
+    text : str
+        The reading.
+    units : str, optional
+        ``deg``, ``arcmin``, ``arcsec`` or ``rad``, for a decimal reading.
+
+    Returns
+    -------
+    float
+        Radians.
+
+    Examples
+    --------
+    >>> import math
+    >>> from gyrograv.reversal import parse_angle
+    >>> round(math.degrees(parse_angle("179.01.56")), 6), round(math.degrees(parse_angle("1.5", "deg")), 6)
+    (179.032222, 1.5)
     """
     s = str(text).strip()
     if units is not None and units not in UNITS:
@@ -104,7 +123,26 @@ def parse_angle(text: str, units: str | None = None) -> float:
 
 
 def format_dms(angle: float, digits: int = 1) -> str:
-    """An angle (rad) as ``D°MM'SS.s"``, reduced to [0°, 360°); ``digits`` decimals of a second."""
+    """An angle (rad) as ``D°MM'SS.s"``, reduced to [0°, 360°); ``digits`` decimals of a second.
+
+    Parameters
+    ----------
+    angle : float
+        Radians.
+    digits : int
+        Decimals of a second.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> import math
+    >>> from gyrograv.reversal import format_dms
+    >>> print(format_dms(math.radians(179 + 1 / 60 + 56 / 3600)))
+    179°01'56.0"
+    """
     if not math.isfinite(angle):
         return "n/a"
     total = round((math.degrees(angle) % 360.0) * 3600, digits)
@@ -133,6 +171,13 @@ class TurningPointReadings:
         The line of the file each reading came from.
     source : str
         Where they were read from.
+
+    Examples
+    --------
+    >>> import gyrograv as gg
+    >>> readings = gg.read_turning_points("179.01.56\\n178.58.10\\n179.01.40\\n")
+    >>> len(readings.readings), readings.sides, readings.source
+    (3, None, '<text>')
     """
 
     readings: np.ndarray
@@ -201,6 +246,16 @@ def read_turning_points(source, *, units: str | None = None, encoding: str = "ut
         a different number of fields, sides that do not alternate, readings that do not swing
         from one side to the other and back, times that do not increase; and for fewer than
         three readings.
+
+    Examples
+    --------
+    The Williams & Belling (1967) readings shipped with the package:
+
+    >>> import gyrograv as gg
+    >>> from gyrograv.reversal import data_path
+    >>> readings = gg.read_turning_points(data_path())
+    >>> len(readings.readings), readings.sides[:2]
+    (20, ('L', 'R'))
     """
     text, found = _text(source, encoding)
     name = found if name is None else str(name)
@@ -320,13 +375,45 @@ def _check_swing(a, lines, name):
 
 
 def schuler_means(readings) -> np.ndarray:
-    """N_k = (a_k + 2 a_{k+1} + a_{k+2}) / 4 of every consecutive triple (n - 2 of them)."""
+    """N_k = (a_k + 2 a_{k+1} + a_{k+2}) / 4 of every consecutive triple (n - 2 of them).
+
+    Parameters
+    ----------
+    readings : array_like, (n,)
+        Turning-point readings, radians, n >= 3.
+
+    Returns
+    -------
+    numpy.ndarray, (n - 2,)
+
+    Examples
+    --------
+    >>> import gyrograv as gg
+    >>> gg.schuler_means([1.0, 3.0, 1.0, 3.0])
+    array([2., 2.])
+    """
     a = _readings(readings, 3)
     return (a[:-2] + 2 * a[1:-1] + a[2:]) / 4
 
 
 def multipoint_weights(n: int) -> np.ndarray:
-    """Schuler's weights (1, 3, 4, ..., 4, 3, 1) / (4 (n - 2)) of n >= 4 readings (n = 3: (1, 2, 1) / 4)."""
+    """Schuler's weights (1, 3, 4, ..., 4, 3, 1) / (4 (n - 2)) of n >= 4 readings (n = 3: (1, 2, 1) / 4).
+
+    Parameters
+    ----------
+    n : int
+        Number of readings, >= 3.
+
+    Returns
+    -------
+    numpy.ndarray, (n,)
+
+    Examples
+    --------
+    >>> from gyrograv.reversal import multipoint_weights
+    >>> multipoint_weights(5) * 12
+    array([1., 3., 4., 3., 1.])
+    """
     if int(n) != n or n < 3:
         raise ValueError(f"n must be an integer >= 3, got {n!r}")
     return band_matrix(int(n) - 2).sum(axis=0) / (4 * (int(n) - 2))
@@ -499,6 +586,30 @@ def fit_schuler(readings) -> TurningPointEstimate:
     alternation leaves a pattern that the whiteness test flags at strong damping); the whiteness test and
     the correlated standard error are those of the module docstring. ``parameters`` holds the
     damped model's A and q, for reference.
+
+    Parameters
+    ----------
+    readings : array_like or TurningPointReadings
+        Turning-point readings in time order, radians.
+
+    Returns
+    -------
+    TurningPointEstimate
+
+    Raises
+    ------
+    ValueError
+        Fewer than three readings, or readings that are not finite.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> from gyrograv.reversal import simulate_readings
+    >>> readings = simulate_readings(9, R=60 * gg.ARCSEC, rng=np.random.default_rng(0))
+    >>> est = gg.fit_schuler(readings)
+    >>> est.method, abs(est.R - 60 * gg.ARCSEC) < 3 * est.standard_error
+    ('schuler', True)
     """
     a = _readings(readings, 3)
     n = a.size
@@ -543,6 +654,30 @@ def fit_damped(readings) -> TurningPointEstimate:
     Needs four readings (three parameters); its white standard error has n - 3 degrees of
     freedom. A is the signed half-swing at the first reading (negative when it is the lower
     side), q the factor by which the swing shrinks per half-swing.
+
+    Parameters
+    ----------
+    readings : array_like or TurningPointReadings
+        Turning-point readings in time order, radians.
+
+    Returns
+    -------
+    TurningPointEstimate
+
+    Raises
+    ------
+    ValueError
+        Fewer than four readings, or readings that are not finite.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> from gyrograv.reversal import simulate_readings
+    >>> readings = simulate_readings(9, R=60 * gg.ARCSEC, rng=np.random.default_rng(0))
+    >>> est = gg.fit_damped(readings)
+    >>> abs(est.R - 60 * gg.ARCSEC) < 3 * est.standard_error, round(est.parameters["q"], 2)
+    (True, 0.99)
     """
     a = _readings(readings, 4)
     n = a.size
@@ -575,6 +710,39 @@ def simulate_readings(n: int, *, R: float = 0.0, A: float = math.radians(1.5), q
     The error is white with standard deviation ``noise_sd`` for ``correlation`` 0, else a
     stationary AR(1) sequence with that lag-1 correlation (in -1 < correlation < 1) and the same
     marginal standard deviation.
+
+    Parameters
+    ----------
+    n : int
+        Number of readings.
+    R, A : float
+        Offset and first half-swing, radians.
+    q : float
+        Factor per half-swing.
+    noise_sd : float
+        Standard deviation of the reading error, radians.
+    correlation : float
+        Its lag-1 correlation, in (-1, 1).
+    rng : numpy.random.Generator
+
+    Returns
+    -------
+    numpy.ndarray, (n,)
+        Radians.
+
+    Raises
+    ------
+    ValueError
+        Arguments out of range.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> from gyrograv.reversal import simulate_readings
+    >>> readings = simulate_readings(9, R=60 * gg.ARCSEC, rng=np.random.default_rng(0))
+    >>> readings.shape
+    (9,)
     """
     if int(n) != n or n < 3:
         raise ValueError(f"n must be an integer >= 3, got {n!r}")
@@ -595,7 +763,23 @@ DATA = "williams-belling-1967"
 
 def data_path(name: str = "turning_points.csv") -> Path:
     """A file of the package's copy of the Williams & Belling (1967) turning points (``README.md``,
-    ``turning_points.csv``, ``table_as_printed.csv``), copied unchanged from the project's shared data."""
+    ``turning_points.csv``, ``table_as_printed.csv``), copied unchanged from the project's shared data.
+
+    Parameters
+    ----------
+    name : str
+        One of the three files.
+
+    Returns
+    -------
+    pathlib.Path
+
+    Examples
+    --------
+    >>> from gyrograv.reversal import data_path
+    >>> data_path().name
+    'turning_points.csv'
+    """
     if name not in ("README.md", "turning_points.csv", "table_as_printed.csv"):
         raise ValueError(f"name must be README.md, turning_points.csv or table_as_printed.csv, got {name!r}")
     return Path(str(resources.files("gyrograv") / "data" / DATA / name))
@@ -604,7 +788,25 @@ def data_path(name: str = "turning_points.csv") -> Path:
 def read_printed_table(path=None) -> dict:
     """The printed table of Williams & Belling (1967, p. 273): ``left``, ``right`` (19 entries each,
     odd positions readings, even ones printed means of their neighbours) and ``schuler_mean``
-    (NaN where the text did not survive), radians."""
+    (NaN where the text did not survive), radians.
+
+    Parameters
+    ----------
+    path : path, optional
+        Default: the package's ``table_as_printed.csv``.
+
+    Returns
+    -------
+    dict
+        Column name -> numpy.ndarray.
+
+    Examples
+    --------
+    >>> from gyrograv.reversal import read_printed_table
+    >>> table = read_printed_table()
+    >>> sorted(table), len(table["left"])
+    (['left', 'position', 'right', 'schuler_mean'], 19)
+    """
     import csv
 
     path = data_path("table_as_printed.csv") if path is None else Path(path)
