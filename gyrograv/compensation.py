@@ -25,7 +25,31 @@ __all__ = ["compensate", "fit_compensated", "INSTRUMENT_SOURCES", "phase_grid", 
 
 
 def compensate(psi, terms: dict):
-    """The paper's compensation: psi_tilde = psi - sum_j Delta R_j (subtracted from every sample)."""
+    """The paper's compensation: psi_tilde = psi - sum_j Delta R_j (subtracted from every sample).
+
+    Parameters
+    ----------
+    psi : array_like, (n,)
+        One record, radians.
+    terms : dict
+        Source -> Delta R, radians.
+
+    Returns
+    -------
+    numpy.ndarray, (n,)
+
+    Raises
+    ------
+    ValueError
+        A record that is not finite, or terms that are not finite.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.compensation import compensate
+    >>> compensate(np.zeros(3), {"damping": 1.0, "nonlinearity": 0.5})
+    array([-1.5, -1.5, -1.5])
+    """
     return _compensate(v.checked_record(psi), terms)
 
 
@@ -57,6 +81,48 @@ def fit_compensated(psi, dt: float, omega: float, *, xi: float = 0.0, d_omega: f
 
     Returns (estimate of the compensated record(s), the terms subtracted: floats for one
     record, arrays of shape (m,) for a batch).
+
+    Parameters
+    ----------
+    psi : array_like, (n,) or (m, n)
+        One record or a batch, radians.
+    dt : float
+        Sampling step, s.
+    omega : float
+        The frequency the estimator assumes, rad/s.
+    xi, d_omega, D, tau : float
+        What the instrument is told (1/s, rad/s, rad, s).
+    sources : tuple of str
+        The terms subtracted, of :data:`gyrograv.errors.SOURCES`.
+    iterations : int
+        Refinements of (A, beta).
+
+    Returns
+    -------
+    tuple
+        (LSQEstimate, dict of the terms subtracted).
+
+    Raises
+    ------
+    ValueError
+        Unknown or no sources, or as :func:`gyrograv.fit_lsq <gyrograv.lsq.fit_lsq>`.
+
+    Examples
+    --------
+    A damped swing (1e-4 1/s) biases least squares by about 5''; compensating the damping told
+    to the instrument removes it:
+
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> t = gg.sample_times(301, 1.0)
+    >>> w0, xi = 2 * np.pi / 100, 1e-4
+    >>> psi = gg.simulate(t, R=60 * gg.ARCSEC, A=0.02, beta=0.6, omega0=w0, xi=xi)
+    >>> w = np.sqrt(w0**2 - xi**2)
+    >>> round(gg.fit_lsq(psi, 1.0, w).R / gg.ARCSEC, 1)
+    65.3
+    >>> est, terms = gg.fit_compensated(psi, 1.0, w, xi=xi, sources=("nonlinearity", "damping", "nonisochronism"))
+    >>> round(est.R / gg.ARCSEC, 1), round(terms["damping"] / gg.ARCSEC, 1)
+    (59.9, 5.4)
     """
     psi = v.checked_record(psi)
     if isinstance(sources, str) or not isinstance(sources, (tuple, list, set, frozenset)) \
@@ -93,7 +159,29 @@ calibration (not the frequency mismatch, which it would simply remove, nor the d
 
 
 def phase_grid(m: int = 36) -> np.ndarray:
-    """m initial phases spread evenly over a full turn, [0, 2 pi): a uniform phase distribution."""
+    """m initial phases spread evenly over a full turn, [0, 2 pi): a uniform phase distribution.
+
+    Parameters
+    ----------
+    m : int
+        Number of phases, >= 1.
+
+    Returns
+    -------
+    numpy.ndarray, (m,)
+        Radians.
+
+    Raises
+    ------
+    ValueError
+        ``m`` not an integer >= 1.
+
+    Examples
+    --------
+    >>> from gyrograv.compensation import phase_grid
+    >>> phase_grid(4) / 3.141592653589793
+    array([0. , 0.5, 1. , 1.5])
+    """
     if isinstance(m, bool) or not isinstance(m, (int, np.integer)) or m < 1:
         raise ValueError(f"m must be an integer >= 1, got {m!r}")
     return 2 * math.pi * np.arange(m) / m
@@ -113,6 +201,33 @@ def errors_over_phases(scenario, observation_periods: float, betas, *, xi_errors
 
     Returns a dict of arrays of shape (m,), in rad: ``"uncompensated"``, ``"true parameters"``
     and, for each e, the key e (a float).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    observation_periods : float
+        The record's length in periods.
+    betas : array_like, (m,)
+        Initial phases, radians.
+    xi_errors : tuple of float
+        Relative errors of the damping told to the instrument, each > -1.
+    sources : tuple of str
+        The terms the instrument subtracts.
+    iterations : int
+        As :func:`fit_compensated`.
+
+    Raises
+    ------
+    ValueError
+        Empty or non-finite ``betas``, or an error of -1 or less.
+
+    Examples
+    --------
+    >>> import gyrograv as gg
+    >>> from gyrograv.compensation import errors_over_phases, phase_grid
+    >>> out = errors_over_phases(gg.NOMINAL, 1.0, phase_grid(2))
+    >>> list(out), [round(float(x) / gg.ARCSEC, 1) for x in out["uncompensated"]]
+    (['uncompensated', 'true parameters', 0.1], [13.3, -4.7])
     """
     from dataclasses import replace
 

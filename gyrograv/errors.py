@@ -141,6 +141,20 @@ def error_states(n: int, dt: float, omega: float, *, A: float, beta: float, xi: 
     -------
     dict
         Keys as :data:`SOURCES`; each an array [Delta R, Delta Ac, Delta As] in radians.
+
+    Raises
+    ------
+    ValueError
+        Arguments out of range (the message names the argument), or omega dt a multiple of pi.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> from gyrograv.errors import error_states
+    >>> states = error_states(301, 1.0, 2 * np.pi / 100, A=0.02, beta=0.6, xi=1e-4)
+    >>> np.round(states["damping"] / gg.ARCSEC, 2)
+    array([  5.39, -49.22, -32.29])
     """
     n, dt, gamma, p = _parameters(n, dt, omega, A, beta, xi, d_omega, D, tau)
     return _error_states(n, dt, gamma, p)
@@ -164,6 +178,31 @@ def error_terms(n: int, dt: float, omega: float, *, A: float, beta: float, xi: f
     ``"nonlinearity"``, ``"damping"``, ``"nonisochronism"``, ``"frequency_mismatch"``,
     ``"disturbance"``, each a float in radians. To first order the error of R-hat on a signal
     with all sources present is the sum of the five.
+
+    Parameters
+    ----------
+    n, dt, omega, A, beta, xi, d_omega, D, tau
+        As :func:`error_states`.
+
+    Returns
+    -------
+    dict
+        Source -> Delta R, radians.
+
+    Raises
+    ------
+    ValueError
+        As :func:`error_states`.
+
+    Examples
+    --------
+    Three 100 s periods, a swing of 0.02 rad, damping 1e-4 1/s and the frequency 1e-5 rad/s off:
+
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> terms = gg.error_terms(301, 1.0, 2 * np.pi / 100, A=0.02, beta=0.6, xi=1e-4, d_omega=1e-5)
+    >>> {name: round(dR / gg.ARCSEC, 2) + 0.0 for name, dR in terms.items()}
+    {'nonlinearity': 0.0, 'damping': 5.39, 'nonisochronism': -0.06, 'frequency_mismatch': 0.37, 'disturbance': 0.0}
     """
     checked = _parameters(n, dt, omega, A, beta, xi, d_omega, D, tau)
     try:
@@ -179,6 +218,29 @@ def perturbations(n: int, dt: float, omega: float, *, A: float, beta: float, xi:
     """The first-order perturbation e_j(t_i) of the signal from each source, as arrays of shape (n,).
 
     ``beta`` may be an array of shape (m,), giving arrays of shape (m, n).
+
+    Parameters
+    ----------
+    n, dt, omega, A, beta, xi, d_omega, D, tau
+        As :func:`error_states`.
+
+    Returns
+    -------
+    dict
+        Source -> numpy.ndarray of shape (n,) or (m, n), radians.
+
+    Raises
+    ------
+    ValueError
+        As :func:`error_states`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.errors import perturbations
+    >>> e = perturbations(301, 1.0, 2 * np.pi / 100, A=0.02, beta=0.6, xi=1e-4)
+    >>> e["damping"].shape, perturbations(301, 1.0, 0.0628, A=0.02, beta=np.zeros(4))["damping"].shape
+    ((301,), (4, 301))
     """
     beta_arr = np.asarray(beta, dtype=float)
     _, _, gamma, p = _parameters(n, dt, omega, A, float(beta_arr.flat[0]) if beta_arr.size else 0.0, xi, d_omega, D, tau)
@@ -202,6 +264,26 @@ def projected_error_states(n: int, dt: float, omega: float, **parameters) -> dic
     An independent route to :func:`error_states` (no closed forms): the perturbations are
     sampled and fitted by :func:`gyrograv.fit_lsq`. ``beta`` may be an array (vectorised), so
     this is also the fast route for maps. Returns arrays of shape (3,) or (m, 3).
+
+    Parameters
+    ----------
+    n, dt, omega
+        As :func:`error_states`.
+    **parameters
+        A, beta, xi, d_omega, D, tau as :func:`error_states`.
+
+    Returns
+    -------
+    dict
+        Source -> numpy.ndarray, (3,) or (m, 3), radians.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.errors import error_states, projected_error_states
+    >>> closed, projected = error_states(301, 1.0, 2 * np.pi / 100, A=0.02, beta=0.6, xi=1e-4), projected_error_states(301, 1.0, 2 * np.pi / 100, A=0.02, beta=0.6, xi=1e-4)
+    >>> bool(np.allclose(closed["damping"], projected["damping"], rtol=1e-8))
+    True
     """
     out = {}
     for name, e in perturbations(n, dt, omega, **parameters).items():
@@ -234,6 +316,14 @@ class ErrorStateMap:
     per_unit_sin3beta : mapping
         The nonlinearity only: its errors per unit A^3 sin 3 beta, from the evaluation at beta = pi/6
         less its part along cos 3 beta. Formerly ``at_beta_30``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.errors import error_state_map, error_states
+    >>> errors_at = error_state_map(301, 1.0, 2 * np.pi / 100, xi=1e-4)
+    >>> bool(np.allclose(errors_at(0.02, 0.6)["damping"], error_states(301, 1.0, 2 * np.pi / 100, A=0.02, beta=0.6, xi=1e-4)["damping"], rtol=1e-8))
+    True
     """
 
     n: int
@@ -273,6 +363,28 @@ def error_state_map(n: int, dt: float, omega: float, *, xi: float = 0.0, d_omega
 
     Validates as :func:`error_states`. The last 64 maps are memoised; they are immutable
     (read-only arrays in read-only mappings), so the memo changes only the cost of a repeat.
+
+    Parameters
+    ----------
+    n, dt, omega, xi, d_omega, D, tau
+        As :func:`error_states`.
+
+    Returns
+    -------
+    ErrorStateMap
+
+    Raises
+    ------
+    ValueError
+        As :func:`error_states`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.errors import error_state_map
+    >>> errors_at = error_state_map(301, 1.0, 2 * np.pi / 100, xi=1e-4)
+    >>> errors_at([0.01, 0.02], [0.0, 0.6])["damping"].shape
+    (2, 3)
     """
     n, dt, gamma, p = _parameters(n, dt, omega, 0.0, 0.0, xi, d_omega, D, tau)
     return _error_state_map(n, dt, float(omega), gamma, p["xi"], p["d_omega"], p["D"], p["tau"])
@@ -315,6 +427,35 @@ def one_source_check(source: str, size: float, *, scenario, observation_periods:
 
     Other parameters (T0, beta, dt, R) come from ``scenario``; for the two nonlinear sources the
     amplitude and phase of the Lindstedt form are matched to the simulation's initial conditions.
+
+    Parameters
+    ----------
+    source : str
+        One of :data:`SOURCES`.
+    size : float
+        Its strength (xi in 1/s, Delta omega in rad/s, the amplitude in rad, D in rad).
+    scenario : Scenario
+        Everything else of the record.
+    observation_periods : float
+        The record's length in periods.
+
+    Returns
+    -------
+    tuple of float
+        (closed form, measured), radians.
+
+    Raises
+    ------
+    ValueError
+        An unknown source or arguments out of range.
+
+    Examples
+    --------
+    >>> import gyrograv as gg
+    >>> from gyrograv.errors import one_source_check
+    >>> predicted, measured = one_source_check("damping", 1e-4, scenario=gg.NOMINAL, observation_periods=1.0)
+    >>> abs(measured - predicted) < 0.05 * abs(predicted)
+    True
     """
     from .model import simulate
     from .pendulum import exact_frequency, lindstedt_frequency, match_initial_conditions, turning_amplitude
@@ -360,6 +501,24 @@ def summed_error(scenario, observation_periods: float) -> float:
     estimator uses (``scenario.omega_used``), with the scenario's A, beta, xi, Delta omega, D and
     tau. The terms come by the projection route (:func:`projected_error_states`: equal to the
     closed forms of :func:`error_terms` to 1e-10, and fast enough to scan with).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    observation_periods : float
+        The record's length in periods.
+
+    Returns
+    -------
+    float
+        Radians.
+
+    Examples
+    --------
+    >>> import gyrograv as gg
+    >>> from gyrograv.errors import summed_error
+    >>> round(summed_error(gg.NOMINAL, 3.0) / gg.ARCSEC, 2)
+    12.08
     """
     sc = scenario
     states = projected_error_states(sc.n_samples(observation_periods), sc.sampling_step, sc.omega_used,
@@ -377,6 +536,30 @@ def whole_period_error(A: float, omega: float, xi: float = 0.0, d_omega: float =
     largest magnitude over beta is (A / omega) sqrt(xi^2 + Delta_omega^2). Exact in continuous
     time; for sampled records, counted in periods of omega0 rather than of omega, approximate
     (tested against the closed forms).
+
+    Parameters
+    ----------
+    A : float
+        Amplitude, rad.
+    omega : float
+        Frequency, rad/s.
+    xi : float
+        Damping, 1/s.
+    d_omega : float
+        Frequency mismatch, rad/s.
+
+    Returns
+    -------
+    float
+        Radians, >= 0.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> from gyrograv.errors import whole_period_error
+    >>> round(whole_period_error(0.02, 2 * np.pi / 100, xi=1e-4) / gg.ARCSEC, 2)
+    6.57
     """
     A = v.nonnegative_finite(A, "A")
     omega = v.positive_finite(omega, "omega")
@@ -392,6 +575,29 @@ def with_damping_and_mismatch_scaled(scenario, scale: float):
 
     ``scale = 0`` is the paper's working assumptions (no damping, the frequency known: the
     estimator then uses omega0); the other three sources are left as the scenario has them.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    scale : float
+        >= 0.
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ValueError
+        A negative ``scale``.
+
+    Examples
+    --------
+    >>> import gyrograv as gg
+    >>> from gyrograv.errors import with_damping_and_mismatch_scaled
+    >>> paper = with_damping_and_mismatch_scaled(gg.NOMINAL, 0.0)
+    >>> paper.damping, paper.omega_used == paper.omega0
+    (0.0, True)
     """
     scale = v.nonnegative_finite(scale, "scale")
     return replace(scenario, damping=scale * scenario.damping, frequency_mismatch=scale * scenario.frequency_mismatch)
@@ -404,6 +610,29 @@ def crossing_scale(scenario, longer: float, shorter: float) -> float:
     [0, 1] on :func:`with_damping_and_mismatch_scaled` (Brent's method). Raises ValueError
     unless the longer record has the smaller error at s = 0 and the larger at s = 1, so that
     the two lengths change places in between.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    longer, shorter : float
+        The two record lengths, in periods.
+
+    Returns
+    -------
+    float
+        s in [0, 1].
+
+    Raises
+    ------
+    ValueError
+        The two lengths do not change places in [0, 1].
+
+    Examples
+    --------
+    >>> import gyrograv as gg
+    >>> from gyrograv.errors import crossing_scale
+    >>> round(crossing_scale(gg.NOMINAL, 3.0, 2.5), 3)
+    0.037
     """
     longer = v.positive_finite(longer, "longer")
     shorter = v.positive_finite(shorter, "shorter")

@@ -196,6 +196,25 @@ def find_spikes(psi, t, *, threshold: float = 5.0, false_alarm: float = FALSE_AL
     run there may be missed, and a clean sample beside it flagged instead.
 
     Cost: a few batched 5 x 5 solves per sample and pass, a few milliseconds for 1500 samples.
+
+    Raises
+    ------
+    ValueError
+        Records or times that are not finite, not of one length, or times not increasing;
+        ``threshold`` or ``false_alarm`` out of range.
+
+    Examples
+    --------
+    Two spikes of 100'' on a swing with 2'' of noise:
+
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> t = gg.sample_times(301, 1.0)
+    >>> psi = gg.simulate(t, R=60 * gg.ARCSEC, A=0.02, beta=0.6, omega0=2 * np.pi / 100,
+    ...                   noise_sd=2 * gg.ARCSEC, rng=np.random.default_rng(3))
+    >>> psi[[50, 200]] += 100 * gg.ARCSEC
+    >>> np.flatnonzero(gg.find_spikes(psi, t))
+    array([ 50, 200])
     """
     psi = v.checked_record(psi)
     if psi.ndim != 1:
