@@ -60,7 +60,16 @@ _SNIFF_LINES = 200
 
 
 class RecordingFileError(ValueError):
-    """The file cannot be read as a recording; the message says where and why."""
+    """The file cannot be read as a recording; the message says where and why.
+
+    A :class:`ValueError`, so that code catching the library's errors catches it too.
+
+    Examples
+    --------
+    >>> import gyrograv as gg
+    >>> issubclass(gg.RecordingFileError, ValueError)
+    True
+    """
 
 
 @dataclass(frozen=True)
@@ -69,6 +78,27 @@ class Recording:
 
     It unpacks as ``t, psi = read_recording(...)``. ``notes`` says how the file was read (the
     dialect found, the units, a date-time origin).
+
+    Attributes
+    ----------
+    t : numpy.ndarray, (n,)
+        Times, s.
+    psi : numpy.ndarray, (n,)
+        Angles, rad.
+    notes : tuple of str
+        How the file was read.
+    start : str or None
+        The first stamp, ISO 8601 in UTC, for a date-time column.
+    origin : float or None
+        Unix seconds of t = 0, for a date-time column.
+
+    Examples
+    --------
+    >>> import gyrograv as gg
+    >>> recording = gg.read_recording(gg.sample_path(), units="arcsec")
+    >>> t, psi = recording
+    >>> len(t), recording.notes
+    (1471, ('read as comma-delimited with decimal points, angles in arcsec, times in s',))
     """
 
     t: np.ndarray
@@ -144,6 +174,34 @@ def read_recording(path, *, time_column: str | int = "time", angle_column: str |
     ------
     RecordingFileError
         With the file, the line and the reason.
+
+    Examples
+    --------
+    The shipped sample (seconds and arcseconds):
+
+    >>> import gyrograv as gg
+    >>> t, psi = gg.read_recording(gg.sample_path(), units="arcsec")
+    >>> len(t), float(t[1] - t[0]), round(float(psi[0] / gg.ARCSEC), 3)
+    (1471, 1.0, 3117.103)
+
+    A semicolon-delimited file with decimal commas, in degrees, is recognised as such:
+
+    >>> import pathlib, tempfile
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "log.csv"
+    >>> _ = path.write_text("time;angle\\n0,0;1,5\\n1,0;1,6\\n2,0;1,7\\n")
+    >>> recording = gg.read_recording(path, units="deg")
+    >>> recording.notes
+    ('read as semicolon-delimited with decimal commas, angles in deg, times in s',)
+
+    A row that is not a number is refused with its line:
+
+    >>> _ = path.write_text("time,angle\\n0,1\\n1,x\\n")
+    >>> gg.read_recording(path)
+    Traceback (most recent call last):
+        ...
+    gyrograv.csvfile.RecordingFileError: ...log.csv, line 3: 'angle' is not a number: 'x'; --skip-bad-rows skips such rows
+    >>> import shutil
+    >>> shutil.rmtree(path.parent)
     """
     if units not in ANGLE_UNITS:
         raise RecordingFileError(f"units must be one of {list(ANGLE_UNITS)}, got {units!r}")
