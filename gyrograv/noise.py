@@ -87,6 +87,21 @@ class NoiseModel:
     sd : float
         The scale estimated with the model, radians (NaN until estimated): the total standard
         deviation for "white" and "ar1", the white part's for "ar1+white".
+
+    Raises
+    ------
+    ValueError
+        An unknown kind, or a correlation time, ratio or scale out of range for it.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> model = gg.NoiseModel("ar1", correlation_time=5.0, sd=2 * gg.ARCSEC)
+    >>> np.round(model.covariance(np.arange(3.0)) / model.sd**2, 4)
+    array([[1.    , 0.8187, 0.6703],
+           [0.8187, 1.    , 0.8187],
+           [0.6703, 0.8187, 1.    ]])
     """
 
     kind: str = "white"
@@ -103,14 +118,58 @@ class NoiseModel:
             v.positive_finite(self.ratio, "ratio")
 
     def whitener(self, t):
-        """The whitening map on the grid ``t``: a function of arrays (..., n) -> (..., n); None if white."""
+        """The whitening map on the grid ``t``: a function of arrays (..., n) -> (..., n); None if white.
+
+        Parameters
+        ----------
+        t : array_like, (n,)
+            Sample times, s.
+
+        Returns
+        -------
+        callable or None
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import gyrograv as gg
+        >>> gg.NoiseModel("white").whitener(np.arange(5.0)) is None
+        True
+        >>> whiten = gg.NoiseModel("ar1", correlation_time=5.0).whitener(np.arange(5.0))
+        >>> whiten(np.ones((2, 5))).shape
+        (2, 5)
+        """
         if self.kind == "white":
             return None
         return _filter(self, np.asarray(t, dtype=float))[0]
 
     def covariance(self, t) -> np.ndarray:
         """The n x n noise covariance on the grid ``t`` (needs ``sd``): O(n^2) memory, for small grids
-        and tests; :meth:`covariance_times` applies it in O(n)."""
+        and tests; :meth:`covariance_times` applies it in O(n).
+
+        Parameters
+        ----------
+        t : array_like, (n,)
+            Sample times, s.
+
+        Returns
+        -------
+        numpy.ndarray, (n, n)
+            rad^2.
+
+        Raises
+        ------
+        ValueError
+            ``sd`` not set.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import gyrograv as gg
+        >>> gg.NoiseModel("white", sd=1.0).covariance(np.arange(2.0))
+        array([[1., 0.],
+               [0., 1.]])
+        """
         t = np.asarray(t, dtype=float)
         if self.kind == "white":
             return self.sd**2 * np.eye(t.size)
@@ -129,6 +188,31 @@ class NoiseModel:
         ``x`` has shape (n,) or (..., n). The AR(1) kernel ``exp(-|t_i - t_j| / tau_c)`` is applied as
         its lower and upper triangles, each a first-order recursion along the grid; the random
         walk's min(t_i, t_j) as two cumulative sums.
+
+        Parameters
+        ----------
+        t : array_like, (n,)
+            Sample times, s.
+        x : array_like, (n,) or (..., n)
+
+        Returns
+        -------
+        numpy.ndarray
+            Shaped like ``x``.
+
+        Raises
+        ------
+        ValueError
+            ``sd`` not set, or ``x`` of another length.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import gyrograv as gg
+        >>> model, t = gg.NoiseModel("ar1", correlation_time=5.0, sd=1.0), np.arange(50.0)
+        >>> x = np.sin(t)
+        >>> bool(np.allclose(model.covariance_times(t, x), model.covariance(t) @ x))
+        True
         """
         t = np.asarray(t, dtype=float)
         x = np.asarray(x, dtype=float)
@@ -147,7 +231,18 @@ class NoiseModel:
         return scale * (kernel if self.kind == "ar1" else x + self.ratio * kernel)
 
     def describe(self) -> str:
-        """The model in words, for a result."""
+        """The model in words, for a result.
+
+        Returns
+        -------
+        str
+
+        Examples
+        --------
+        >>> import gyrograv as gg
+        >>> gg.NoiseModel("ar1", correlation_time=5.0, sd=2 * gg.ARCSEC).describe()
+        "AR(1) on the actual steps, correlation time 5 s, sd 2''"
+        """
         def arcsec(x):
             return f"{x / ARCSEC:.3g}''"
         if self.kind == "white":
@@ -272,6 +367,32 @@ def loglikelihood(residuals, t, model: NoiseModel, design=None) -> float:
     -(1/2) log det(J_w^T J_w) is added. Residuals are orthogonal to the model's columns, which
     removes part of the noise's slow wander; plain ML then finds the correlation too short and
     the standard error too small, and REML corrects that to first order.
+
+    Parameters
+    ----------
+    residuals : array_like, (n,)
+        Radians.
+    t : array_like, (n,)
+        Their times, s.
+    model : NoiseModel
+    design : array_like, (n, p), optional
+        The fitted model's Jacobian, for the restricted likelihood.
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    White residuals are likelier under the white model than under a long correlation:
+
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> from gyrograv.noise import loglikelihood
+    >>> t = np.arange(500.0)
+    >>> r = np.random.default_rng(0).normal(0.0, 1e-6, 500)
+    >>> bool(loglikelihood(r, t, gg.NoiseModel("white")) > loglikelihood(r, t, gg.NoiseModel("ar1", correlation_time=20.0)))
+    True
     """
     e = np.asarray(residuals, dtype=float)
     t = np.asarray(t, dtype=float)
@@ -348,6 +469,43 @@ def estimate_noise(residuals, t, *, dof: int | None = None, design=None, kinds=K
     ``design`` (the fitted model's n x p Jacobian) is given. ``dof`` (default n) divides the
     whitened sum of squares for the scale. Returns the model and the evidence (log-likelihoods,
     BIC values).
+
+    Parameters
+    ----------
+    residuals : array_like, (n,)
+        Radians.
+    t : array_like, (n,)
+        Their times, s.
+    dof : int, optional
+        Degrees of freedom for the scale (default n).
+    design : array_like, (n, p), optional
+        The fitted model's Jacobian.
+    kinds : tuple of str
+        The models tried, of ``KINDS``.
+
+    Returns
+    -------
+    tuple
+        (NoiseModel, dict of the evidence: ``"loglik"``, ``"bic"``, ``"chosen"``).
+
+    Raises
+    ------
+    ValueError
+        Residuals or times that are not finite or not of one length, or an unknown kind.
+
+    Examples
+    --------
+    AR(1) noise with a correlation of 0.9 per second (a correlation time of 9.5 s):
+
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> rng = np.random.default_rng(0)
+    >>> e = np.zeros(2000)
+    >>> for i in range(1, 2000):
+    ...     e[i] = 0.9 * e[i - 1] + 1e-6 * rng.normal()
+    >>> model, evidence = gg.estimate_noise(e, np.arange(2000.0))
+    >>> model.kind, 5 < model.correlation_time < 15
+    ('ar1', True)
     """
     e = v.checked_record(residuals, "residuals")
     if e.ndim != 1:
@@ -415,7 +573,26 @@ first steps of a walk, and R as the transient's starting level (chapter 7 measur
 
 
 def ljung_box(x, lags: int) -> float:
-    """p-value of the Ljung-Box test that ``x`` is white, over ``lags`` lags (small p: not white)."""
+    """p-value of the Ljung-Box test that ``x`` is white, over ``lags`` lags (small p: not white).
+
+    Parameters
+    ----------
+    x : array_like, (n,)
+    lags : int
+        >= 1.
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.noise import ljung_box
+    >>> x = np.random.default_rng(0).normal(size=2000)
+    >>> bool(ljung_box(x, 20) > 0.05), bool(ljung_box(np.cumsum(x), 20) < 1e-6)
+    (True, True)
+    """
     x = np.asarray(x, dtype=float) - np.mean(x)
     n = x.size
     lags = int(min(lags, n - 2))
@@ -428,7 +605,25 @@ def ljung_box(x, lags: int) -> float:
 
 
 def whiteness(residuals) -> dict:
-    """Residual diagnostics: RMS, lag-1 autocorrelation and the Ljung-Box p-value over 20 lags (or n/5)."""
+    """Residual diagnostics: RMS, lag-1 autocorrelation and the Ljung-Box p-value over 20 lags (or n/5).
+
+    Parameters
+    ----------
+    residuals : array_like, (n,)
+
+    Returns
+    -------
+    dict
+        ``"rms"``, ``"lag1_autocorrelation"``, ``"whiteness_p_value"``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.noise import whiteness
+    >>> d = whiteness(np.random.default_rng(0).normal(size=2000))
+    >>> sorted(d), abs(d["lag1_autocorrelation"]) < 0.1
+    (['lag1_autocorrelation', 'rms', 'whiteness_p_value'], True)
+    """
     e = np.asarray(residuals, dtype=float)
     c = e - e.mean()
     denom = float(c @ c)
@@ -468,6 +663,17 @@ def hac_standard_error(whitened_residuals, whitened_design, *, column: int = 0, 
     -------
     float
         The HAC standard error, in the units of the residuals over those of the column.
+
+    Examples
+    --------
+    For white residuals and a mean, it is near sigma / sqrt(n):
+
+    >>> import numpy as np
+    >>> from gyrograv.noise import hac_standard_error
+    >>> w = np.random.default_rng(0).normal(size=2000)
+    >>> se = hac_standard_error(w, np.ones((2000, 1)))
+    >>> bool(0.7 < se * np.sqrt(2000) < 1.3)
+    True
     """
     w = np.asarray(whitened_residuals, dtype=float)
     J = np.asarray(whitened_design, dtype=float)

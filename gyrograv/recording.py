@@ -606,6 +606,27 @@ def model_average(bics, values, standard_errors):
     model's posterior probability under equal priors); the value is sum w_i x_i and its variance
     sum w_i (SE_i^2 + (x_i - x)^2): each model's own variance plus the spread between the models,
     so that models that fit almost equally well but disagree widen the interval to cover both.
+
+    Parameters
+    ----------
+    bics : array_like, (k,)
+        The models' BIC values.
+    values, standard_errors : array_like, (k,)
+        Each model's estimate and its standard error.
+
+    Returns
+    -------
+    tuple
+        (value, standard error, weights as numpy.ndarray of shape (k,)).
+
+    Examples
+    --------
+    Two models 2 apart in BIC, disagreeing by 1:
+
+    >>> from gyrograv.recording import model_average
+    >>> value, se, weights = model_average([10.0, 12.0], [1.0, 2.0], [0.1, 0.1])
+    >>> round(value, 3), round(se, 3), [round(float(w), 3) for w in weights]
+    (1.269, 0.455, [0.731, 0.269])
     """
     bics = np.asarray(bics, dtype=float)
     x = np.asarray(values, dtype=float)
@@ -681,6 +702,23 @@ def fit_recording(psi, t=None, *, dt: float | None = None, period: float | None 
     ------
     ValueError
         For input that cannot be fitted or is almost certainly a mistake (module docstring).
+
+    Returns
+    -------
+    Fit
+
+    Examples
+    --------
+    Three periods of a damped swing with 2'' of noise, the period told to 2 %:
+
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> t = 1000.0 + gg.sample_times(300, 1.0)          # stamps as logged, any epoch
+    >>> psi = gg.simulate(t - t[0], R=60 * gg.ARCSEC, A=0.02, beta=0.6, omega0=2 * np.pi / 100,
+    ...                   xi=1e-3, noise_sd=2 * gg.ARCSEC, rng=np.random.default_rng(1))
+    >>> fit = gg.fit_recording(psi, t, period=98)
+    >>> fit.method, fit.converged, abs(fit.R - 60 * gg.ARCSEC) < 3 * fit.standard_error
+    ('joint', True, True)
     """
     try:
         return _fit_recording(psi, t, dt=dt, period=period, method=method, disturbance=disturbance, noise=noise,
