@@ -93,7 +93,7 @@ def fit_compensated(psi, dt: float, omega: float, *, xi: float = 0.0, d_omega: f
     xi, d_omega, D, tau : float
         What the instrument is told (1/s, rad/s, rad, s).
     sources : tuple of str
-        The terms subtracted, of :data:`gyrograv.errors.SOURCES`.
+        The terms subtracted, of ``gyrograv.errors.SOURCES``.
     iterations : int
         Refinements of (A, beta).
 

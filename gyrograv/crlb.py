@@ -77,7 +77,7 @@ def fisher_information(n: int, dt: float, omega: float, *, A: float, beta: float
     D, tau : float
         The disturbance D exp(-t / tau) (rad, s); ``tau = inf`` for none.
     case : str
-        Which parameters are unknown, a key of :data:`gyrograv.model.CASES`.
+        Which parameters are unknown, a key of ``gyrograv.model.CASES``.
 
     Returns
     -------
