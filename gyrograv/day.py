@@ -43,6 +43,13 @@ class Combined:
         The upper-tail probability of chi2 with dof degrees of freedom.
     agree : bool or None
         Whether p_value >= :data:`AGREEMENT_LEVEL` (None with fewer than two files).
+
+    Examples
+    --------
+    >>> from gyrograv.day import combine
+    >>> day = combine([1.0, 1.2, 0.9], [0.1, 0.1, 0.2])
+    >>> day.n, round(day.mean, 4), round(day.standard_error, 4), day.agree
+    (3, 1.0778, 0.0667, True)
     """
 
     n: int
@@ -70,6 +77,17 @@ def combine(R, standard_error) -> Combined:
     ------
     ValueError
         If the shapes differ or no file can be combined.
+
+    Returns
+    -------
+    Combined
+
+    Examples
+    --------
+    >>> from gyrograv.day import combine
+    >>> day = combine([1.0, 1.2, 0.9], [0.1, 0.1, 0.2])
+    >>> day.dof, round(day.chi2, 3), round(day.p_value, 3)
+    (2, 2.889, 0.236)
     """
     from scipy.special import chdtrc
 
@@ -101,6 +119,25 @@ def damping_per_period(xi, period, xi_se=math.nan):
     the loss per period is 100 (1 - exp(-delta)) %. The standard error of delta is T se(xi): the
     period's relative error is orders of magnitude below xi's on any record that measures the
     damping, and is left out.
+
+    Parameters
+    ----------
+    xi : float
+        Damping, 1/s.
+    period : float
+        s.
+    xi_se : float
+        Standard error of xi, 1/s (NaN: unknown).
+
+    Returns
+    -------
+    tuple of float
+
+    Examples
+    --------
+    >>> from gyrograv.day import damping_per_period
+    >>> [round(x, 4) for x in damping_per_period(2.5e-5, 420.0, 1e-6)]
+    [0.0105, 0.0004, 1.0445, 0.0416]
     """
     xi, period, xi_se = float(xi), float(period), float(xi_se)
     delta = xi * period

@@ -67,6 +67,14 @@ def frequency_reading(relative_frequency_error: float, g: float = G) -> float:
     float
         2 g d_omega / omega in mGal (signed). The first-order term of g ((1 + e)^2 - 1); the
         second-order part is e times smaller.
+
+    Examples
+    --------
+    The frequency known to one part in a million reads as about 2 mGal:
+
+    >>> from gyrograv.gravity import frequency_reading
+    >>> round(frequency_reading(1e-6), 3)
+    1.961
     """
     e = v.finite_real(relative_frequency_error, "relative_frequency_error")
     if not abs(e) < 1:
@@ -81,6 +89,25 @@ def nonisochronism_reading(A: float, g: float = G) -> float:
     ``A`` is the amplitude in radians (0 <= A < pi). Returns g A^2 / 8 in mGal, i.e.
     :func:`frequency_reading` of A^2 / 16 (the shift is a lowering of the frequency; the
     magnitude is returned).
+
+    Parameters
+    ----------
+    A : float
+        Amplitude, rad.
+    g : float
+        Gravity, m/s^2.
+
+    Returns
+    -------
+    float
+        mGal.
+
+    Examples
+    --------
+    >>> import math
+    >>> from gyrograv.gravity import nonisochronism_reading
+    >>> round(nonisochronism_reading(math.radians(1.5)), 1)
+    84.0
     """
     A = v.nonnegative_finite(A, "A")
     if not A < math.pi:
@@ -92,6 +119,24 @@ def amplitude_for(delta_g_mgal: float, g: float = G) -> float:
     """The amplitude whose non-isochronism reads as ``delta_g_mgal`` under reading (a), rad.
 
     The inverse of :func:`nonisochronism_reading`: A = sqrt(8 delta_g / g).
+
+    Parameters
+    ----------
+    delta_g_mgal : float
+        mGal, >= 0.
+    g : float
+        Gravity, m/s^2.
+
+    Returns
+    -------
+    float
+        rad.
+
+    Examples
+    --------
+    >>> from gyrograv.gravity import amplitude_for, nonisochronism_reading
+    >>> round(nonisochronism_reading(amplitude_for(1.0)), 9)
+    1.0
     """
     dg = v.nonnegative_finite(delta_g_mgal, "delta_g_mgal")
     g = v.positive_finite(g, "g")
@@ -117,6 +162,20 @@ def eotvos(speed: float, latitude: float, heading: float) -> float:
         phi, rad.
     heading : float
         alpha, rad clockwise from north.
+
+    Returns
+    -------
+    float
+        mGal.
+
+    Examples
+    --------
+    Ten metres a second due east at 45 degrees:
+
+    >>> import math
+    >>> from gyrograv.gravity import eotvos
+    >>> round(eotvos(10.0, math.radians(45), math.pi / 2), 1)
+    104.7
     """
     speed, latitude = _speed_and_latitude(speed, latitude)
     heading = v.finite_real(heading, "heading")
@@ -129,6 +188,27 @@ def heading_error_reading(heading_error: float, speed: float, latitude: float) -
     max over alpha of |E(alpha + d) - E(alpha)| = 2 Omega V cos(phi) * 2 |sin(d / 2)|, which is
     2 Omega V cos(phi) |d| to first order (the worst heading is north or south, where
     sin(alpha) changes fastest). ``heading_error`` d in rad, ``speed`` in m/s, ``latitude`` in rad.
+
+    Parameters
+    ----------
+    heading_error : float
+        rad.
+    speed : float
+        m/s.
+    latitude : float
+        rad.
+
+    Returns
+    -------
+    float
+        mGal.
+
+    Examples
+    --------
+    >>> import math
+    >>> from gyrograv.gravity import heading_error_reading
+    >>> round(heading_error_reading(math.radians(1), 10.0, math.radians(45)), 2)
+    1.8
     """
     d = v.finite_real(heading_error, "heading_error")
     speed, latitude = _speed_and_latitude(speed, latitude)
@@ -140,6 +220,24 @@ def tilt_reading(theta: float, g: float = G) -> float:
 
     Evaluated as 2 g sin^2(theta / 2), which keeps its digits for small theta (it is
     g theta^2 / 2 to within a fraction theta^2 / 12).
+
+    Parameters
+    ----------
+    theta : float
+        Tilt, rad.
+    g : float
+        Gravity, m/s^2.
+
+    Returns
+    -------
+    float
+        mGal.
+
+    Examples
+    --------
+    >>> from gyrograv.gravity import tilt_reading
+    >>> round(tilt_reading(1e-4), 5)
+    0.0049
     """
     theta = v.finite_real(theta, "theta")
     g = v.positive_finite(g, "g")
@@ -147,7 +245,26 @@ def tilt_reading(theta: float, g: float = G) -> float:
 
 
 def tilt_for(delta_g_mgal: float, g: float = G) -> float:
-    """The tilt whose error :func:`tilt_reading` is ``delta_g_mgal``, rad (the inverse on [0, pi])."""
+    """The tilt whose error :func:`tilt_reading` is ``delta_g_mgal``, rad (the inverse on [0, pi]).
+
+    Parameters
+    ----------
+    delta_g_mgal : float
+        mGal, >= 0.
+    g : float
+        Gravity, m/s^2.
+
+    Returns
+    -------
+    float
+        rad.
+
+    Examples
+    --------
+    >>> from gyrograv.gravity import tilt_for, tilt_reading
+    >>> round(tilt_reading(tilt_for(1.0)), 9)
+    1.0
+    """
     dg = v.nonnegative_finite(delta_g_mgal, "delta_g_mgal")
     g = v.positive_finite(g, "g")
     if not dg * MGAL <= 2.0 * g:

@@ -30,13 +30,49 @@ __all__ = [
 
 
 def lindstedt_frequency(A0: float, omega0: float) -> float:
-    """p = omega0 (1 - A0^2/16): the amplitude-dependent frequency (non-isochronism)."""
+    """p = omega0 (1 - A0^2/16): the amplitude-dependent frequency (non-isochronism).
+
+    Parameters
+    ----------
+    A0 : float
+        Amplitude, rad.
+    omega0 : float
+        Small-oscillation frequency, rad/s.
+
+    Returns
+    -------
+    float
+        rad/s.
+
+    Examples
+    --------
+    >>> from gyrograv.pendulum import lindstedt_frequency
+    >>> round(lindstedt_frequency(0.1, 1.0), 12)
+    0.999375
+    """
     A0 = v.finite_real(A0, "A0")
     return v.positive_finite(omega0, "omega0") * (1.0 - A0 * A0 / 16.0)
 
 
 def third_harmonic_amplitude(A0: float) -> float:
-    """A1 = A0^3/192: amplitude of the third harmonic that sin phi ~ phi - phi^3/6 produces."""
+    """A1 = A0^3/192: amplitude of the third harmonic that sin phi ~ phi - phi^3/6 produces.
+
+    Parameters
+    ----------
+    A0 : float
+        Amplitude, rad.
+
+    Returns
+    -------
+    float
+        rad.
+
+    Examples
+    --------
+    >>> from gyrograv.pendulum import third_harmonic_amplitude
+    >>> f"{third_harmonic_amplitude(0.1):.4g}"
+    '5.208e-06'
+    """
     A0 = v.finite_real(A0, "A0")
     return A0**3 / 192.0
 
@@ -51,6 +87,32 @@ def lindstedt_solution(t, *, A0: float, beta0: float, omega0: float, xi: float =
     integral is omega t - omega0 A0^2 (1 - e^{-2 xi t}) / (32 xi). The paper keeps
     p = omega0 (1 - A0^2/16) constant.
     ``t`` may be complex (used for complex-step derivatives).
+
+    Parameters
+    ----------
+    t : array_like
+        Times, s (real or complex).
+    A0, beta0 : float
+        Amplitude and phase of the Lindstedt form, rad.
+    omega0 : float
+        Small-oscillation frequency, rad/s.
+    xi : float
+        Damping, 1/s.
+    refined : bool
+        Put back the damped frequency and the decaying amplitude correction.
+
+    Returns
+    -------
+    numpy.ndarray
+        phi(t), rad, shaped like ``t``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.pendulum import lindstedt_solution
+    >>> phi = lindstedt_solution(np.array([0.0, 100.0]), A0=0.02, beta0=0.6, omega0=2 * np.pi / 420)
+    >>> np.round(phi, 6)
+    array([0.011293, 0.017305])
     """
     t = np.asarray(t)
     A0 = v.finite_real(A0, "A0")
@@ -66,7 +128,33 @@ def lindstedt_solution(t, *, A0: float, beta0: float, omega0: float, xi: float =
 
 
 def exact_frequency(amplitude: float, omega0: float) -> float:
-    """Exact circular frequency of the undamped pendulum with turning-point amplitude ``amplitude`` (< pi)."""
+    """Exact circular frequency of the undamped pendulum with turning-point amplitude ``amplitude`` (< pi).
+
+    Parameters
+    ----------
+    amplitude : float
+        Turning-point amplitude, rad, 0 <= amplitude < pi.
+    omega0 : float
+        Small-oscillation frequency, rad/s.
+
+    Returns
+    -------
+    float
+        rad/s.
+
+    Raises
+    ------
+    ValueError
+        An amplitude outside [0, pi) or omega0 not positive.
+
+    Examples
+    --------
+    The Lindstedt frequency is right to O(A^4):
+
+    >>> from gyrograv.pendulum import exact_frequency, lindstedt_frequency
+    >>> f"{exact_frequency(0.1, 1.0) - lindstedt_frequency(0.1, 1.0):.2g}"
+    '3.3e-08'
+    """
     a = abs(v.finite_real(amplitude, "amplitude"))
     if a >= np.pi:
         raise ValueError(f"amplitude must be < pi for an oscillation, got {amplitude!r}")
@@ -78,6 +166,25 @@ def turning_amplitude(A: float, beta: float, omega0: float) -> float:
 
     phi(0) = A sin(beta), phi'(0) = A omega0 cos(beta); energy conservation gives
     1 - cos(phi_max) = phi'(0)^2 / (2 omega0^2) + 1 - cos(phi(0)).
+
+    Parameters
+    ----------
+    A, beta : float
+        The amplitude and phase :func:`gyrograv.simulate` is given, rad.
+    omega0 : float
+        Small-oscillation frequency, rad/s.
+
+    Returns
+    -------
+    float
+        rad.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.pendulum import turning_amplitude
+    >>> round(turning_amplitude(0.02, 0.6, 2 * np.pi / 420), 7)
+    0.0200003
     """
     A = v.finite_real(A, "A")
     beta = v.finite_real(beta, "beta")
@@ -96,6 +203,30 @@ def match_initial_conditions(A: float, beta: float, omega0: float, xi: float = 0
     Solves phi(0) = A sin(beta), phi'(0) = A (omega cos(beta) - xi sin(beta)),
     omega = sqrt(omega0^2 - xi^2), for the Lindstedt form (its derivative by complex step);
     A0, beta0 differ from A, beta by O(A^3).
+
+    Parameters
+    ----------
+    A, beta : float
+        The amplitude and phase :func:`gyrograv.simulate` is given, rad.
+    omega0 : float
+        Small-oscillation frequency, rad/s.
+    xi : float
+        Damping, 1/s.
+    refined : bool
+        As :func:`lindstedt_solution`.
+
+    Returns
+    -------
+    tuple of float
+        (A0, beta0), rad.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.pendulum import match_initial_conditions
+    >>> A0, beta0 = match_initial_conditions(0.02, 0.6, 2 * np.pi / 420)
+    >>> round(A0, 7), round(beta0, 5)
+    (0.0200003, 0.59999)
     """
     A = v.finite_real(A, "A")
     beta = v.finite_real(beta, "beta")

@@ -49,7 +49,25 @@ class Result:
 
 def is_result(obj) -> bool:
     """Whether ``obj`` answers the shared interface: it has every name of :data:`INTERFACE`, with
-    ``fitted`` and ``summary`` callable."""
+    ``fitted`` and ``summary`` callable.
+
+    Parameters
+    ----------
+    obj : object
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> from gyrograv.result import is_result
+    >>> t = np.arange(10.0)
+    >>> is_result(gg.fit_lsq(np.sin(t), 1.0, 1.0)), is_result(1.0)
+    (True, False)
+    """
     kind = type(obj)   # looked up on the type: reading a property (a lazy standard error) would compute it
     return all(hasattr(kind, name) or name in getattr(obj, "__dict__", {}) for name in INTERFACE) \
         and callable(getattr(kind, "fitted", None)) and callable(getattr(kind, "summary", None))
