@@ -42,7 +42,25 @@ __all__ = ["LSQ", "Kalman", "Compensated", "TrueCompensated", "PerRecord", "Join
 
 @dataclass(frozen=True)
 class LSQ:
-    """The paper's least squares at the frequency it is told (:func:`gyrograv.fit_lsq`)."""
+    """The paper's least squares at the frequency it is told (:func:`gyrograv.fit_lsq`).
+
+    Parameters
+    ----------
+    dt : float
+        Sampling step, s.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> sc = gg.Scenario(precession_period=100.0)
+    >>> rng = np.random.default_rng(0)
+    >>> records = np.stack([sc.simulate_record(noise=True, rng=rng)[1] for _ in range(3)])
+    >>> from gyrograv.experiment import LSQ
+    >>> R = LSQ(sc.sampling_step)(records, sc.omega_used)
+    >>> R.shape
+    (3,)
+    """
     dt: float
 
     def __call__(self, records, omega):
@@ -53,7 +71,33 @@ class LSQ:
 @dataclass(frozen=True)
 class Kalman:
     """A Kalman filter of :func:`gyrograv.kalman.fit_kalman`: ``variant`` and its options (``xi``,
-    ``xi_sd``, ...) as there; the final state's R."""
+    ``xi_sd``, ...) as there; the final state's R.
+
+    Parameters
+    ----------
+    dt : float
+        Sampling step, s.
+    noise_sd : float
+        The noise the filter assumes, rad.
+    variant : str
+        As :func:`gyrograv.kalman.fit_kalman`.
+    options : dict
+        Further keywords of :func:`gyrograv.kalman.fit_kalman`.
+
+    Examples
+    --------
+    The static filter is least squares:
+
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> sc = gg.Scenario(precession_period=100.0)
+    >>> rng = np.random.default_rng(0)
+    >>> records = np.stack([sc.simulate_record(noise=True, rng=rng)[1] for _ in range(3)])
+    >>> from gyrograv.experiment import LSQ, Kalman
+    >>> R = Kalman(sc.sampling_step, noise_sd=sc.noise_sd)(records, sc.omega_used)
+    >>> bool(np.allclose(R, LSQ(sc.sampling_step)(records, sc.omega_used), rtol=1e-9))
+    True
+    """
     dt: float
     noise_sd: float
     variant: str = "static"
@@ -67,7 +111,26 @@ class Kalman:
 @dataclass(frozen=True)
 class Compensated:
     """LSQ with the paper's compensation as an instrument runs it (:func:`gyrograv.compensation.fit_compensated`),
-    told what ``options`` say (``xi``, ``sources``, ...)."""
+    told what ``options`` say (``xi``, ``sources``, ...).
+
+    Parameters
+    ----------
+    dt : float
+        Sampling step, s.
+    options : dict
+        Keywords of :func:`gyrograv.compensation.fit_compensated`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> sc = gg.Scenario(precession_period=100.0)
+    >>> rng = np.random.default_rng(0)
+    >>> records = np.stack([sc.simulate_record(noise=True, rng=rng)[1] for _ in range(3)])
+    >>> from gyrograv.experiment import Compensated
+    >>> Compensated(sc.sampling_step, {"xi": sc.damping})(records, sc.omega_used).shape
+    (3,)
+    """
     dt: float
     options: dict = field(default_factory=dict)
 
@@ -82,7 +145,33 @@ class TrueCompensated:
     compensation the paper implies, which no instrument can run (it would need to know them).
 
     ``sources`` must be the sources the records were simulated with (:func:`monte_carlo`'s; default
-    all of them): only their terms are subtracted, at the frequency the estimator is told."""
+    all of them): only their terms are subtracted, at the frequency the estimator is told.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The records' scenario (its true parameters).
+    sources : tuple of str
+        The sources the records were simulated with.
+
+    Raises
+    ------
+    ValueError
+        An unknown source.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> sc = gg.Scenario(precession_period=100.0)
+    >>> rng = np.random.default_rng(0)
+    >>> records = np.stack([sc.simulate_record(noise=True, rng=rng)[1] for _ in range(3)])
+    >>> from gyrograv.experiment import LSQ, TrueCompensated
+    >>> ideal = TrueCompensated(sc)(records, sc.omega_used)
+    >>> plain = LSQ(sc.sampling_step)(records, sc.omega_used)
+    >>> bool(np.all(np.abs(ideal - sc.R) < np.abs(plain - sc.R)))
+    True
+    """
     scenario: Any
     sources: tuple = ("nonlinearity", "damping", "frequency_mismatch", "disturbance")
 
@@ -110,7 +199,26 @@ class TrueCompensated:
 class PerRecord:
     """A method that fits one record at a time, ``method(record, dt) -> result with .R`` (the classical
     turning-point and transit methods), run over a batch: NaN where it cannot answer a record
-    (too few turning points, ...)."""
+    (too few turning points, ...).
+
+    Parameters
+    ----------
+    method : callable
+        ``method(record, dt)`` returning a result with ``.R``.
+    dt : float
+        Sampling step, s.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> sc = gg.Scenario(precession_period=100.0)
+    >>> rng = np.random.default_rng(0)
+    >>> records = np.stack([sc.simulate_record(noise=True, rng=rng)[1] for _ in range(3)])
+    >>> from gyrograv.experiment import PerRecord
+    >>> PerRecord(gg.fit_turning_points, sc.sampling_step)(records, sc.omega_used).shape
+    (3,)
+    """
     method: Any
     dt: float
 
@@ -129,7 +237,37 @@ class Joint:
     """The warm-started joint fit of a batch (:func:`gyrograv.joint.fit_joint_batch`) with ``options``
     (``disturbance=True``, ...); NaN where a fit does not converge. With ``fallback=True`` (only
     with the disturbance modelled) every record whose fit did not converge (most often: D and tau
-    cannot be identified) is fitted again without the disturbance."""
+    cannot be identified) is fitted again without the disturbance.
+
+    Parameters
+    ----------
+    dt : float
+        Sampling step, s.
+    options : dict
+        Keywords of :func:`gyrograv.joint.fit_joint_batch`.
+    fallback : bool
+        Refit without the disturbance where a fit with it does not converge.
+
+    Raises
+    ------
+    ValueError
+        ``fallback`` without ``disturbance=True`` in ``options``.
+
+    Examples
+    --------
+    The joint fit estimates the damping that biases least squares:
+
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> sc = gg.Scenario(precession_period=100.0)
+    >>> rng = np.random.default_rng(0)
+    >>> records = np.stack([sc.simulate_record(noise=True, rng=rng)[1] for _ in range(3)])
+    >>> from gyrograv.experiment import LSQ, Joint
+    >>> joint = Joint(sc.sampling_step)(records, sc.omega_used)
+    >>> plain = LSQ(sc.sampling_step)(records, sc.omega_used)
+    >>> bool(np.all(np.abs(joint - sc.R) < np.abs(plain - sc.R)))
+    True
+    """
     dt: float
     options: dict = field(default_factory=dict)
     fallback: bool = False
@@ -155,7 +293,24 @@ class Joint:
 @dataclass(frozen=True)
 class MaximumLikelihood:
     """Maximum likelihood with the frequency and the damping unknown: the joint fit of the batch without
-    the constraint xi >= 0 (tested equal to :func:`gyrograv.joint.ml_estimate` record by record)."""
+    the constraint xi >= 0 (tested equal to :func:`gyrograv.joint.ml_estimate` record by record).
+
+    Parameters
+    ----------
+    dt : float
+        Sampling step, s.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> sc = gg.Scenario(precession_period=100.0)
+    >>> rng = np.random.default_rng(0)
+    >>> records = np.stack([sc.simulate_record(noise=True, rng=rng)[1] for _ in range(3)])
+    >>> from gyrograv.experiment import MaximumLikelihood
+    >>> MaximumLikelihood(sc.sampling_step)(records, sc.omega_used).shape
+    (3,)
+    """
     dt: float
 
     def __call__(self, records, omega):
@@ -193,6 +348,17 @@ def monte_carlo(scenario, estimators: dict, periods, *, records: int, seed: int,
     Returns a ``pandas.DataFrame`` with one row per observation time, estimator and record, in
     that order: ``periods``, ``estimator``, ``record`` (0 .. records-1), ``R`` and ``error``
     (R - truth), both in radians.
+
+    Examples
+    --------
+    Eight records of one observation time, one estimator (one task, run in this process):
+
+    >>> import gyrograv as gg
+    >>> from gyrograv.experiment import LSQ, monte_carlo
+    >>> sc = gg.Scenario(precession_period=100.0)
+    >>> table = monte_carlo(sc, {"LSQ": LSQ(sc.sampling_step)}, [3.0], records=8, seed=1)
+    >>> len(table), sorted(table.columns)
+    (8, ['R', 'error', 'estimator', 'periods', 'record'])
     """
     import pandas as pd
 
@@ -233,6 +399,28 @@ def run_tasks(tasks, executor=None) -> list:
     imported again) is made for the call and shut down after it; a single task, or a machine of
     one core, runs in this process. Every task's callable and arguments must then pickle: an
     estimator that does not is refused with a hint, before any work starts.
+
+    Parameters
+    ----------
+    tasks : sequence of (callable, tuple)
+    executor : concurrent.futures.Executor, optional
+
+    Returns
+    -------
+    list
+
+    Raises
+    ------
+    ValueError
+        A task that does not pickle, where it must.
+
+    Examples
+    --------
+    >>> from concurrent.futures import ThreadPoolExecutor
+    >>> from gyrograv.experiment import run_tasks
+    >>> with ThreadPoolExecutor(2) as pool:
+    ...     run_tasks([(max, (1, 2)), (min, (1, 2))], executor=pool)
+    [2, 1]
     """
     tasks = list(tasks)
     if executor is not None:
@@ -264,6 +452,27 @@ def bias_rms(table, unit: float = ARCSEC):
     Returns two dicts, estimator name -> array over the table's observation times (in the
     table's order), in ``unit`` (default arcseconds). Like the mean it is, a bias or RMS is NaN
     where any record of its batch is NaN: an estimator that refused a record has no RMS there.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        A :func:`monte_carlo` table.
+    unit : float
+        The unit of the results, rad (default one arcsecond).
+
+    Returns
+    -------
+    tuple of dict
+
+    Examples
+    --------
+    >>> import gyrograv as gg
+    >>> from gyrograv.experiment import LSQ, bias_rms, monte_carlo
+    >>> sc = gg.Scenario(precession_period=100.0)
+    >>> table = monte_carlo(sc, {"LSQ": LSQ(sc.sampling_step)}, [3.0], records=8, seed=1)
+    >>> bias, rms = bias_rms(table)
+    >>> bool(rms["LSQ"][0] >= abs(bias["LSQ"][0]))
+    True
     """
     bias, rms = {}, {}
     for name in dict.fromkeys(table["estimator"]):
@@ -275,7 +484,23 @@ def bias_rms(table, unit: float = ARCSEC):
 
 
 def nearest(grid, value) -> int:
-    """Index of the point of ``grid`` closest to ``value``."""
+    """Index of the point of ``grid`` closest to ``value``.
+
+    Parameters
+    ----------
+    grid : array_like
+    value : float
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> from gyrograv.experiment import nearest
+    >>> nearest([1.0, 2.0, 3.0], 2.4)
+    1
+    """
     grid = np.asarray(grid, dtype=float)
     if grid.ndim != 1 or grid.size == 0:
         raise ValueError("grid must be a non-empty 1-D array")
@@ -284,7 +509,24 @@ def nearest(grid, value) -> int:
 
 def first_reaching(grid, series, target: float, where=None) -> float:
     """The first point of ``grid`` at which ``series <= target`` (only among ``where``, a boolean mask,
-    if given); ``inf`` if there is none."""
+    if given); ``inf`` if there is none.
+
+    Parameters
+    ----------
+    grid, series : array_like, (k,)
+    target : float
+    where : array_like of bool, (k,), optional
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> from gyrograv.experiment import first_reaching
+    >>> first_reaching([1.0, 2.0, 3.0], [5.0, 1.0, 0.5], 1.0)
+    2.0
+    """
     grid, series = np.asarray(grid, dtype=float), np.asarray(series, dtype=float)
     mask = np.ones(grid.shape, bool) if where is None else np.asarray(where, dtype=bool)
     ok = np.flatnonzero(series[mask] <= target)
@@ -293,7 +535,23 @@ def first_reaching(grid, series, target: float, where=None) -> float:
 
 def settled_from(grid, series, target: float) -> float:
     """The first point of ``grid`` from which ``series`` stays finite and at or below ``target`` to the
-    end of the grid; ``inf`` if it never settles there."""
+    end of the grid; ``inf`` if it never settles there.
+
+    Parameters
+    ----------
+    grid, series : array_like, (k,)
+    target : float
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> from gyrograv.experiment import settled_from
+    >>> settled_from([1.0, 2.0, 3.0], [1.0, 5.0, 0.5], 1.0)
+    3.0
+    """
     grid, series = np.asarray(grid, dtype=float), np.asarray(series, dtype=float)
     ok = np.isfinite(series) & (series <= target)
     for i in range(grid.size):
@@ -305,7 +563,26 @@ def settled_from(grid, series, target: float) -> float:
 def predicted_rms(scenario, observation_periods: float, unit: float = ARCSEC) -> float:
     """RMS error of the uncompensated LSQ estimate predicted without simulation: the first-order bias of
     the five sources (:func:`gyrograv.errors.summed_error`) and the noise-limited spread
-    sigma_R (the cofactor inverse, in 40 digits) added in quadrature, in ``unit``."""
+    sigma_R (the cofactor inverse, in 40 digits) added in quadrature, in ``unit``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    observation_periods : float
+    unit : float
+        rad (default one arcsecond).
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> import gyrograv as gg
+    >>> from gyrograv.experiment import predicted_rms
+    >>> round(predicted_rms(gg.NOMINAL, 3.0), 1)
+    12.1
+    """
     from .cofactor import cramer_inverse
     from .errors import summed_error
     sc = scenario
