@@ -34,7 +34,25 @@ __all__ = ["Quantity", "QUANTITIES", "GRIDS", "quantities", "sweep", "flips", "t
 
 @dataclass(frozen=True)
 class Quantity:
-    """A number a verdict rests on, and the side of its threshold on which the verdict's check holds."""
+    """A number a verdict rests on, and the side of its threshold on which the verdict's check holds.
+
+    Attributes
+    ----------
+    claim : str
+        The verdict's name.
+    says : str
+        What the number is, in words.
+    threshold : float
+    holds_below : bool
+        The check holds below the threshold (else above it).
+
+    Examples
+    --------
+    >>> from gyrograv.sensitivity import QUANTITIES
+    >>> q = QUANTITIES["three-periods"]
+    >>> q.threshold, q.holds(0.5), q.holds(2.0)
+    (1.0, True, False)
+    """
 
     claim: str
     says: str
@@ -42,7 +60,22 @@ class Quantity:
     holds_below: bool
 
     def holds(self, value: float) -> bool:
-        """Whether the check holds at ``value``."""
+        """Whether the check holds at ``value``.
+
+        Parameters
+        ----------
+        value : float
+
+        Returns
+        -------
+        bool
+
+        Examples
+        --------
+        >>> from gyrograv.sensitivity import Quantity
+        >>> Quantity("demo", "a ratio (above 2)", 2.0, holds_below=False).holds(3.0)
+        True
+        """
         return bool(value < self.threshold) if self.holds_below else bool(value > self.threshold)
 
 
@@ -118,6 +151,28 @@ def quantities(scenario=NOMINAL, *, xi_error: float = _INSTRUMENT_XI_ERROR, mono
     quadrature as the noise-limited sigma_R; the others (three-periods, the noise ratio) use the
     scenario's own phase. ``xi_error`` is the instrument's relative damping-calibration error. ``monotone=False`` skips the costlier disturbance count (it depends on
     tau / T0 and dt only).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    xi_error : float
+        Relative damping-calibration error of the instrument.
+    monotone : bool
+        Compute the disturbance count too.
+
+    Returns
+    -------
+    dict
+        Key of :data:`QUANTITIES` -> value.
+
+    Examples
+    --------
+    >>> from gyrograv.sensitivity import quantities
+    >>> q = quantities(monotone=False)
+    >>> sorted(q)
+    ['compensation', 'noise-ratio', 'optimal-ratio', 'three-periods', 'twofold-gain']
+    >>> round(q["three-periods"], 1)
+    6.2
     """
     sc = scenario
     betas = 2 * math.pi * np.arange(_PHASES) / _PHASES
@@ -153,6 +208,29 @@ def sweep(parameter: str, base=NOMINAL) -> tuple[tuple, list]:
 
     Returns (the grid's values, a list of :func:`quantities` dicts). The disturbance count is
     computed only on the tau grid (the only one that moves it).
+
+    Parameters
+    ----------
+    parameter : str
+        A key of :data:`GRIDS`.
+    base : Scenario
+
+    Returns
+    -------
+    tuple
+        (values, list of dict).
+
+    Raises
+    ------
+    ValueError
+        An unknown parameter.
+
+    Examples
+    --------
+    >>> from gyrograv.sensitivity import sweep
+    >>> values, series = sweep("beta")
+    >>> values, round(series[4]["three-periods"], 2)
+    ((0.0, 0.6, 1.2, 1.8, 2.4, 3.0), 0.56)
     """
     if parameter not in GRIDS:
         raise ValueError(f"unknown parameter {parameter!r}; allowed: {sorted(GRIDS)}")
@@ -164,7 +242,26 @@ def sweep(parameter: str, base=NOMINAL) -> tuple[tuple, list]:
 
 def flips(values, series, quantity: Quantity) -> str:
     """Where along a grid the check of ``quantity`` changes, as text: "holds throughout", "fails
-    throughout", or the grid intervals in which it flips ("flips between 0.3 and 1")."""
+    throughout", or the grid intervals in which it flips ("flips between 0.3 and 1").
+
+    Parameters
+    ----------
+    values : sequence of float
+        The grid.
+    series : sequence of float
+        The quantity along it.
+    quantity : Quantity
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> from gyrograv.sensitivity import QUANTITIES, flips
+    >>> flips((0, 1, 2, 3), (6.8, 1.9, 0.6, 2.8), QUANTITIES["three-periods"])
+    'flips between 1 and 2; between 2 and 3'
+    """
     held = [quantity.holds(s) for s in series]
     if all(held):
         return "holds throughout"
@@ -187,6 +284,24 @@ def table(sweeps: dict, nominal: dict) -> str:
 
     ``sweeps`` maps parameter -> the result of :func:`sweep`; ``nominal`` is
     :func:`quantities` at the nominal scenario. Values are printed to two significant digits.
+
+    Parameters
+    ----------
+    sweeps : dict
+        Parameter -> :func:`sweep`'s result.
+    nominal : dict
+        :func:`quantities` at the nominal scenario.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> from gyrograv.sensitivity import quantities, sweep, table
+    >>> text = table({"beta": sweep("beta")}, quantities(monotone=False))
+    >>> text.splitlines()[0]
+    '| verdict | the number it rests on | nominal | varied | its values over the grid | where the check flips |'
     """
     lines = ["| verdict | the number it rests on | nominal | varied | its values over the grid | where the check flips |",
              "|---|---|---|---|---|---|"]
@@ -205,5 +320,16 @@ def table(sweeps: dict, nominal: dict) -> str:
 
 
 def ranges() -> str:
-    """The grids of :data:`GRIDS` as a Markdown list: each parameter, its values and why that range."""
+    """The grids of :data:`GRIDS` as a Markdown list: each parameter, its values and why that range.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> from gyrograv.sensitivity import ranges
+    >>> ranges().splitlines()[0][:40]
+    '- **ξ and Δω / nominal, together**: 0, 0'
+    """
     return "\n".join(f"- **{label}**: {', '.join(_fmt(v) for v in values)}; {why}." for label, values, why in GRIDS.values())
