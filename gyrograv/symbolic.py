@@ -41,6 +41,17 @@ __all__ = [
 
 @dataclass(frozen=True)
 class Symbols:
+    """The sympy symbols of the derivations (:func:`symbols`): n, gamma, the indices k and i, the
+    unknowns R, Ac, As, the motion's A, beta, omega, omega0, xi and t, the samples psi[i] and the
+    data sums S1, S2, S3.
+
+    Examples
+    --------
+    >>> from gyrograv.symbolic import symbols
+    >>> s = symbols()
+    >>> s.gamma, s.Ac, s.psi[s.i]
+    (gamma, A_c, psi[i])
+    """
     n: sp.Symbol
     gamma: sp.Symbol
     k: sp.Symbol
@@ -62,7 +73,19 @@ class Symbols:
 
 @cache
 def symbols() -> Symbols:
-    """The symbols every derivation here shares."""
+    """The symbols every derivation here shares.
+
+    Returns
+    -------
+    Symbols
+        The same object on every call.
+
+    Examples
+    --------
+    >>> from gyrograv.symbolic import symbols
+    >>> symbols() is symbols()
+    True
+    """
     return Symbols(
         n=sp.Symbol("n", integer=True, positive=True),
         gamma=sp.Symbol("gamma", positive=True),
@@ -109,7 +132,24 @@ def _to_rational(expr):
 
 
 def is_identity(lhs, rhs) -> bool:
-    """True when lhs == rhs identically in n and gamma (exact; see module docstring)."""
+    """True when lhs == rhs identically in n and gamma (exact; see module docstring).
+
+    Parameters
+    ----------
+    lhs, rhs : sympy.Expr
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from gyrograv.symbolic import is_identity, symbols
+    >>> g = symbols().gamma
+    >>> is_identity(sp.sin(2 * g), 2 * sp.sin(g) * sp.cos(g)), is_identity(sp.sin(g), sp.cos(g))
+    (True, False)
+    """
     e, _, _ = _to_rational(sp.sympify(lhs) - sp.sympify(rhs))
     return sp.cancel(sp.together(e)) == 0
 
@@ -121,6 +161,17 @@ def linear_model():
 
     Returns (oscillation, expanded, {Ac: A cos beta, As: A sin beta}, True if
     Ac sin(omega t) + As cos(omega t) simplifies back to the oscillation).
+
+    Returns
+    -------
+    tuple
+
+    Examples
+    --------
+    >>> from gyrograv.symbolic import linear_model
+    >>> oscillation, expanded, coefficients, ok = linear_model()
+    >>> oscillation, ok
+    (A*sin(beta + omega*t), True)
     """
     s = symbols()
     oscillation = s.A * sp.sin(s.omega * s.t + s.beta)
@@ -136,6 +187,17 @@ def small_oscillation_check():
 
     Returns (residual, phi(0), phi'(0)); the residual simplifies to 0 when
     omega = sqrt(omega0**2 - xi**2).
+
+    Returns
+    -------
+    tuple
+
+    Examples
+    --------
+    >>> from gyrograv.symbolic import small_oscillation_check
+    >>> residual, phi0, rate0 = small_oscillation_check()
+    >>> residual, phi0
+    (0, A*sin(beta))
     """
     s = symbols()
     omega = sp.sqrt(s.omega0**2 - s.xi**2)
@@ -153,6 +215,17 @@ def normal_equations():
     i = 1..n, gradient the three derivatives dF/dR, dF/dAc, dF/dAs, and c
     (3x3) and z (3x1) with entries that are Sums over i, such that
     gradient == 2 (c x - z).
+
+    Returns
+    -------
+    tuple
+
+    Examples
+    --------
+    >>> from gyrograv.symbolic import normal_equations
+    >>> F, gradient, c, z = normal_equations()
+    >>> c.shape, z.shape
+    ((3, 3), (3, 1))
     """
     s = symbols()
     theta = s.gamma * (s.i - 1)
@@ -179,6 +252,17 @@ def gram_determinant_n3():
 
     D(alpha) = det [[1, 0, 1], [1, sin a, cos a], [1, sin 2a, cos 2a]].
     Returns (matrix, D factored, zeros of D in [0, 2 pi)).
+
+    Returns
+    -------
+    tuple
+
+    Examples
+    --------
+    >>> from gyrograv.symbolic import gram_determinant_n3
+    >>> matrix, D, zeros = gram_determinant_n3()
+    >>> D, zeros
+    (2*(cos(alpha) - 1)*sin(alpha), {0, pi})
     """
     a = sp.Symbol("alpha", real=True)
     M = sp.Matrix([[1, sp.sin(0 * a), sp.cos(0 * a)], [1, sp.sin(a), sp.cos(a)], [1, sp.sin(2 * a), sp.cos(2 * a)]])
@@ -194,6 +278,17 @@ def geometric_sum():
 
     Returns (sympy's sum for exp(i gamma) != 1, the form
     exp(i (n-1) gamma/2) sin(n gamma/2)/sin(gamma/2), True if identical).
+
+    Returns
+    -------
+    tuple
+
+    Examples
+    --------
+    >>> from gyrograv.symbolic import geometric_sum
+    >>> by_sympy, dirichlet, same = geometric_sum()
+    >>> dirichlet, same
+    (exp(I*gamma*(n - 1)/2)*sin(gamma*n/2)/sin(gamma/2), True)
     """
     s = symbols()
     total = sp.summation(sp.exp(sp.I * s.gamma * s.k), (s.k, 0, s.n - 1))
@@ -208,6 +303,17 @@ def closed_form_sums() -> dict:
     sum cos, sum sin are the real and imaginary parts of the Dirichlet form;
     the squares and the product follow from sin^2 = (1 - cos 2u)/2,
     cos^2 = (1 + cos 2u)/2, sin cos = sin(2u)/2 and the same sum at 2 gamma.
+
+    Returns
+    -------
+    dict
+        ``"sin"``, ``"cos"``, ``"sin2"``, ``"cos2"``, ``"sincos"`` -> sympy expressions in n and gamma.
+
+    Examples
+    --------
+    >>> from gyrograv.symbolic import closed_form_sums
+    >>> closed_form_sums()["cos"]
+    sin(gamma*n/2)*cos(gamma*(n - 1)/2)/sin(gamma/2)
     """
     s = symbols()
     n, g = s.n, s.gamma
@@ -230,6 +336,21 @@ def verify_closed_form_sums(n_values=range(1, 13)) -> bool:
 
     For each n the explicit sum of n terms and the closed form are compared
     with :func:`is_identity` (as functions of gamma). Returns True when all agree.
+
+    Parameters
+    ----------
+    n_values : iterable of int
+        The n checked.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> from gyrograv.symbolic import verify_closed_form_sums
+    >>> verify_closed_form_sums(range(3, 4))
+    True
     """
     s = symbols()
     forms = closed_form_sums()
@@ -249,7 +370,19 @@ def verify_closed_form_sums(n_values=range(1, 13)) -> bool:
 
 
 def closed_form_normal_matrix() -> sp.Matrix:
-    """The normal matrix c_{n,gamma} of (8), rows/columns ordered (1, sin, cos)."""
+    """The normal matrix c_{n,gamma} of (8), rows/columns ordered (1, sin, cos).
+
+    Returns
+    -------
+    sympy.Matrix, (3, 3)
+
+    Examples
+    --------
+    >>> from gyrograv.symbolic import closed_form_normal_matrix
+    >>> c = closed_form_normal_matrix()
+    >>> c.shape, c[0, 0]
+    ((3, 3), n)
+    """
     s = symbols()
     f = closed_form_sums()
     return sp.Matrix([
@@ -269,6 +402,17 @@ def closed_form_determinant():
     where sin gamma != 0; at gamma = k pi the first vanishes for odd n and the
     second for even n (at even multiples both), so det c = 0 exactly there.
     Returns (factored, True if identical to det of :func:`closed_form_normal_matrix`).
+
+    Returns
+    -------
+    tuple
+        (the factored determinant, True if it equals det c identically).
+
+    Examples
+    --------
+    >>> from gyrograv.symbolic import closed_form_determinant
+    >>> closed_form_determinant()[1]
+    True
     """
     s = symbols()
     n, g = s.n, s.gamma
@@ -290,6 +434,17 @@ def determinant_factors(ns=(3, 4, 5, 6), seed: int = 3):
     - ``readings_ok``: both readings hold numerically (to 1e-12) at n = 3, 4, 7, 12 and gamma drawn
       uniformly from (0.1, 3.0) by ``numpy.random.default_rng(seed)``;
     - ``limits``: {(n, gamma0): (limit of first, limit of second)} for n in ``ns`` and gamma0 in {0, pi}.
+
+    Parameters
+    ----------
+    ns : tuple of int
+        The n of the limits.
+    seed : int
+        Seed of the numerical check's gammas.
+
+    Returns
+    -------
+    dict
     """
     import numpy as np
     s = symbols()
@@ -314,6 +469,17 @@ def cramer_solution():
     """Cramer's rule on (8): x_j = (det c)^-1 sum_i A_ij z_i, with A_ij the cofactors.
 
     Returns (cofactor matrix A, det c, [R, Ac, As] as expressions in S1, S2, S3).
+
+    Returns
+    -------
+    tuple
+
+    Examples
+    --------
+    >>> from gyrograv.symbolic import cramer_solution
+    >>> cofactors, det, x = cramer_solution()
+    >>> cofactors.shape, len(x)
+    ((3, 3), 3)
     """
     s = symbols()
     c = closed_form_normal_matrix()
@@ -328,6 +494,10 @@ def paper_R_form():
     """R in the paper's form (k1 S1 + k2 S2 + k3 S3) / K and the proof that it equals Cramer's R.
 
     Returns ({k1, k2, k3, K}, True if (k_j / K) equals A_j1 / det c for j = 1, 2, 3).
+
+    Returns
+    -------
+    tuple
     """
     s = symbols()
     n, g = s.n, s.gamma
@@ -342,7 +512,19 @@ def paper_R_form():
 
 
 def amplitude_phase_rule():
-    """The paper's amplitude and phase rule, as a sympy Piecewise in (Ac, As)."""
+    """The paper's amplitude and phase rule, as a sympy Piecewise in (Ac, As).
+
+    Returns
+    -------
+    tuple
+        (A, beta) as sympy expressions in Ac, As.
+
+    Examples
+    --------
+    >>> from gyrograv.symbolic import amplitude_phase_rule
+    >>> amplitude_phase_rule()[0]
+    sqrt(A_c**2 + A_s**2)
+    """
     s = symbols()
     A = sp.sqrt(s.Ac**2 + s.As**2)
     beta = sp.Piecewise((sp.asin(s.As / A), s.Ac >= 0), (sp.pi - sp.asin(s.As / A), True))
@@ -363,7 +545,19 @@ SOURCES = ("nonlinearity", "damping", "nonisochronism", "frequency_mismatch", "d
 
 @cache
 def error_symbols():
-    """Symbols of the error analysis: dt, xi (damping), d_omega, D, tau, and the sum base w."""
+    """Symbols of the error analysis: dt, xi (damping), d_omega, D, tau, and the sum base w.
+
+    Returns
+    -------
+    dict
+        Name -> sympy symbol (the same on every call).
+
+    Examples
+    --------
+    >>> from gyrograv.symbolic import error_symbols
+    >>> sorted(error_symbols())
+    ['D', 'd_omega', 'dt', 'tau', 'w']
+    """
     return {
         "dt": sp.Symbol("Delta_t", positive=True),
         "d_omega": sp.Symbol("Delta_omega", real=True),
@@ -377,6 +571,17 @@ def power_sums():
     """sum_{k=0}^{n-1} w^k (by sympy) and sum_{k=0}^{n-1} k w^k = w d/dw of it, for w != 1.
 
     Returns (G0, G1, True if G1 matches sympy's own summation of k w^k).
+
+    Returns
+    -------
+    tuple
+
+    Examples
+    --------
+    >>> from gyrograv.symbolic import power_sums
+    >>> G0, G1, ok = power_sums()
+    >>> G0, ok
+    ((1 - w**n)/(1 - w), True)
     """
     s, e = symbols(), error_symbols()
     w = e["w"]
@@ -393,6 +598,21 @@ def closed_sum(expr):
 
     The summand is rewritten in exponentials; each term c k^m exp(lambda k) becomes c G_m(e^lambda)
     with the closed forms of :func:`power_sums`, or n, n(n-1)/2 where lambda = 0.
+
+    Parameters
+    ----------
+    expr : sympy.Expr
+        In the symbol k of :func:`symbols`.
+
+    Returns
+    -------
+    sympy.Expr
+
+    Examples
+    --------
+    >>> from gyrograv.symbolic import closed_sum, symbols
+    >>> closed_sum(symbols().k)
+    n*(n - 1)/2
     """
     s, e = symbols(), error_symbols()
     G0, G1, _ = power_sums()
@@ -438,6 +658,13 @@ def first_order_perturbations():
     Time is sampled, t = k dt, with gamma = omega dt.
 
     Returns (phi with bookkeeping factors, {source: perturbation as a function of k}).
+
+    Examples
+    --------
+    >>> from gyrograv.symbolic import first_order_perturbations
+    >>> phi, perturbation = first_order_perturbations()
+    >>> list(perturbation)
+    ['nonlinearity', 'damping', 'nonisochronism', 'frequency_mismatch', 'disturbance']
     """
     s, e = symbols(), error_symbols()
     eps = sp.symbols("epsilon_1:5")
@@ -459,6 +686,17 @@ def error_right_hand_sides():
 
     The first-order estimation error of [R, Ac, As] caused by the perturbation e is c^-1 f,
     with c the normal matrix of (6) and (8); Delta R is its first component (the paper's (11)).
+
+    Returns
+    -------
+    dict
+        Source -> [sum e, sum e sin, sum e cos], sympy expressions.
+
+    Examples
+    --------
+    >>> from gyrograv.symbolic import error_right_hand_sides
+    >>> list(error_right_hand_sides())
+    ['nonlinearity', 'damping', 'nonisochronism', 'frequency_mismatch', 'disturbance']
     """
     s = symbols()
     _, terms = first_order_perturbations()
@@ -471,6 +709,15 @@ def verify_error_sums(n_values=(3, 4, 7)) -> bool:
 
     Compared numerically in 30-digit arithmetic at a generic point (a closed form and an explicit
     sum that agree there to 25 digits for several n agree as functions: both are analytic).
+
+    Parameters
+    ----------
+    n_values : tuple of int
+        The n checked.
+
+    Returns
+    -------
+    bool
     """
     import mpmath
 
