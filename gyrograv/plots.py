@@ -28,7 +28,17 @@ STYLE = {
 
 
 def use_book_style() -> None:
-    """Apply the book's figure settings (call once at the top of a notebook)."""
+    """Apply the book's figure settings (call once at the top of a notebook).
+
+    Examples
+    --------
+    >>> import matplotlib as mpl
+    >>> from gyrograv.plots import use_book_style
+    >>> with mpl.rc_context():
+    ...     use_book_style()
+    ...     mpl.rcParams["axes.spines.top"]
+    False
+    """
     import matplotlib as mpl
 
     mpl.rcParams.update(STYLE)
@@ -41,6 +51,33 @@ def record_fit(t, psi, fitted, *, title: str, angle_scale: float = ARCSEC, angle
     Angles are divided by ``angle_scale`` (default arcseconds) and times by ``time_scale``
     (default minutes). ``fitted`` may be None (a method that fits no curve): then only the
     record is drawn.
+
+    Parameters
+    ----------
+    t, psi : array_like, (n,)
+        Times (s) and the record (rad).
+    fitted : array_like, (n,) or None
+        The fitted curve at ``t``, rad.
+    title : str
+    angle_scale, time_scale : float
+        Units of the axes, rad and s.
+    angle_unit, time_unit : str
+        Their names.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> import numpy as np
+    >>> from gyrograv import plots
+    >>> t = np.arange(100.0)
+    >>> fig = plots.record_fit(t, np.sin(t / 10) * 1e-3, None, title="a record")
+    >>> [ax.get_ylabel() for ax in fig.axes]
+    ['angle [arcsec]', 'residual [arcsec]']
+    >>> plt.close(fig)
     """
     import matplotlib.pyplot as plt
 
@@ -72,6 +109,35 @@ def recording_fit(t, psi, fit, *, title: str, angle_scale: float = ARCSEC, angle
     (``fit.spikes``) are marked with crosses; both panels are scaled to the kept samples, a spike
     beyond them drawn at the panel's edge, so that spikes do not squash what is left. Time runs
     from the first sample, in s; the legend sits outside the axes so that it covers no data.
+
+    Parameters
+    ----------
+    t, psi : array_like, (n,)
+        Times as logged (s) and the record (rad).
+    fit : Fit
+    title : str
+    angle_scale : float
+        Unit of the angle axis, rad.
+    angle_unit : str
+        Its name.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> import numpy as np
+    >>> from gyrograv import plots
+    >>> import gyrograv as gg
+    >>> t = gg.sample_times(300, 1.0)
+    >>> psi = gg.simulate(t, R=60 * gg.ARCSEC, A=0.02, beta=0.6, omega0=2 * np.pi / 100,
+    ...                   noise_sd=2 * gg.ARCSEC, rng=np.random.default_rng(1))
+    >>> fig = plots.recording_fit(t, psi, gg.fit_recording(psi, t, period=100, method="lsq"), title="lsq")
+    >>> len(fig.axes)
+    2
+    >>> plt.close(fig)
     """
     import matplotlib.pyplot as plt
 
@@ -134,7 +200,32 @@ def _mark_spikes(ax, x, y, kept, *, label):
 
 
 def determinant_curves(gamma, curves: dict, *, marks=()):
-    """det c_{n,gamma} / n^3 against gamma/pi for several n, with vertical marks."""
+    """det c_{n,gamma} / n^3 against gamma/pi for several n, with vertical marks.
+
+    Parameters
+    ----------
+    gamma : array_like
+        omega dt, rad.
+    curves : dict
+        Label -> det c / n^3 at ``gamma``.
+    marks : sequence of (float, str)
+        Vertical marks at gamma/pi, with their labels.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> import numpy as np
+    >>> from gyrograv import plots
+    >>> g = np.linspace(0.1, 3.0, 50)
+    >>> fig = plots.determinant_curves(g, {"n = 3": np.sin(g) ** 2}, marks=[(1.0, "pi")])
+    >>> len(fig.axes[0].get_lines())   # the curve and the mark
+    2
+    >>> plt.close(fig)
+    """
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots()
@@ -150,7 +241,34 @@ def determinant_curves(gamma, curves: dict, *, marks=()):
 
 
 def error_map(n_values, gamma_values, log10_error, *, title: str, coverage_periods=0.1, levels=None):
-    """log10 of a relative error over (gamma, n), with the line where the record covers a given fraction of a period."""
+    """log10 of a relative error over (gamma, n), with the line where the record covers a given fraction of a period.
+
+    Parameters
+    ----------
+    n_values, gamma_values : array_like
+        The grid.
+    log10_error : array_like, (len(n_values), len(gamma_values))
+    title : str
+    coverage_periods : float
+        The fraction of a period of the dashed line.
+    levels : array_like, optional
+        Contour levels (default -17 .. 0).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> import numpy as np
+    >>> from gyrograv import plots
+    >>> n, g = np.array([3, 10, 100]), np.array([0.01, 0.1, 1.0])
+    >>> fig = plots.error_map(n, g, -np.log10(n)[:, None] - np.log10(1 / g), title="demo")
+    >>> fig.axes[0].get_ylabel()
+    'number of samples n'
+    >>> plt.close(fig)
+    """
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7.0, 4.2))
@@ -171,7 +289,30 @@ def error_map(n_values, gamma_values, log10_error, *, title: str, coverage_perio
 
 
 def loglog_residual(x, y, *, slope_reference: float, xlabel: str, ylabel: str, title: str):
-    """A residual against a perturbation size on log-log axes, with a reference slope through the last point."""
+    """A residual against a perturbation size on log-log axes, with a reference slope through the last point.
+
+    Parameters
+    ----------
+    x, y : array_like
+    slope_reference : float
+        Slope of the reference line.
+    xlabel, ylabel, title : str
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> import numpy as np
+    >>> from gyrograv import plots
+    >>> x = np.array([1e-3, 1e-2, 1e-1])
+    >>> fig = plots.loglog_residual(x, x**2, slope_reference=2, xlabel="size", ylabel="residual", title="demo")
+    >>> [line.get_label() for line in fig.axes[0].get_lines()]
+    ['measured', 'slope 2 (offset x3)']
+    >>> plt.close(fig)
+    """
     import matplotlib.pyplot as plt
 
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
@@ -193,6 +334,30 @@ def lines(x, series: dict, *, xlabel: str, ylabel: str, title: str, logx: bool =
     ``unit``, if given, is appended to the y label after the absolute-value bars of a log
     axis: ``ylabel="Delta R5", unit="arcsec"`` reads ``|Delta R5| [arcsec]``. Without it the
     label is used as given (a unit written into ``ylabel`` ends up inside the bars).
+
+    Parameters
+    ----------
+    x : array_like
+    series : dict
+        Label -> values at ``x``.
+    xlabel, ylabel, title : str
+    logx, logy : bool
+    unit : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> import numpy as np
+    >>> from gyrograv import plots
+    >>> fig = plots.lines([1, 2, 3], {"a": [-1, 2, 3]}, xlabel="x", ylabel="Delta R5", title="demo",
+    ...                   logy=True, unit="arcsec")
+    >>> fig.axes[0].get_ylabel()
+    '|Delta R5| [arcsec]'
+    >>> plt.close(fig)
     """
     import matplotlib.pyplot as plt
 
@@ -215,7 +380,28 @@ def lines(x, series: dict, *, xlabel: str, ylabel: str, title: str, logx: bool =
 
 
 def map2d(x, y, z, *, xlabel: str, ylabel: str, label: str, title: str):
-    """A filled map z(y, x) with a colour bar (z has shape (len(y), len(x)))."""
+    """A filled map z(y, x) with a colour bar (z has shape (len(y), len(x))).
+
+    Parameters
+    ----------
+    x, y : array_like
+    z : array_like, (len(y), len(x))
+    xlabel, ylabel, label, title : str
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> import numpy as np
+    >>> from gyrograv import plots
+    >>> fig = plots.map2d([0, 1, 2], [0, 1], np.zeros((2, 3)), xlabel="x", ylabel="y", label="z", title="demo")
+    >>> len(fig.axes)   # the map and its colour bar
+    2
+    >>> plt.close(fig)
+    """
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7.0, 4.0))
@@ -233,6 +419,32 @@ def ratio_panels(sweeps: dict, checks: dict, *, xlabels: dict, title: str):
 
     Each panel has its own y axis, so that a small deviation from 1 in one source is not flattened
     by a large one in another.
+
+    Parameters
+    ----------
+    sweeps : dict
+        Source -> perturbation sizes.
+    checks : dict
+        Source -> (analytic, simulated) pairs at those sizes.
+    xlabels : dict
+        Source -> x label.
+    title : str
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> import numpy as np
+    >>> from gyrograv import plots
+    >>> sizes = [1e-5, 1e-4]
+    >>> fig = plots.ratio_panels({"damping": sizes}, {"damping": [(1.0, 1.0), (2.0, 2.01)]},
+    ...                          xlabels={"damping": "xi [1/s]"}, title="demo")
+    >>> fig.axes[0].get_title()
+    'damping'
+    >>> plt.close(fig)
     """
     import matplotlib.pyplot as plt
 
@@ -261,6 +473,31 @@ def estimator_comparison(periods, rms: dict, bounds: dict, *, title: str):
 
     The estimators are drawn with distinct markers as well as colours, so that curves that coincide
     (LSQ and the static filter, say) can still be told apart; the legend sits outside the axes.
+
+    Parameters
+    ----------
+    periods : array_like
+        Observation times, T_C / T0.
+    rms : dict
+        Estimator -> RMS error (arcsec) at ``periods``.
+    bounds : dict
+        Case -> Cramer-Rao bound (arcsec) at ``periods``.
+    title : str
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> import numpy as np
+    >>> from gyrograv import plots
+    >>> fig = plots.estimator_comparison([1, 2, 3], {"LSQ": [3.0, 2.0, 1.0]},
+    ...                                  {"frequency_known": [0.3, 0.2, 0.1]}, title="demo")
+    >>> [line.get_label() for line in fig.axes[0].get_lines()]
+    ['LSQ', 'CRLB, frequency known']
+    >>> plt.close(fig)
     """
     import matplotlib.pyplot as plt
 
@@ -283,6 +520,34 @@ def cost_scaling(by_n: dict, by_m: dict, *, n_floor, floor_per_record, m_values,
 
     ``by_n`` maps an estimator to (n values, seconds per record); ``by_m`` to seconds per batch
     at ``m_values``. The floor is reading every sample once (``psi.sum(axis=1)``).
+
+    Parameters
+    ----------
+    by_n : dict
+        Estimator -> (n values, seconds per record).
+    by_m : dict
+        Estimator -> seconds per batch at ``m_values``.
+    n_floor, floor_per_record : array_like
+        The floor per record against n.
+    m_values, floor_per_batch : array_like
+        The floor per batch against m.
+    title : str
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> import numpy as np
+    >>> from gyrograv import plots
+    >>> fig = plots.cost_scaling({"LSQ": ([10, 100], [1e-6, 2e-6])}, {"LSQ": [1e-5, 1e-4]},
+    ...                          n_floor=[10, 100], floor_per_record=[1e-7, 1e-6], m_values=[10, 100],
+    ...                          floor_per_batch=[1e-6, 1e-5], title="demo")
+    >>> len(fig.axes)
+    2
+    >>> plt.close(fig)
     """
     import matplotlib.pyplot as plt
 
@@ -311,6 +576,29 @@ def normalised_errors(rows: list, *, title: str, shown: int = 200):
     truth; the share inside is the coverage printed beside each strip. Records without a
     standard error are left out (and counted as not covered in the share). The axis is linear
     within +/-4 and logarithmic beyond, so that a confident error of hundreds of SE still shows.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Each with ``estimator``, ``errors``, ``ses`` and ``coverage``.
+    title : str
+    shown : int
+        Records drawn per estimator.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> import numpy as np
+    >>> from gyrograv import plots
+    >>> rows = [{"estimator": "joint", "errors": [0.1, -0.3, 2.0], "ses": [0.1, 0.2, 0.1], "coverage": 2 / 3}]
+    >>> fig = plots.normalised_errors(rows, title="demo")
+    >>> [t.get_text() for t in fig.axes[0].get_xticklabels()]
+    ['joint']
+    >>> plt.close(fig)
     """
     import matplotlib.pyplot as plt
 
@@ -337,6 +625,29 @@ def coverage_overview(rows: list, *, title: str):
     """Coverage of +/-2 SE (left, with 95 % Wilson intervals) and RMS error over the true-noise bound (right), by case.
 
     ``rows`` are all rows of :func:`gyrograv.departures.study`.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Each with ``case``, ``estimator``, ``coverage``, ``coverage_low``, ``coverage_high`` and
+        ``rms_over_bound``.
+    title : str
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> import numpy as np
+    >>> from gyrograv import plots
+    >>> rows = [{"case": "white", "estimator": "joint", "coverage": 0.95, "coverage_low": 0.9,
+    ...          "coverage_high": 0.98, "rms_over_bound": 1.0}]
+    >>> fig = plots.coverage_overview(rows, title="demo")
+    >>> [t.get_text() for t in fig.axes[0].get_yticklabels()]
+    ['white']
+    >>> plt.close(fig)
     """
     import matplotlib.pyplot as plt
 
@@ -374,6 +685,37 @@ def turning_point_run(readings, *, reference: float, title: str, printed=None, l
     with its +/-2 SE band over the means it spans. Right, the half-swings |a_{k+1} - a_k| in
     arcseconds on a log axis, with the geometric decay |A| q^k (1 + q) of each ``damped`` fit
     ({label: (TurningPointEstimate, first reading index)}) over the readings it fitted.
+
+    Parameters
+    ----------
+    readings : array_like
+        Turning-point readings, rad.
+    reference : float
+        The level the left axis counts from, rad.
+    title : str
+    printed : array_like, optional
+        Printed Schuler means to compare, rad (NaN where lost).
+    levels : dict, optional
+        Label -> (R, SE, first, last) drawn as a level over those means.
+    damped : dict, optional
+        Label -> (TurningPointEstimate, first reading) drawn on the half-swings.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> import numpy as np
+    >>> from gyrograv import plots
+    >>> import math
+    >>> from gyrograv import reversal
+    >>> a = reversal.read_turning_points(reversal.data_path()).readings
+    >>> fig = plots.turning_point_run(a, reference=math.pi, title="run")
+    >>> len(fig.axes)
+    2
+    >>> plt.close(fig)
     """
     import matplotlib.pyplot as plt
 
@@ -418,6 +760,32 @@ def day_summary(start_s, R, standard_error, *, angle_unit: str, first_iso: str |
     ``angle_unit``; ``mean``, optional, the (weighted mean, its standard error) drawn as a line
     and band. A file without a standard error is drawn as an open marker without a bar. Time runs
     in hours from the first file's start.
+
+    Parameters
+    ----------
+    start_s : array_like
+        Each file's start, s.
+    R, standard_error : array_like
+        Each file's R and SE, in ``angle_unit``.
+    angle_unit : str
+    first_iso : str, optional
+        The first start as ISO 8601, for the axis label.
+    mean : tuple of float, optional
+        (weighted mean, its SE).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> import numpy as np
+    >>> from gyrograv import plots
+    >>> fig = plots.day_summary([0.0, 3600.0], [60.0, 60.1], [0.1, 0.1], angle_unit="arcsec", mean=(60.05, 0.07))
+    >>> fig.axes[0].get_ylabel()
+    'R [arcsec]'
+    >>> plt.close(fig)
     """
     import matplotlib.pyplot as plt
 
