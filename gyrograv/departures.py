@@ -64,7 +64,37 @@ __all__ = ["Departure", "CASES", "DEPARTURES", "OUTSIDE", "OUTSIDE_CASES", "reco
 
 @dataclass(frozen=True)
 class Departure:
-    """What a case changes in the nominal record (angles in radians, times in seconds)."""
+    """What a case changes in the nominal record (angles in radians, times in seconds).
+
+    Attributes
+    ----------
+    jitter, dropped, outage : float
+        Half-width of the stamps' uniform jitter (s), share of samples dropped, one outage's length (s).
+    white_sd, ar1_sd, ar1_time, walk, flicker_sd : float
+        The noise: white and AR(1) standard deviations (rad), the AR(1) time (s), a random walk's
+        density (rad/sqrt(s)), 1/f-like noise (rad).
+    spikes : int
+    spike_range : tuple of float
+        How many spikes, and the range of their sizes (rad).
+    quantum : float
+        The reading's quantization step (rad).
+    transient : bool
+    D, tau : float or None
+        A settling transient, its size (rad) and time constant (s) if not the nominal ones.
+    drift : tuple of float
+        Range of the zero's linear drift over the record (rad).
+    wander : float
+    wander_periods : tuple of float
+        A sinusoidal wander of the zero (rad) and its period's range (in T0).
+    amplitude : float or None
+        The swing (rad), if not the nominal one.
+
+    Examples
+    --------
+    >>> from gyrograv.departures import DEPARTURES
+    >>> DEPARTURES["white"].spikes, DEPARTURES["spikes"].spikes > 0
+    (0, True)
+    """
 
     jitter: float = 0.0            # half-width of the uniform jitter of the stamps
     dropped: float = 0.0           # share of samples dropped at random
@@ -187,7 +217,37 @@ def _transient(d: Departure):
 
 def recordings(case: str, records: int, *, seed: int, periods: float = 3.5, frequency_error: float = 0.01):
     """Seeded records of one case (of :data:`DEPARTURES` or :data:`OUTSIDE`): ``(t, psi (records, n),
-    told_period, true_R)``; true_R is the zero at the first sample where the zero moves."""
+    told_period, true_R)``; true_R is the zero at the first sample where the zero moves.
+
+    Parameters
+    ----------
+    case : str
+        A key of :data:`DEPARTURES` or :data:`OUTSIDE`.
+    records : int
+    seed : int
+    periods : float
+        The record's length in nominal periods.
+    frequency_error : float
+        Relative error of the period told.
+
+    Returns
+    -------
+    tuple
+        (t (n,) in s, psi (records, n) in rad, the period told in s, the true R in rad).
+
+    Raises
+    ------
+    ValueError
+        An unknown case.
+
+    Examples
+    --------
+    >>> import gyrograv as gg
+    >>> from gyrograv.departures import recordings
+    >>> t, psi, told, R = recordings("white", 2, seed=1, periods=1.5)
+    >>> psi.shape, round(told, 1), round(R / gg.ARCSEC)
+    ((2, 631), 424.2, 60)
+    """
     from .model import simulate
 
     if case not in _ALL:
@@ -233,6 +293,26 @@ def true_bound(case: str, t) -> float:
     the true one (the quantization as white noise of variance q^2/12; the spikes left out, as a
     robust fit that finds them removes them; the slow wander as a random-phase sinusoid). For the
     large swing the Jacobian is the small-oscillation model's at that amplitude.
+
+    Parameters
+    ----------
+    case : str
+        A key of :data:`DEPARTURES` or :data:`OUTSIDE`.
+    t : array_like, (n,)
+        The records' times, s.
+
+    Returns
+    -------
+    float
+        rad.
+
+    Examples
+    --------
+    >>> import gyrograv as gg
+    >>> from gyrograv.departures import recordings, true_bound
+    >>> t, psi, told, R = recordings("white", 1, seed=1, periods=1.5)
+    >>> 0 < true_bound("white", t) < gg.ARCSEC
+    True
     """
     from .model import signal_jacobian
 
@@ -337,6 +417,31 @@ def study(cases=CASES, estimators=tuple(ESTIMATORS), *, records: int = 200, seed
     case and estimator, and the per-record methods in chunks of :data:`CHUNK` records. Every
     task draws its case's records from the case's own seed, so the rows do not depend on the
     executor or on how the work is shared out (tested).
+
+    Parameters
+    ----------
+    cases : tuple of str
+    estimators : tuple of str
+        Keys of :data:`ESTIMATORS`.
+    records : int
+        Records per case.
+    seed : int
+    periods, frequency_error : float
+        As :func:`recordings`.
+    executor : concurrent.futures.Executor, optional
+
+    Returns
+    -------
+    list of dict
+
+    Examples
+    --------
+    Four records of one case and one estimator (one task, run in this process):
+
+    >>> from gyrograv.departures import study
+    >>> rows = study(cases=("white",), estimators=("lsq (paper)",), records=4, seed=1, periods=1.5)
+    >>> rows[0]["case"], rows[0]["estimator"], rows[0]["records"]
+    ('white', 'lsq (paper)', 4)
     """
     from .experiment import run_tasks
 
@@ -432,6 +537,24 @@ def table(rows: list, case: str | None = None) -> str:
     mean SE to three significant digits (it varies little between records), and the estimators
     of :data:`CHAOTIC` to two significant digits throughout. The coverage is a count of records
     and is printed as it is. The full values are in the rows.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Rows of :func:`study`.
+    case : str, optional
+        Only this case's rows.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> from gyrograv.departures import study, table
+    >>> rows = study(cases=("white",), estimators=("lsq (paper)",), records=4, seed=1, periods=1.5)
+    >>> table(rows).split()[:4]
+    ['case', 'estimator', 'RMS', 'mean']
     """
     from ._display import significant, to_uncertainty
 
@@ -462,7 +585,28 @@ significant digit from one processor to another. :func:`table` prints its statis
 def verdict_rows(rows: list, *, coverage: float = 0.90, rms_over_bound: float = 1.5) -> list:
     """For chapter 7's verdicts: per row, whether the goals hold, (case, coverage, its Wilson lower
     bound, RMS/CRLB, results more than 5 SE off without a warning, met). A goal on coverage is met
-    by the point estimate; the Wilson lower bound is reported beside it, not hidden."""
+    by the point estimate; the Wilson lower bound is reported beside it, not hidden.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Rows of :func:`study`.
+    coverage : float
+        The goal for the coverage.
+    rms_over_bound : float
+        The goal for RMS/CRLB.
+
+    Returns
+    -------
+    list of dict
+
+    Examples
+    --------
+    >>> from gyrograv.departures import study, verdict_rows
+    >>> rows = study(cases=("white",), estimators=("lsq (paper)",), records=4, seed=1, periods=1.5)
+    >>> sorted(verdict_rows(rows)[0])
+    ['case', 'coverage', 'coverage_low', 'far_unwarned', 'met', 'rms_over_bound']
+    """
     out = []
     for r in rows:
         met = r["coverage"] >= coverage and r["rms_over_bound"] <= rms_over_bound and r.get("far_unwarned", 0) == 0
