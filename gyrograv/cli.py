@@ -70,11 +70,42 @@ TABLE_COLUMNS = ("file", "method", "R", "standard_error", "units", "converged", 
 
 
 class InputError(ValueError):
-    """A problem with the user's input, reported as a message and exit status 2."""
+    """A problem with the user's input, reported as a message and exit status 2.
+
+    Examples
+    --------
+    >>> from gyrograv.cli import InputError
+    >>> issubclass(InputError, ValueError)
+    True
+    """
 
 
 def read_recording(path, **options):
-    """:func:`gyrograv.csvfile.read_recording` (kept here for callers of earlier versions)."""
+    """:func:`gyrograv.csvfile.read_recording` (kept here for callers of earlier versions).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    **options
+        As :func:`gyrograv.csvfile.read_recording`.
+
+    Returns
+    -------
+    Recording
+
+    Raises
+    ------
+    RecordingFileError
+        As :func:`gyrograv.csvfile.read_recording`.
+
+    Examples
+    --------
+    >>> import gyrograv as gg
+    >>> from gyrograv.cli import read_recording
+    >>> t, psi = read_recording(gg.sample_path(), units="arcsec")
+    >>> len(t)
+    1471
+    """
     from .csvfile import read_recording as read
 
     return read(path, **options)
@@ -157,6 +188,26 @@ def main(argv=None) -> int:
     SIGINT, 128 + N on another signal that ends the run).
 
     Never a traceback: an unexpected exception is one line on stderr and status 2.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (default ``sys.argv[1:]``); ``gyrograv --help`` lists them.
+
+    Returns
+    -------
+    int
+        The exit status.
+
+    Examples
+    --------
+    >>> import contextlib, io
+    >>> import gyrograv as gg
+    >>> from gyrograv.cli import main
+    >>> with contextlib.redirect_stdout(io.StringIO()) as out:
+    ...     status = main([str(gg.sample_path()), "--units", "arcsec", "--period", "420"])
+    >>> status, out.getvalue().splitlines()[4]
+    (0, 'R                60.02 arcsec')
     """
     _tolerant_streams()
     previous = _signals_as_exceptions()
