@@ -479,6 +479,20 @@ def fit_lsq_cofactor(psi, dt: float, omega: float) -> LSQEstimate:
 
     Parameters and return value as :func:`gyrograv.fit_lsq <gyrograv.lsq.fit_lsq>`.
 
+    Parameters
+    ----------
+    psi : array_like, shape (n,) or (m, n)
+        One record, or a batch of m records on one grid, radians.
+    dt : float
+        Sampling step, s, > 0.
+    omega : float
+        Circular frequency the estimator assumes, rad/s, > 0.
+
+    Returns
+    -------
+    LSQEstimate
+        Floats for one record, arrays of shape (m,) for a batch.
+
     Raises
     ------
     ValueError

@@ -659,6 +659,11 @@ def first_order_perturbations():
 
     Returns (phi with bookkeeping factors, {source: perturbation as a function of k}).
 
+    Returns
+    -------
+    tuple
+        (sympy.Expr, dict of source -> sympy.Expr in k).
+
     Examples
     --------
     >>> from gyrograv.symbolic import first_order_perturbations
@@ -751,6 +756,12 @@ def lindstedt_poincare():
     Returns a dict: ``q`` (= -1/8), ``frequency`` (p/omega0 to order a^2, = 1 - a^2/16),
     ``phi3`` (= sin(3 theta)/192), ``forcing`` (the order-a^3 right-hand side),
     ``exact_series`` (the exact pendulum frequency pi/(2 K(sin^2(a/2))) to order a^4).
+
+    Returns
+    -------
+    dict
+        As above, and ``a``, ``theta`` (the symbols) and ``solves`` (True if ``phi3`` solves the
+        order-a^3 equation phi3'' + phi3 = ``forcing``).
     """
     a = sp.Symbol("a", positive=True)
     theta = sp.Symbol("theta", real=True)
