@@ -72,6 +72,11 @@ TABLE_COLUMNS = ("file", "method", "R", "standard_error", "units", "converged", 
 class InputError(ValueError):
     """A problem with the user's input, reported as a message and exit status 2.
 
+    Parameters
+    ----------
+    message : str
+        What is wrong, for the user.
+
     Examples
     --------
     >>> from gyrograv.cli import InputError

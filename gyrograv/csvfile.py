@@ -64,6 +64,11 @@ class RecordingFileError(ValueError):
 
     A :class:`ValueError`, so that code catching the library's errors catches it too.
 
+    Parameters
+    ----------
+    message : str
+        The file, the line and the reason.
+
     Examples
     --------
     >>> import gyrograv as gg

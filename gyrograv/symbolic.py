@@ -45,6 +45,11 @@ class Symbols:
     unknowns R, Ac, As, the motion's A, beta, omega, omega0, xi and t, the samples psi[i] and the
     data sums S1, S2, S3.
 
+    Attributes
+    ----------
+    n, gamma, k, i, R, Ac, As, A, beta, omega, omega0, xi, t, S1, S2, S3 : sympy.Symbol
+    psi : sympy.IndexedBase
+
     Examples
     --------
     >>> from gyrograv.symbolic import symbols
