@@ -400,6 +400,23 @@ def fit_recording(psi, t=None, *, dt: float | None = None, period: float | None 
     ------
     ValueError
         For input that cannot be fitted or is almost certainly a mistake (module docstring).
+
+    Returns
+    -------
+    Fit
+
+    Examples
+    --------
+    Three periods of a damped swing with 2'' of noise, the period told to 2 %:
+
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> t = 1000.0 + gg.sample_times(300, 1.0)          # stamps as logged, any epoch
+    >>> psi = gg.simulate(t - t[0], R=60 * gg.ARCSEC, A=0.02, beta=0.6, omega0=2 * np.pi / 100,
+    ...                   xi=1e-3, noise_sd=2 * gg.ARCSEC, rng=np.random.default_rng(1))
+    >>> fit = gg.fit_recording(psi, t, period=98)
+    >>> fit.method, fit.converged, abs(fit.R - 60 * gg.ARCSEC) < 3 * fit.standard_error
+    ('joint', True, True)
     """
     try:
         return _fit_recording(psi, t, dt=dt, period=period, method=method, disturbance=disturbance, noise=noise,
