@@ -121,3 +121,36 @@ def angle_pm(x, se) -> str:
     typical = float(np.nanmedian(s)) if s.size and np.isfinite(s).any() else math.nan
     return (f"mean {to_precision(np.nanmean(a) / ARCSEC, typical / ARCSEC)}'', sd {np.nanstd(a) / ARCSEC:.2g}'' "
             f"over {a.size} records, median standard error {angle(typical, 2)}")
+
+
+UNITS = {"R": "''", "Ac": "''", "As": "''", "A": "''", "D": "''", "H3s": "''", "H3c": "''", "phi": "''",
+         "dphi": "''/s", "omega": " rad/s", "xi": " 1/s", "tau": " s", "period": " s", "beta": " rad", "q": ""}
+"""How each parameter of a result prints: arcseconds (``''``) for angles, and the rest in their SI units."""
+
+
+def parameter(name: str, value, se) -> tuple[str, str]:
+    """One ``(label, "value +/- se unit")`` line of a fit report, in the unit :data:`UNITS` gives ``name``
+    (arcseconds for angles; the drift rate ``r`` in ''/h); a batch (arrays) as its mean to the precision of
+    the median standard error, its spread, and that median."""
+    unit = UNITS.get(name, "")
+    scale = ARCSEC if unit.startswith("''") else 1.0
+    label = name
+    a, s = np.asarray(value, dtype=float), np.asarray(se, dtype=float)
+    if name == "r":   # rad/s, read as arcseconds an hour
+        label, unit, scale, a, s = "r (drift)", "''/h", ARCSEC, a * 3600, s * 3600
+    if a.ndim == 0:
+        return label, measured(float(a), float(s) if s.ndim == 0 else math.nan, unit, scale)
+    if a.size == 0:
+        return label, "(no records)"
+    typical = float(np.nanmedian(s)) / scale if s.size and np.isfinite(s).any() else math.nan
+    space = "" if unit.startswith("''") or not unit else " "
+    u = unit.strip()
+    return label, (f"mean {to_precision(np.nanmean(a) / scale, typical)}{space}{u}, sd {np.nanstd(a) / scale:.2g}"
+                   f"{space}{u} over {a.size} records, median standard error "
+                   + ("n/a" if not math.isfinite(typical) else f"{typical:.2g}{space}{u}"))
+
+
+def parameters(values: dict, errors: dict, skip=("R",)) -> list:
+    """The fit report's lines of every parameter in ``values`` but those in ``skip``, each with its
+    standard error from ``errors`` (NaN, printed n/a, where it has none)."""
+    return [parameter(k, x, errors.get(k, math.nan)) for k, x in values.items() if k not in skip]

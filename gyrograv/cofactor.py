@@ -343,7 +343,7 @@ def fit_lsq_cofactor(psi, dt: float, omega: float) -> LSQEstimate:
             "normal equations square the condition number; use fit_lsq (QR) for this record"
         )
     # computed now: the closed-form route keeps no linear map to recheck a changed batch against
-    return make_estimate(x, single, omega=float(omega),
+    return make_estimate(x, single, omega=float(omega), unit_covariance=M,
                          standard_error=residual_standard_error(psi, x, design_matrix(n, gamma), float(M[0, 0])))
 
 

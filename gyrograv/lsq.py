@@ -48,6 +48,7 @@ __all__ = [
     "design_matrix",
     "regressors",
     "amplitude_phase",
+    "amplitude_phase_standard_errors",
     "MAX_CONDITION",
     "require_conditioning",
     "check_gamma",
@@ -70,7 +71,7 @@ _SOLVABILITY_ULPS = 8.0
 
 @dataclass(frozen=True)
 class LSQEstimate(Result):
-    """State estimate x = [R, Ac, As] of model (4), with amplitude and phase.
+    """State estimate x = [R, Ac, As] of model (4), with amplitude and phase, and their standard errors.
 
     For one record every field is a float; for a batch of m records every
     field is an array of shape (m,).
@@ -80,7 +81,7 @@ class LSQEstimate(Result):
     R : float or ndarray
         Estimate of R^N, radians.
     Ac, As : float or ndarray
-        Estimates of A cos(beta) and A sin(beta), radians.
+        Estimates of A cos(beta) and A sin(beta), radians, at the first sample.
     amplitude : float or ndarray
         A-hat = sqrt(Ac**2 + As**2), radians.
     phase : float or ndarray
@@ -89,14 +90,38 @@ class LSQEstimate(Result):
         the phase is undefined and reported as 0.
     omega : float
         The frequency the estimator assumed, rad/s (NaN where it was not given).
+    epoch : float
+        The first time stamp the estimator was given, s (0 for a step ``dt``): :meth:`fitted` takes
+        times on that clock (:mod:`gyrograv.result`).
 
-    The standard error of R, ``standard_error``, is that of white noise whose variance is
-    estimated from the record's own residuals, sigma-hat^2 = RSS / (n - 3) (NaN for n = 3),
-    times [(H^T H)^-1]_00. For one record it is computed with the fit; for a batch, when first
-    asked for, from the records the estimate was made from (which the estimate holds, not a copy:
-    a batch fit stays one pass over the data when only R is wanted). A batch changed in place
-    before its standard error is read is detected, and reading it then raises ``ValueError``. ``fitted(t)`` is the fitted model (4) at times ``t`` (s from
-    the first sample).
+    Notes
+    -----
+    The standard errors assume white noise whose variance is estimated from the record's own
+    residuals, sigma-hat^2 = RSS / (n - 3) (NaN for n = 3, where no residual is left):
+    ``covariance`` is sigma-hat^2 (H^T H)^-1 over [R, Ac, As], ``standard_error`` is R's. For one
+    record it is computed with the fit; for a batch, when first asked for, from the records the
+    estimate was made from (which the estimate holds, not a copy: a batch fit stays one pass over
+    the data when only R is wanted). A batch changed in place before its standard error is read is
+    detected, and reading it then raises ``ValueError``.
+
+    ``parameters`` are R, Ac, As, A and beta; the standard errors of A and beta come from the
+    covariance of (Ac, As) by the delta method (the Jacobian of A = hypot(Ac, As), beta =
+    atan2(As, Ac)). They mean what they say while A is many standard errors above zero (tested by
+    Monte Carlo); near A = 0 the amplitude's distribution is Rician and the phase's nearly uniform,
+    so no standard error describes them, and at A = 0 exactly they are NaN. ``converged`` is True:
+    least squares has nothing to iterate, and a record it cannot solve raises instead.
+
+    Examples
+    --------
+    >>> import numpy as np, gyrograv as gg
+    >>> t = np.arange(600.0)
+    >>> psi = 1e-4 + 1e-2 * np.sin(2 * np.pi * t / 200 + 0.3)
+    >>> psi = psi + 1e-6 * np.random.default_rng(0).standard_normal(t.size)
+    >>> est = gg.fit_lsq(psi, omega=2 * np.pi / 200, t=t + 1e9)   # stamps on a clock of their own
+    >>> bool(abs(est.R - 1e-4) < 4 * est.standard_error), list(est.parameters)
+    (True, ['R', 'Ac', 'As', 'A', 'beta'])
+    >>> bool(np.allclose(psi - est.fitted(t + 1e9), 0, atol=1e-5))   # fitted on the input's clock
+    True
     """
 
     R: np.ndarray | float
@@ -106,6 +131,8 @@ class LSQEstimate(Result):
     phase: np.ndarray | float
     omega: float = math.nan
     _standard_error: object = field(default=math.nan, compare=False, repr=False)  # a value, or a function giving it
+    epoch: float = 0.0
+    _unit_covariance: object = field(default=None, compare=False, repr=False)  # (H^T H)^-1, 3 x 3
 
     @property
     def standard_error(self):
@@ -128,12 +155,47 @@ class LSQEstimate(Result):
         """The state vector [R, Ac, As] (shape (3,) or (m, 3))."""
         return np.stack([np.asarray(self.R), np.asarray(self.Ac), np.asarray(self.As)], axis=-1)
 
+    @property
+    def converged(self) -> bool:
+        """True: least squares has nothing to iterate (a record it cannot solve raises instead)."""
+        return True
+
+    @property
+    def covariance(self) -> np.ndarray:
+        """The covariance of [R, Ac, As] under white noise of the residuals' variance, sigma-hat^2 (H^T H)^-1:
+        shape (3, 3), or (m, 3, 3) for a batch (NaN where the estimate does not hold (H^T H)^-1, or n = 3)."""
+        unit = self._unit_covariance
+        if unit is None:
+            unit = np.full((3, 3), math.nan)
+        unit = np.asarray(unit, dtype=float)
+        se = np.asarray(self.standard_error, dtype=float)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            sigma2 = se * se / unit[0, 0]   # se = sigma-hat sqrt([(H^T H)^-1]_00)
+        return sigma2[..., None, None] * unit
+
+    @property
+    def parameters(self) -> dict:
+        """R, Ac, As, A and beta (radians; arrays (m,) for a batch)."""
+        return {"R": self.R, "Ac": self.Ac, "As": self.As, "A": self.amplitude, "beta": self.phase}
+
+    @property
+    def standard_errors(self) -> dict:
+        """The standard errors of :attr:`parameters` under white noise (class docstring): R, Ac, As from
+        :attr:`covariance`, A and beta from it by the delta method."""
+        C = self.covariance
+        single = np.ndim(self.R) == 0
+        se_A, se_beta = amplitude_phase_standard_errors(self.Ac, self.As, C[..., 1:, 1:])
+        ses = {"R": self.standard_error, "Ac": np.sqrt(C[..., 1, 1]), "As": np.sqrt(C[..., 2, 2]),
+               "A": se_A, "beta": se_beta}
+        return {k: float(x) if single else np.asarray(x) for k, x in ses.items()}
+
     def fitted(self, t) -> np.ndarray:
-        """The fitted model (4), R + Ac sin(omega t) + As cos(omega t), at times ``t`` (s from the first
-        sample): shape (len(t),), or (m, len(t)) for a batch."""
+        """The fitted model (4), R + Ac sin(omega (t - epoch)) + As cos(omega (t - epoch)), at times ``t``
+        (s, on the input's clock: the stamps the fit was given, else from the first sample):
+        shape (len(t),), or (m, len(t)) for a batch."""
         if not math.isfinite(self.omega):
             raise ValueError("this estimate does not know the frequency it assumed, so it has no fitted curve")
-        t = v.evaluation_times(t)
+        t = v.evaluation_times(t) - self.epoch
         return signal(t, self.R, self.Ac, self.As, self.omega)
 
     def _items(self):
@@ -147,19 +209,33 @@ class LSQEstimate(Result):
         return call("LSQEstimate", self._items())
 
     def summary(self) -> str:
-        """The estimate in arcseconds (a batch as its mean and spread). Its standard error, ``standard_error``,
-        assumes white noise; :func:`gyrograv.recording.fit_recording` gives one under a noise model chosen
-        from the data."""
-        from ._display import angle_pm, lines
+        """A fit report: R, Ac, As, A and beta, each with its standard error (arcseconds; a batch as its mean
+        and spread). The standard errors assume white noise; :func:`gyrograv.recording.fit_recording` gives
+        them under a noise model chosen from the data."""
+        from ._display import angle_pm, lines, parameters
 
-        items = self._items()
         try:
-            se = self.standard_error
+            ses = self.standard_errors
         except ValueError:  # a lazy standard error whose record has since been reused
-            se = math.nan
-        if np.isfinite(se).any():  # R to the precision its (white-noise) standard error supports
-            items[0] = ("R", angle_pm(self.R, se) + " (white noise)")
-        return lines([("method", "least squares, model (4)")] + items)
+            ses = {k: math.nan * np.ones(np.shape(self.R)) for k in self.parameters}
+        items = [("method", "least squares, model (4)"), ("R", angle_pm(self.R, ses["R"]) + " (white noise)")]
+        return lines(items + parameters(self.parameters, ses))
+
+
+def amplitude_phase_standard_errors(Ac, As, covariance):
+    """The standard errors of A = hypot(Ac, As) and beta = atan2(As, Ac) from the covariance of (Ac, As),
+    shape (2, 2) or (m, 2, 2), by the delta method: Var(A) = g_A C g_A^T with g_A = (Ac, As) / A, and
+    Var(beta) = g_b C g_b^T with g_b = (-As, Ac) / A^2. NaN where A = 0 (the phase is undefined there)."""
+    Ac, As = np.asarray(Ac, dtype=float), np.asarray(As, dtype=float)
+    C = np.asarray(covariance, dtype=float)
+    c11, c12, c22 = C[..., 0, 0], C[..., 0, 1], C[..., 1, 1]
+    A2 = Ac * Ac + As * As
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        var_A = (Ac * Ac * c11 + 2 * Ac * As * c12 + As * As * c22) / A2
+        var_b = (As * As * c11 - 2 * Ac * As * c12 + Ac * Ac * c22) / (A2 * A2)
+        se_A = np.sqrt(np.where(A2 > 0, np.maximum(var_A, 0.0), math.nan))
+        se_b = np.sqrt(np.where(A2 > 0, np.maximum(var_b, 0.0), math.nan))
+    return se_A, se_b
 
 
 def amplitude_phase(Ac, As):
@@ -260,11 +336,14 @@ def design_matrix(n: int, gamma: float) -> np.ndarray:
     return np.column_stack([np.ones(n), s, c])
 
 
-def make_estimate(x: np.ndarray, single: bool, *, omega: float = math.nan, standard_error=math.nan) -> LSQEstimate:
+def make_estimate(x: np.ndarray, single: bool, *, omega: float = math.nan, standard_error=math.nan,
+                  unit_covariance=None, epoch: float = 0.0) -> LSQEstimate:
     """Package states x of shape (m, 3) as an LSQEstimate (floats if ``single``); refuse anything non-finite.
 
     ``omega`` is the frequency the estimator assumed; ``standard_error`` the standard error of R,
-    or a function of no arguments that computes it when it is first asked for.
+    or a function of no arguments that computes it when it is first asked for; ``unit_covariance``
+    (H^T H)^-1 (3 x 3), from which with it the covariance of the state follows; ``epoch`` the
+    first stamp of the input's clock.
     """
     if not np.all(np.isfinite(x)):
         raise ValueError(
@@ -275,7 +354,11 @@ def make_estimate(x: np.ndarray, single: bool, *, omega: float = math.nan, stand
     fields = (x[:, 0], x[:, 1], x[:, 2], amplitude, phase)
     if single:
         fields = tuple(float(f[0]) for f in fields)
-    return LSQEstimate(*fields, omega=float(omega), _standard_error=standard_error)
+    if unit_covariance is not None:
+        unit_covariance = np.array(unit_covariance, dtype=float)
+        unit_covariance.flags.writeable = False
+    return LSQEstimate(*fields, omega=float(omega), _standard_error=standard_error, epoch=float(epoch),
+                       _unit_covariance=unit_covariance)
 
 
 RESIDUAL_BLOCK_BYTES = 2**18
@@ -354,6 +437,7 @@ class LSQOperator:
     condition: float
     times: np.ndarray | None = field(default=None, repr=False)  # the sample times of a stamped operator
     design_matrix: np.ndarray | None = field(default=None, repr=False)  # H, kept from the build (read-only)
+    unit_covariance: np.ndarray | None = field(default=None, repr=False)  # (H^T H)^-1 = W W^T, 3 x 3 (read-only)
 
     def apply(self, psi) -> LSQEstimate:
         """The estimate for one record (n,) or a batch (m, n) of records sampled at dt.
@@ -363,8 +447,9 @@ class LSQOperator:
         """
         return self._apply(v.real_array(psi, "psi", "an array of real numbers (radians)"))
 
-    def _apply(self, arr: np.ndarray) -> LSQEstimate:
-        """:meth:`apply` on a float array; its samples are checked by the product itself."""
+    def _apply(self, arr: np.ndarray, epoch: float = 0.0) -> LSQEstimate:
+        """:meth:`apply` on a float array; its samples are checked by the product itself. ``epoch`` is
+        the first stamp of the caller's clock (the result's :meth:`LSQEstimate.fitted` takes that clock)."""
         if arr.ndim not in (1, 2) or arr.shape[-1] != self.n or arr.size == 0:
             raise ValueError(
                 f"psi must have shape ({self.n},) or (m, {self.n}) for this estimator, "
@@ -379,12 +464,13 @@ class LSQOperator:
                 "for double precision"
             )
         states = x[:, :3]
+        unit = self.normal_inverse()
         if single:   # one record: computed now, at a cost far below the fit's own checks
-            return make_estimate(states, single, omega=self.omega,
+            return make_estimate(states, single, omega=self.omega, unit_covariance=unit, epoch=epoch,
                                  standard_error=residual_standard_error(arr, states, self.design(), self.w00))
         # the guard compares against copies: the estimate's R, Ac, As are views of x, which a caller may change
         kept = x.copy()
-        return make_estimate(states, single, omega=self.omega,
+        return make_estimate(states, single, omega=self.omega, unit_covariance=unit, epoch=epoch,
                              standard_error=lambda: residual_standard_error(arr, kept[:, :3], self.design(), self.w00,
                                                                             weights=self.weights, products=kept))
 
@@ -409,6 +495,13 @@ class LSQOperator:
             for lo in range(0, m, rows):
                 np.matmul(batch[lo:lo + rows], wt, out=out[lo:lo + rows])
             return out
+
+    def normal_inverse(self) -> np.ndarray:
+        """(H^T H)^-1 = W W^T (3 x 3): the covariance of [R, Ac, As] per unit variance of white noise."""
+        if self.unit_covariance is not None:
+            return self.unit_covariance
+        w = self.weights[:3]
+        return w @ w.T
 
     @property
     def w00(self) -> float:
@@ -513,7 +606,8 @@ def _build_operator(n: int, dt: float, omega: float) -> LSQOperator:
     weights[3] = 1.0
     weights.flags.writeable = False
     H.flags.writeable = False
-    return LSQOperator(n=n, dt=dt, omega=omega, gamma=gamma, weights=weights, condition=condition, design_matrix=H)
+    return LSQOperator(n=n, dt=dt, omega=omega, gamma=gamma, weights=weights, condition=condition, design_matrix=H,
+                       unit_covariance=_normal_inverse(r))
 
 
 def lsq_operator(n: int, dt: float, omega: float) -> LSQOperator:
@@ -551,7 +645,8 @@ def fit_lsq(psi, dt: float | None = None, omega: float | None = None, *, t=None)
         Instead of ``dt``: the sample times as logged, s (strictly increasing; jitter, gaps and
         any epoch allowed). The model is referred to the first sample (t - t[0]), so Ac and As
         are the oscillation's components at the first sample and an epoch does not change R.
-        Stamps with a uniform step take the same fast path as ``dt``.
+        Stamps with a uniform step take the same fast path as ``dt``. The result keeps the first
+        stamp as its ``epoch``: its ``fitted(t)`` takes times on these stamps' clock.
 
     Returns
     -------
@@ -572,15 +667,15 @@ def fit_lsq(psi, dt: float | None = None, omega: float | None = None, *, t=None)
         v.checked_record(arr)  # raises the shape message
     if omega is None:
         raise ValueError("omega (the circular frequency the estimator assumes, rad/s) is required")
-    times, _, step = v.time_grid(arr.shape[-1], dt, t)
+    times, epoch, step = v.time_grid(arr.shape[-1], dt, t)
     if step is not None:
-        return _operator(arr.shape[-1], step, v.positive_finite(omega, "omega"))._apply(arr)
+        return _operator(arr.shape[-1], step, v.positive_finite(omega, "omega"))._apply(arr, epoch)
     if arr.ndim == 1:   # one record on stamps of its own: nothing to memoise, so no n x 3 map is formed
-        return _fit_stamped_record(arr, times, omega)
-    return _stamped_memoised(times, v.positive_finite(omega, "omega"))._apply(arr)
+        return _fit_stamped_record(arr, times, omega, epoch)
+    return _stamped_memoised(times, v.positive_finite(omega, "omega"))._apply(arr, epoch)
 
 
-def _fit_stamped_record(psi: np.ndarray, t: np.ndarray, omega) -> LSQEstimate:
+def _fit_stamped_record(psi: np.ndarray, t: np.ndarray, omega, epoch: float = 0.0) -> LSQEstimate:
     """:func:`fit_lsq` of one record (n,) on its own times t (from 0), refused exactly as
     :func:`stamped_operator` refuses, without forming its 3 x n weights: Householder QR of H
     (LAPACK dgeqrf), Q^T psi applied from the reflectors (dormqr), x = R^-1 (Q^T psi)[:3], and the
@@ -613,7 +708,8 @@ def _fit_stamped_record(psi: np.ndarray, t: np.ndarray, omega) -> LSQEstimate:
     # [(H^T H)^-1]_00 = |row 0 of R^-1|^2, that row written out for the 3 x 3 upper triangle
     w00 = (1.0 / r00) ** 2 + (r01 / (r00 * r11)) ** 2 + ((r01 * r12 - r02 * r11) / (r00 * r11 * r22)) ** 2
     se = math.sqrt(rss / (n - 3) * w00) if n > 3 else math.nan
-    return make_estimate(x[None, :], True, omega=omega, standard_error=se)
+    return make_estimate(x[None, :], True, omega=omega, standard_error=se, unit_covariance=_normal_inverse(r),
+                         epoch=epoch)
 
 def stamped_operator(t, omega: float) -> LSQOperator:
     """The LSQ estimator of model (4) on arbitrary sample times ``t`` (s, from 0), as a linear map.
@@ -638,7 +734,15 @@ def stamped_operator(t, omega: float) -> LSQOperator:
     weights.flags.writeable = False
     H.flags.writeable = False
     return LSQOperator(n=n, dt=dt, omega=omega, gamma=omega * dt, weights=weights, condition=condition, times=t,
-                       design_matrix=H)
+                       design_matrix=H, unit_covariance=_normal_inverse(r))
+
+
+def _normal_inverse(r: np.ndarray) -> np.ndarray:
+    """(H^T H)^-1 = R^-1 R^-T from the triangular factor R of H = QR (3 x 3, read-only)."""
+    rinv = solve_triangular(r, np.eye(r.shape[0]), check_finite=False)
+    out = rinv @ rinv.T
+    out.flags.writeable = False
+    return out
 
 
 def _stamped_design(t: np.ndarray, omega: float) -> np.ndarray:

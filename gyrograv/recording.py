@@ -98,7 +98,11 @@ class Fit(Result):
     noise_model : str
         The noise model the standard error assumes, in words.
     parameters, standard_errors : dict
-        Every estimated parameter (R first) and its standard error (NaN where unknown).
+        Every estimated parameter (R first) and its standard error under ``noise_model``, the
+        same keys in both: for ``"joint"`` R, A, beta, omega, xi (D, tau, r, H3s, H3c as fitted) and
+        the period; for the linear methods R, A and beta (A's and beta's by the delta method on
+        the covariance of (Ac, As) under the noise model); for the classical methods R alone.
+        NaN where none can be given (a fit that did not converge; a warning says why).
     n, rejected : int
         Samples used, and samples rejected as spikes.
     observation_time, periods : float
@@ -119,6 +123,18 @@ class Fit(Result):
         averaged into R), with ``"readings_label"`` and ``"parts_label"``. Empty otherwise.
     spikes : numpy.ndarray of int
         The indices, in the record as given, of the samples rejected as spikes (empty if none).
+
+    Examples
+    --------
+    >>> import numpy as np, gyrograv as gg
+    >>> t = 1.7e9 + np.arange(1260.0)            # logged stamps, any epoch
+    >>> rng = np.random.default_rng(0)
+    >>> psi = 3e-4 + 2.6e-2 * np.sin(2 * np.pi * (t - t[0]) / 420 + 0.6) + 1e-5 * rng.standard_normal(t.size)
+    >>> fit = gg.fit_recording(psi, t, period=420.0, method="lsq", noise="white")
+    >>> list(fit.parameters) == list(fit.standard_errors) == ["R", "A", "beta"]
+    True
+    >>> bool(np.sqrt(np.mean((psi - fit.fitted(t)) ** 2)) < 1.2e-5)   # fitted(t) on the stamps' clock
+    True
     """
 
     method: str
@@ -158,7 +174,8 @@ class Fit(Result):
         than a tenth of their standard error (``gyrograv._display.to_precision``); a
         parameter without one gets six significant digits.
         """
-        from ._display import measured
+        from ._display import lines as aligned
+        from ._display import measured, parameters
 
         def angle(x, digits=3):
             return "n/a" if not math.isfinite(x) else f"{x / ARCSEC:.{digits}g}''"
@@ -166,17 +183,7 @@ class Fit(Result):
         lines = [f"method            {self.method}" + ("" if self.converged else "  (NOT converged)"),
                  f"R                 {r}",
                  f"noise model       {self.noise_model}"]
-        units = {"R": "''", "Ac": "''", "As": "''", "A": "''", "D": "''", "H3s": "''", "H3c": "''", "omega": " rad/s", "xi": " 1/s",
-                 "tau": " s", "period": " s", "beta": " rad"}
-        for name, value in self.parameters.items():
-            if name == "R":
-                continue
-            se = self.standard_errors.get(name, math.nan)
-            unit = units.get(name, "")
-            if name == "r":
-                lines.append(f"{'r (drift)':<17} " + measured(value * 3600, se * 3600, "''/h", ARCSEC))
-            else:
-                lines.append(f"{name:<17} " + (measured(value, se, unit, ARCSEC) if unit == "''" else measured(value, se, unit)))
+        lines += aligned(parameters(self.parameters, self.standard_errors)).splitlines()
         rms = self.residual_rms
         lines += [f"samples           {self.n} used" + (f", {self.rejected} rejected as spikes" if self.rejected else ""),
                   f"observation time  {self.observation_time:g} s" + (f" = {self.periods:.3g} periods" if math.isfinite(self.periods) else ""),
@@ -854,7 +861,7 @@ def _joint_result(psi, t, epoch, period, disturbance, noise, rejected, notes, st
 
 
 def _linear_result(psi, t, epoch, period, method, noise, rejected, notes):
-    from .lsq import fit_lsq, stamped_operator
+    from .lsq import amplitude_phase_standard_errors, fit_lsq, stamped_operator
 
     omega = 2 * math.pi / period
     if psi.size <= 3:
@@ -889,6 +896,11 @@ def _linear_result(psi, t, epoch, period, method, noise, rejected, notes):
     w0 = op.weights[0]
     se = op.standard_error(noise_sd=model.sd) if model.kind == "white" else \
         math.sqrt(max(float(w0 @ model.covariance_times(t, w0)), 0.0))
+    # A's and beta's from the covariance of (Ac, As) under the same noise model, W_1:3 Sigma W_1:3^T, by the
+    # delta method (:func:`gyrograv.lsq.amplitude_phase_standard_errors`)
+    w = op.weights[1:3]
+    C = model.sd * model.sd * (w @ w.T) if model.kind == "white" else w @ model.covariance_times(t, w).T
+    se_A, se_beta = amplitude_phase_standard_errors(est.Ac, est.As, 0.5 * (C + C.T))
     whiten = model.whitener(t)
     d, more = _diagnostics(r if whiten is None else whiten(r))
     warnings += more
@@ -915,7 +927,7 @@ def _linear_result(psi, t, epoch, period, method, noise, rejected, notes):
     T = float(t[-1])
     return Fit(method=method, R=float(est.R), standard_error=se, converged=True, noise_model=model.describe(),
                parameters={"R": float(est.R), "A": float(est.amplitude), "beta": float(est.phase)},
-               standard_errors={"R": se, "A": math.nan, "beta": math.nan}, n=int(psi.size), rejected=rejected,
+               standard_errors={"R": se, "A": float(se_A), "beta": float(se_beta)}, n=int(psi.size), rejected=rejected,
                observation_time=T, periods=T / period, residual_rms=d["rms"],
                lag1_autocorrelation=d["lag1_autocorrelation"], whiteness_p_value=d["whiteness_p_value"],
                warnings=tuple(warnings), notes=tuple(notes), epoch=epoch, _curve=est.fitted)

@@ -274,7 +274,10 @@ def test_one_record_on_its_own_stamps_is_the_stamped_operator():
         assert getattr(one, name) == pytest.approx(getattr(mapped, name), rel=1e-12, abs=1e-15)
     assert one.standard_error == pytest.approx(mapped.standard_error, rel=1e-10)
     assert one.standard_error == pytest.approx(op.standard_error(noise_sd=1.0) * np.sqrt(
-        np.sum((psi - one.fitted(t - t[0])) ** 2) / (t.size - 3)), rel=1e-10)
+        np.sum((psi - one.fitted(t)) ** 2) / (t.size - 3)), rel=1e-10)   # fitted on the stamps' own clock
+    # the operator was given times from the first sample: its clock is those; the same curve, the same covariance
+    np.testing.assert_allclose(mapped.fitted(t - t[0]), one.fitted(t), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(one.covariance, mapped.covariance, rtol=1e-9, atol=0)
     bad = psi.copy()
     bad[5] = np.nan
     with pytest.raises(ValueError, match="NaN or infinite"):
