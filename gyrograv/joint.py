@@ -37,10 +37,26 @@ __all__ = ["JointEstimate", "JointBatch", "fit_joint", "fit_joint_batch", "fit_j
 class JointEstimate(Result):
     """Result of :func:`fit_joint` (radians, seconds, rad/s, 1/s).
 
-    ``covariance`` is over ``names`` in that order; ``standard_errors`` maps each name to its
-    standard error (white noise, or the noise model of ``whiten``); ``standard_error`` is R's.
-    ``converged`` says whether the solver met its tolerances. ``fitted(t)`` is the fitted model
-    at times ``t`` (s from the first sample).
+    ``covariance`` is over ``names`` in that order (R, Ac, As, omega, then xi, D, tau, r, H3s,
+    H3c as fitted). ``parameters`` holds every parameter the fit reports: those of ``names``, and
+    A, beta and the period 2 pi / omega derived from them; ``standard_errors`` has the same keys
+    (white noise, or the noise model of ``whiten``), those of A and beta by the delta method on
+    the covariance of (Ac, As) (NaN when the fit did not converge: those of ``names`` are then
+    inf, the covariance being unknown), the period's from omega's; ``standard_error``
+    is R's. ``converged`` says whether the solver met its tolerances. ``epoch`` is the first stamp
+    the fit was given (0 for ``dt``): ``fitted(t)`` takes times on that clock (:mod:`gyrograv.result`).
+
+    Examples
+    --------
+    >>> import numpy as np, gyrograv as gg
+    >>> t = np.arange(900.0)
+    >>> psi = 1e-4 + np.exp(-1e-3 * t) * 1e-2 * np.sin(2 * np.pi * t / 300 + 0.3)
+    >>> psi = psi + 1e-6 * np.random.default_rng(0).standard_normal(t.size)
+    >>> j = gg.fit_joint(psi, omega_guess=2 * np.pi / 300, t=t + 5e8)
+    >>> j.converged, [k for k in j.parameters if k not in j.standard_errors]
+    (True, [])
+    >>> bool(np.sqrt(np.mean((psi - j.fitted(t + 5e8)) ** 2)) < 2e-6)   # fitted on the input's clock
+    True
     """
 
     R: float
@@ -60,6 +76,38 @@ class JointEstimate(Result):
     h3s: float = 0.0
     h3c: float = 0.0
     chirp: tuple = (0.0, 0.0)
+    epoch: float = 0.0
+
+    def __post_init__(self):
+        # the derived parameters' standard errors, always recomputed from the covariance (a rescaled or
+        # replaced estimate carries the new one)
+        names = list(self.names)
+        se = {k: float(x) for k, x in self.standard_errors.items() if k not in _DERIVED}
+        if "Ac" in names and "As" in names:
+            ia, ib = names.index("Ac"), names.index("As")
+            C = np.asarray(self.covariance, dtype=float)
+            sub = C[np.ix_([ia, ib], [ia, ib])] if C.shape == (len(names), len(names)) else np.full((2, 2), np.nan)
+            if not (self.converged and np.all(np.isfinite(sub))):
+                sub = np.full((2, 2), np.nan)
+            from .lsq import amplitude_phase_standard_errors
+
+            se_A, se_beta = amplitude_phase_standard_errors(self.Ac, self.As, sub)
+            se["A"], se["beta"] = float(se_A), float(se_beta)
+        if "omega" in names:
+            se["period"] = 2 * math.pi * se.get("omega", math.nan) / self.omega**2
+        object.__setattr__(self, "standard_errors", se)
+
+    @property
+    def parameters(self) -> dict:
+        """Every parameter the fit reports: those of ``names`` and A, beta and the period (class docstring)."""
+        values = {"R": self.R, "Ac": self.Ac, "As": self.As, "omega": self.omega, "xi": self.xi, "D": self.D,
+                  "tau": self.tau, "r": self.r, "H3s": self.h3s, "H3c": self.h3c}
+        out = {k: float(values[k]) for k in self.names}
+        if "Ac" in out:
+            out.update(A=float(self.A), beta=float(self.beta))
+        if "omega" in out:
+            out["period"] = 2 * math.pi / self.omega
+        return out
 
     def _phase_shift(self, t):
         return chirp_phase(t, *self.chirp)
@@ -80,9 +128,10 @@ class JointEstimate(Result):
         return self.A * math.sin(self.beta)
 
     def fitted(self, t) -> np.ndarray:
-        """The fitted signal R + exp(-xi t) (Ac sin(omega t) + As cos(omega t)) [+ D exp(-t/tau)] [+ r t]
-        at times ``t`` (s from the first sample)."""
-        t = v.evaluation_times(t)
+        """The fitted signal R + exp(-xi t) (Ac sin(omega t) + As cos(omega t)) [+ D exp(-t/tau)] [+ r t],
+        t counted from the first sample, at times ``t`` (s, on the input's clock: the stamps the fit was given,
+        else from the first sample)."""
+        t = v.evaluation_times(t) - self.epoch
         delta = self._phase_shift(t)
         if np.ndim(delta):  # the swing's phase bent by the pendulum's decaying amplitude
             decay = np.exp(-self.xi * t)
@@ -149,12 +198,18 @@ class JointEstimate(Result):
                     + [("residual_rms", angle(self.residual_rms)), ("converged", self.converged)])
 
     def summary(self) -> str:
-        """A readable report: arcseconds, seconds, 1/s; the standard errors are those of the noise model
-        the fit was whitened by (white noise unless ``whiten`` was given)."""
-        from ._display import angle, lines
+        """A fit report: every parameter with its standard error (arcseconds, rad, seconds, 1/s); the standard
+        errors are those of the noise model the fit was whitened by (white noise unless ``whiten`` was given)."""
+        from ._display import angle, angle_pm, lines, parameters
 
-        return lines([("method", "joint fit" + ("" if self.converged else "  (NOT converged: " + self.message + ")"))]
-                     + self._items() + [("residual RMS", angle(self.residual_rms))])
+        se = self.standard_errors
+        return lines([("method", "joint fit" + ("" if self.converged else "  (NOT converged: " + self.message + ")")),
+                      ("R", angle_pm(self.R, se.get("R", math.nan)))] + parameters(self.parameters, se)
+                     + [("residual RMS", angle(self.residual_rms))])
+
+
+_DERIVED = ("A", "beta", "period")
+"""The parameters a :class:`JointEstimate` derives from those it fits (their standard errors too)."""
 
 
 def _theta(z, omega_start, T, damping, disturbance):
@@ -297,7 +352,8 @@ def fit_joint(psi, dt: float | None = None, omega_guess: float | None = None, *,
         Rough frequency, rad/s; the scan covers omega_guess (1 +/- omega_search).
     t : array_like, (n,), optional
         Instead of ``dt``: the sample times as logged, s (strictly increasing; jitter, gaps and
-        any epoch allowed). The model is referred to the first sample, t - t[0].
+        any epoch allowed). The model is referred to the first sample, t - t[0]; the result keeps
+        t[0] as its ``epoch`` and its ``fitted(t)`` takes times on this clock.
     damping : bool
         Estimate xi (else xi = 0).
     disturbance : bool
@@ -353,7 +409,7 @@ def fit_joint(psi, dt: float | None = None, omega_guess: float | None = None, *,
     tolerance = v.positive_finite(tolerance, "tolerance")
     if not tolerance < 1.0:
         raise ValueError(f"tolerance must be < 1 (a relative change of the cost), got {tolerance!r}")
-    t, _, _ = v.time_grid(psi.size, dt, t)
+    t, epoch, _ = v.time_grid(psi.size, dt, t)
     tau0 = _tau_start(t, tau_guess)
     if whiten is not None:
         whiten = _checked_whitener(whiten, psi.size)
@@ -362,10 +418,16 @@ def fit_joint(psi, dt: float | None = None, omega_guess: float | None = None, *,
         longest_tau = v.positive_finite(longest_tau, "longest_tau")
         tau_lower = min(max(1.0 / longest_tau, _TAU_LOWER), 0.5 * _TAU_UPPER)
         tau0 = min(tau0, 0.9 * t[-1] / tau_lower)
-    return _fit_joint(psi, t, omega_guess, omega_search, tau0, damping=damping, disturbance=disturbance,
-                      raise_on_failure=raise_on_failure, start=start, nonnegative_damping=nonnegative_damping,
-                      whiten=whiten, tolerance=tolerance, drift=drift, tau_lower=tau_lower, harmonic=harmonic,
-                      chirp=_checked_chirp(chirp))
+    est = _fit_joint(psi, t, omega_guess, omega_search, tau0, damping=damping, disturbance=disturbance,
+                     raise_on_failure=raise_on_failure, start=start, nonnegative_damping=nonnegative_damping,
+                     whiten=whiten, tolerance=tolerance, drift=drift, tau_lower=tau_lower, harmonic=harmonic,
+                     chirp=_checked_chirp(chirp))
+    return _on_clock(est, epoch)
+
+
+def _on_clock(est: JointEstimate, epoch: float) -> JointEstimate:
+    """The estimate with ``fitted(t)`` on the input's clock, whose first stamp is ``epoch`` (:mod:`gyrograv.result`)."""
+    return est if epoch == 0.0 else dataclasses.replace(est, epoch=float(epoch))
 
 
 def _checked_chirp(chirp):
@@ -749,7 +811,8 @@ def fit_joint_batch(records, dt: float | None = None, omega_guess: float | None 
 
     Returns
     -------
-    list of JointEstimate, one per record, in order.
+    list of JointEstimate, one per record, in order (``fitted(t)`` on the clock of ``t``, or from the
+    first sample for ``dt``).
     """
     batch = v.checked_record(records, "records")
     if batch.ndim != 2:
@@ -757,12 +820,12 @@ def fit_joint_batch(records, dt: float | None = None, omega_guess: float | None 
     if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
         raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
     v.boolean(raise_on_failure, "raise_on_failure")
-    t, _, _ = v.time_grid(batch.shape[1], dt, t)
+    t, epoch, _ = v.time_grid(batch.shape[1], dt, t)
     single = _single_fits(batch.shape[1], t, omega_guess, omega_search, tau_guess, damping=damping,
                           disturbance=disturbance, nonnegative_damping=nonnegative_damping)
     shared = single(batch.mean(axis=0), raise_on_failure=False)
     if not shared.converged:  # no common start: every record from scratch
-        return [single(r, raise_on_failure=raise_on_failure) for r in batch]
+        return [_on_clock(single(r, raise_on_failure=raise_on_failure), epoch) for r in batch]
     T = t[-1]
     z0, lower, upper = _search_box(T, damping, disturbance, nonnegative_damping, shared.xi, shared.tau)
     out = []
@@ -778,7 +841,7 @@ def fit_joint_batch(records, dt: float | None = None, omega_guess: float | None 
             out.append(_package(t, omega, xi, tau, coef[i], res[i], damping=damping, disturbance=disturbance,
                                 converged=converged, message="converged (batched Levenberg-Marquardt)" if converged else _TAU_AT_BOUND,
                                 raise_on_failure=raise_on_failure))
-    return out
+    return [_on_clock(est, epoch) for est in out]
 
 
 # --- the linearised batch path ---------------------------------------------------------------
@@ -792,20 +855,36 @@ linearised answer is kept; above it the record is fitted on its own (:func:`fit_
 class JointBatch(Result):
     """The joint fit of a batch of records (:func:`fit_joint_linearised`): arrays over the records.
 
-    ``values`` and ``standard_errors`` have shape (m, p) over ``names`` (R, Ac, As, omega, then xi,
-    D, tau as fitted; radians, rad/s, 1/s, s); ``residual_rms`` (m,); ``linearised`` (m,) marks
-    the records answered by the batch step (the others were fitted one by one); ``converged``
-    (m,). ``R`` and ``standard_error`` are R's column of each, shape (m,); ``fitted(t)`` is one
-    fitted curve per record, (m, len(t)). :meth:`estimate` gives one record as a :class:`JointEstimate`.
+    ``values`` and ``value_errors`` have shape (m, p) over ``names`` (R, Ac, As, omega, then xi,
+    D, tau as fitted; radians, rad/s, 1/s, s): the parameters and their standard errors (white
+    noise); ``residual_rms`` (m,); ``linearised`` (m,) marks the records answered by the batch step
+    (the others were fitted one by one); ``converged`` (m,). ``R`` and ``standard_error`` are R's
+    column of each, shape (m,). ``parameters`` and ``standard_errors`` are dicts of columns (m,)
+    over ``names`` and A, beta and the period derived from them (A's and beta's standard errors by
+    the delta method on each record's covariance of (Ac, As), NaN where a record did not converge).
+    ``fitted(t)`` is one fitted curve per record, (m, len(t)), at times on the input's clock
+    (``epoch``, the first stamp given, 0 for ``dt``). :meth:`estimate` gives one record as a
+    :class:`JointEstimate`.
+
+    Examples
+    --------
+    >>> import numpy as np, gyrograv as gg
+    >>> t = np.arange(600.0)
+    >>> clean = 1e-4 + 1e-2 * np.sin(2 * np.pi * t / 300 + 0.3)
+    >>> batch = gg.fit_joint_linearised(clean + 1e-6 * np.random.default_rng(0).standard_normal((3, t.size)),
+    ...                                 1.0, 2 * np.pi / 300)
+    >>> batch.R.shape, sorted(batch.parameters) == sorted(batch.standard_errors)
+    ((3,), True)
     """
 
     names: tuple
     values: np.ndarray
-    standard_errors: np.ndarray
+    value_errors: np.ndarray
     residual_rms: np.ndarray
     linearised: np.ndarray
     converged: np.ndarray
     covariance_unit: np.ndarray = field(repr=False)  # (m, p, p): covariance over the records' sigma^2
+    epoch: float = 0.0
 
     def column(self, name: str) -> np.ndarray:
         """One parameter over the records."""
@@ -819,11 +898,35 @@ class JointBatch(Result):
     @property
     def standard_error(self) -> np.ndarray:
         """The standard error of R of every record, shape (m,)."""
-        return self.standard_errors[:, self.names.index("R")]
+        return self.value_errors[:, self.names.index("R")]
+
+    @property
+    def parameters(self) -> dict:
+        """Every parameter over the records, (m,) each: those of ``names``, then A, beta and the period."""
+        out = {name: self.values[:, i] for i, name in enumerate(self.names)}
+        out["A"], out["beta"] = np.hypot(out["Ac"], out["As"]), np.arctan2(out["As"], out["Ac"])
+        out["period"] = 2 * math.pi / out["omega"]
+        return out
+
+    @property
+    def standard_errors(self) -> dict:
+        """The standard errors of :attr:`parameters`, (m,) each (class docstring)."""
+        from .lsq import amplitude_phase_standard_errors
+
+        out = {name: self.value_errors[:, i] for i, name in enumerate(self.names)}
+        ia, ib = self.names.index("Ac"), self.names.index("As")
+        with np.errstate(invalid="ignore", divide="ignore"):
+            sigma2 = out["R"] ** 2 / self.covariance_unit[:, 0, 0]   # each record's sigma^2
+            sub = sigma2[:, None, None] * self.covariance_unit[:, [ia, ib]][:, :, [ia, ib]]
+        sub = np.where((np.asarray(self.converged, bool) & np.all(np.isfinite(sub), axis=(1, 2)))[:, None, None],
+                       sub, np.nan)
+        out["A"], out["beta"] = amplitude_phase_standard_errors(self.column("Ac"), self.column("As"), sub)
+        out["period"] = 2 * math.pi * out["omega"] / self.column("omega") ** 2
+        return out
 
     def fitted(self, t) -> np.ndarray:
-        """The fitted signal of every record at times ``t`` (s from the first sample), shape (m, len(t))."""
-        t = v.evaluation_times(t)
+        """The fitted signal of every record at times ``t`` (s, on the input's clock), shape (m, len(t))."""
+        t = v.evaluation_times(t) - self.epoch
         x = {name: self.column(name) for name in self.names}
         with np.errstate(over="ignore", invalid="ignore"):
             out = signal(t, x["R"], x["Ac"], x["As"], x["omega"], x.get("xi", 0.0), x.get("D", 0.0), x.get("tau", math.inf))
@@ -832,14 +935,15 @@ class JointBatch(Result):
     def estimate(self, i: int) -> JointEstimate:
         """Record ``i`` as a :class:`JointEstimate`."""
         x = dict(zip(self.names, self.values[i]))
-        sigma2 = float(self.standard_errors[i, 0] ** 2 / self.covariance_unit[i, 0, 0])  # the record's sigma^2
+        sigma2 = float(self.value_errors[i, 0] ** 2 / self.covariance_unit[i, 0, 0])  # the record's sigma^2
         covariance = sigma2 * self.covariance_unit[i]
         return JointEstimate(R=float(x["R"]), A=math.hypot(x["Ac"], x["As"]), beta=math.atan2(x["As"], x["Ac"]),
                              omega=float(x["omega"]), xi=float(x.get("xi", 0.0)), D=float(x.get("D", 0.0)),
                              tau=float(x.get("tau", math.inf)), covariance=covariance, names=self.names,
-                             standard_errors=dict(zip(self.names, self.standard_errors[i])),
+                             standard_errors=dict(zip(self.names, self.value_errors[i])),
                              residual_rms=float(self.residual_rms[i]), converged=bool(self.converged[i]),
-                             message="linearised batch step" if self.linearised[i] else "fitted on its own")
+                             message="linearised batch step" if self.linearised[i] else "fitted on its own",
+                             epoch=self.epoch)
 
     def __repr__(self) -> str:
         from ._display import angle, call
@@ -848,14 +952,16 @@ class JointBatch(Result):
                                    ("linearised", f"{int(self.linearised.sum())} of {self.linearised.size}")])
 
     def summary(self) -> str:
-        from ._display import angle, angle_pm, lines, number
+        """A fit report over the records: each parameter's mean (to the precision of its median standard error),
+        spread and median standard error (arcseconds, rad, seconds, 1/s; white noise)."""
+        from ._display import angle, angle_pm, lines, parameters
 
+        ses = self.standard_errors
         items = [("method", "joint fit, linearised batch"), ("records", str(self.values.shape[0])),
                  ("linearised", f"{int(self.linearised.sum())} (the rest fitted one by one)"),
-                 ("R", angle_pm(self.R, self.standard_errors[:, 0])),
-                 ("standard error", angle(self.standard_errors[:, 0])),
-                 ("period", number(2 * math.pi / self.column("omega"), " s"))]
-        return lines(items)
+                 ("R", angle_pm(self.R, ses["R"])),
+                 ("standard error", angle(ses["R"]))]
+        return lines(items + parameters(self.parameters, ses))
 
 
 def _gauss_newton_reference(psi, t, omega_guess, omega_search, *, damping, nonnegative_damping,
@@ -939,7 +1045,7 @@ def fit_joint_linearised(records, dt: float | None = None, omega_guess: float | 
     if batch.ndim != 2 or batch.shape[0] < 1 or batch.shape[1] < v.MIN_SAMPLES:
         raise ValueError(f"records must have shape (m, n) with m >= 1 and n >= {v.MIN_SAMPLES}, got {batch.shape}")
     tolerance = v.positive_finite(tolerance, "tolerance")
-    t, _, _ = v.time_grid(batch.shape[1], dt, t)
+    t, epoch, _ = v.time_grid(batch.shape[1], dt, t)
     m, n = batch.shape
     if not np.all(np.isfinite(np.einsum("mn->m", batch))):  # one pass: a NaN or inf anywhere makes its row's sum one
         v.checked_record(batch, "records")                   # raises, naming the first NaN or infinite sample
@@ -1044,21 +1150,46 @@ def fit_joint_linearised(records, dt: float | None = None, omega_guess: float | 
         converged[i] = j.converged
         s2 = se[i, 0] ** 2 / j.covariance[0, 0] if j.converged and j.covariance[0, 0] > 0 else 1.0
         cov_unit[i] = j.covariance / s2
-    return JointBatch(names=tuple(names), values=values, standard_errors=se, residual_rms=rms, linearised=keep,
-                      converged=converged, covariance_unit=cov_unit)
+    return JointBatch(names=tuple(names), values=values, value_errors=se, residual_rms=rms, linearised=keep,
+                      converged=converged, covariance_unit=cov_unit, epoch=epoch)
 
 
-def ml_estimate(psi, dt: float, omega_guess: float, *, xi_guess: float | None = None) -> np.ndarray:
-    """Maximum-likelihood (nonlinear least-squares) estimate of [R, Ac, As, omega(, xi)] of one record.
+def ml_estimate(psi, dt: float, omega_guess: float, *, xi_guess: float | None = None) -> JointEstimate:
+    """Maximum-likelihood (nonlinear least-squares) estimate of R, Ac, As, omega (and xi) of one record.
 
     The model of :func:`fit_joint` (without the disturbance) fitted another way: MINPACK's
     Levenberg-Marquardt on the full model (:func:`gyrograv.model.signal`), no projection, no bound
     on the damping, started from least squares at ``omega_guess``. The estimator that attains the
     Cramer-Rao bound asymptotically, used to check the bound by Monte Carlo and as a second route
     to :func:`fit_joint_batch` with ``nonnegative_damping=False``. With ``xi_guess`` None the damping
-    is not estimated (fixed at 0). Raises ``ValueError`` if the solver does not converge.
+    is not estimated (fixed at 0).
+
+    Returns
+    -------
+    JointEstimate
+        ``names`` R, Ac, As, omega (and xi); the covariance sigma-hat^2 (J^T J)^-1 from the model's
+        Jacobian at the solution (:func:`gyrograv.model.signal_gradient`), sigma-hat^2 the residuals'
+        sum of squares over n - p, as :func:`fit_joint`'s. The vector the solver returned (what this
+        function returned before it returned a result) is ``[est.parameters[k] for k in est.names]``.
+
+    Raises
+    ------
+    ValueError
+        A record that is not one finite record of shape (n,), dt or omega_guess not > 0, or a solver
+        that does not converge.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.joint import ml_estimate
+    >>> t = np.arange(600.0)
+    >>> psi = 1e-4 + 1e-2 * np.sin(2 * np.pi * t / 300 + 0.3) + 1e-6 * np.random.default_rng(0).standard_normal(t.size)
+    >>> est = ml_estimate(psi, 1.0, 2 * np.pi / 300 * 1.001)
+    >>> est.names, bool(abs(est.R - 1e-4) < 4 * est.standard_error)
+    (('R', 'Ac', 'As', 'omega'), True)
     """
     from .lsq import fit_lsq
+    from .model import signal_gradient
 
     psi = v.checked_record(psi)
     if psi.ndim != 1:
@@ -1077,4 +1208,23 @@ def ml_estimate(psi, dt: float, omega_guess: float, *, xi_guess: float | None = 
     fit = least_squares(residual, x0, x_scale=scale, xtol=1e-14, ftol=1e-14, gtol=1e-14, method="lm")
     if not fit.success:
         raise ValueError(f"the maximum-likelihood fit did not converge: {fit.message}")
-    return fit.x
+    x = [float(value) for value in fit.x]
+    names = ("R", "Ac", "As", "omega") + (("xi",) if len(x) == 5 else ())
+    R, Ac, As, omega = x[:4]
+    xi = x[4] if len(x) == 5 else 0.0
+    gradient = signal_gradient(t, R, Ac, As, omega, xi, 0.0, 1.0)
+    J = np.column_stack([gradient[k] for k in names])
+    res = residual(fit.x)
+    sigma2 = float(res @ res) / max(psi.size - len(names), 1) if psi.size > len(names) else math.nan
+    colscale = np.linalg.norm(J, axis=0)
+    colscale[colscale == 0] = 1.0
+    with np.errstate(all="ignore"):
+        try:
+            covariance = sigma2 * np.linalg.inv((J / colscale).T @ (J / colscale)) / np.outer(colscale, colscale)
+        except np.linalg.LinAlgError:
+            covariance = np.full((len(names), len(names)), math.inf)
+    se = dict(zip(names, np.sqrt(np.maximum(np.diag(covariance), 0.0))))
+    return JointEstimate(R=R, A=math.hypot(Ac, As), beta=math.atan2(As, Ac), omega=omega, xi=xi, D=0.0, tau=math.inf,
+                         covariance=covariance, names=names, standard_errors=se,
+                         residual_rms=float(np.sqrt(np.mean(res**2))), converged=True,
+                         message=f"maximum likelihood (MINPACK): {fit.message}")

@@ -67,7 +67,7 @@ def test_ml_attains_the_unknown_frequency_bound():
     t = S.times(2.3)
     clean = gg.simulate(t, R=S.R, A=S.amplitude, beta=S.phase, omega0=W0, nonlinear=False)
     rng = np.random.default_rng(13)
-    est = np.array([ml_estimate(clean + rng.normal(0, S.noise_sd, t.size), 1.0, W0 * (1 + 1e-3))[0] for _ in range(300)])
+    est = np.array([ml_estimate(clean + rng.normal(0, S.noise_sd, t.size), 1.0, W0 * (1 + 1e-3)).R for _ in range(300)])
     bound = crlb.cramer_rao_bound(t.size, 1.0, W0, A=S.amplitude, beta=S.phase, noise_sd=S.noise_sd,
                                   case="frequency_unknown")
     assert np.mean((est - S.R) ** 2) / bound == pytest.approx(1.0, abs=3 * np.sqrt(2 / 300))

@@ -141,11 +141,16 @@ def test_unconstrained_batch_is_the_maximum_likelihood_estimate():
     t, clean, om = S.simulate_record(2.0, sources=())   # exact model: the true damping is 0, so about half the estimates are < 0
     records = clean + np.random.default_rng(12).normal(0, S.noise_sd, size=(12, t.size))
     batch = fit_joint_batch(records, 1.0, om, nonnegative_damping=False)
-    ml = np.array([ml_estimate(r, 1.0, om, xi_guess=0.0) for r in records])
+    ml = [ml_estimate(r, 1.0, om, xi_guess=0.0) for r in records]
     assert np.any([f.xi < 0 for f in batch])  # the sign is free
     for f, x in zip(batch, ml):
-        assert abs(f.R - x[0]) < 1e-3 * f.standard_errors["R"]
-        assert abs(f.xi - x[4]) < 1e-3 * f.standard_errors["xi"]
+        assert x.names == f.names and x.converged
+        assert abs(f.R - x.R) < 1e-3 * f.standard_errors["R"]
+        assert abs(f.xi - x.xi) < 1e-3 * f.standard_errors["xi"]
+        # the same minimum of the same sum of squares: the same covariance, sigma^2 (J'J)^-1 there (to the
+        # differences of the two minima, 1e-3 SE, and of the two Jacobians' rounding)
+        for k in f.names:
+            assert x.standard_errors[k] == pytest.approx(f.standard_errors[k], rel=1e-3), k
     bounded = fit_joint_batch(records, 1.0, om)
     assert all(f.xi >= 0 for f in bounded)
 
@@ -200,7 +205,9 @@ def _check_record_by_record(batch, psi, t, omega, se_rtol=1e-3, **model):
         se = np.array([ref.standard_errors[k] for k in batch.names])
         gap = np.abs(batch.values[i] - _as_vector(ref, batch.names)) / se
         assert np.all(gap < 0.01), (i, batch.linearised[i], dict(zip(batch.names, gap)))
-        np.testing.assert_allclose(batch.standard_errors[i], se, rtol=se_rtol)
+        np.testing.assert_allclose(batch.value_errors[i], se, rtol=se_rtol)
+        for k in ("A", "beta", "period"):  # the derived parameters' too, by the same delta method
+            assert batch.standard_errors[k][i] == pytest.approx(ref.standard_errors[k], rel=se_rtol), (i, k)
 
 
 def test_linearised_batch_equals_the_per_record_fits():
@@ -211,7 +218,7 @@ def test_linearised_batch_equals_the_per_record_fits():
     assert batch.linearised.all() and batch.converged.all()
     _check_record_by_record(batch, psi, t, omega)
     one = batch.estimate(3)
-    assert one.converged and abs(one.R - batch.R[3]) == 0 and one.standard_errors["R"] == batch.standard_errors[3, 0]
+    assert one.converged and abs(one.R - batch.R[3]) == 0 and one.standard_errors["R"] == batch.value_errors[3, 0]
 
 
 def test_outlying_records_are_fitted_on_their_own_and_still_agree():
