@@ -82,6 +82,21 @@ class ClassicalEstimate(Result):
     readings_t, readings : numpy.ndarray
         What the method read off the record, s from the first sample and radians: the turning
         points, or the zero crossings (whose values are 0).
+
+    Notes
+    -----
+    R is the only parameter the method estimates: ``parameters`` and ``standard_errors`` are
+    ``{"R": R}`` and ``{"R": standard_error}``. ``converged`` is True: the method reads and averages,
+    with nothing to iterate (a record too short for a standard error shows as an infinite one).
+    ``fitted(t)`` raises: the method fits no curve.
+
+    Examples
+    --------
+    >>> import numpy as np, gyrograv as gg
+    >>> t = np.arange(3000.0)
+    >>> est = gg.fit_turning_points(1e-4 + 1e-2 * np.cos(2 * np.pi * t / 300), 1.0)
+    >>> est.parameters == {"R": est.R}, est.converged
+    (True, True)
     """
 
     R: float
@@ -93,6 +108,21 @@ class ClassicalEstimate(Result):
     part_times: np.ndarray = field(default_factory=lambda: np.empty(0))
     readings_t: np.ndarray = field(default_factory=lambda: np.empty(0))
     readings: np.ndarray = field(default_factory=lambda: np.empty(0))
+
+    @property
+    def parameters(self) -> dict:
+        """``{"R": R}``: the only parameter the method estimates."""
+        return {"R": self.R}
+
+    @property
+    def standard_errors(self) -> dict:
+        """``{"R": standard_error}``."""
+        return {"R": self.standard_error}
+
+    @property
+    def converged(self) -> bool:
+        """True: nothing is iterated (class docstring)."""
+        return True
 
     def fitted(self, t):
         """Not defined: the classical methods read points off the record (``readings``) and fit no curve.

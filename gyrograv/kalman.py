@@ -54,9 +54,14 @@ from .lsq import check_gamma, regressors, require_conditioning
 from .model import signal
 from .result import Result
 
-__all__ = ["KalmanResult", "fit_kalman", "VARIANTS", "oscillator_transition", "initial_samples"]
+__all__ = ["KalmanResult", "fit_kalman", "VARIANTS", "STATE_NAMES", "oscillator_transition", "initial_samples"]
 
 VARIANTS = ("static", "oscillator", "ukf")
+
+STATE_NAMES = {"static": ("R", "Ac", "As"), "oscillator": ("R", "phi", "dphi"),
+               "ukf": ("R", "phi", "dphi", "omega", "xi")}
+"""The entries of each variant's state: R, Ac, As of model (4) at the first sample ("static"); R and the
+oscillator's phi and phi' at the last sample ("oscillator"), with omega and xi ("ukf")."""
 
 START_CONDITION = 1e4
 """Largest condition number of the information matrix at the end of the information-form start
@@ -88,13 +93,31 @@ class KalmanResult(Result):
         their priors; its estimates are the last two entries of the state).
     duration : float
         The time of the last sample from the first, s (the final state is the state there).
+    epoch : float
+        The first time stamp the filter was given, s (0 for ``dt``): ``fitted(t)`` takes that clock.
 
     ``standard_error`` is the filter's own standard deviation of R, sqrt of the final covariance's
-    (0, 0) entry: right when the ``noise_sd`` the filter was told is. ``fitted(t)`` is the signal
-    the final state implies at times ``t`` (s from the first sample): model (4) at ``omega`` for
-    "static"; for "oscillator" and "ukf" the damped oscillation through the final [phi, phi'],
-    R + exp(-xi t) (Ac sin(omega_d t) + As cos(omega_d t)) with omega_d = sqrt(omega^2 - xi^2) (with
-    the filter's estimates of omega and xi for "ukf").
+    (0, 0) entry: right when the ``noise_sd`` the filter was told is. ``parameters`` is the final
+    state by name, :data:`STATE_NAMES` of the variant: R, Ac, As (rad, at the first sample) for
+    "static"; R, phi (rad) and dphi (phi', rad/s) at the last sample for "oscillator", and the
+    estimates of omega (rad/s) and xi (1/s) too for "ukf". ``standard_errors`` are the square
+    roots of the final covariance's diagonal, on the same assumption. ``converged`` is True: a
+    filter has nothing to iterate, and one that diverges raises. ``fitted(t)`` is the signal
+    the final state implies at times ``t`` (s, on the input's clock; 0 at the first sample): model
+    (4) at ``omega`` for "static"; for "oscillator" and "ukf" the damped oscillation through the
+    final [phi, phi'], R + exp(-xi t) (Ac sin(omega_d t) + As cos(omega_d t)) with
+    omega_d = sqrt(omega^2 - xi^2) (with the filter's estimates of omega and xi for "ukf").
+
+    Examples
+    --------
+    >>> import numpy as np, gyrograv as gg
+    >>> t = np.arange(600.0)
+    >>> psi = 1e-4 + 1e-2 * np.sin(2 * np.pi * t / 200) + 1e-6 * np.random.default_rng(0).standard_normal(t.size)
+    >>> k = gg.fit_kalman(psi, omega=2 * np.pi / 200, t=t + 1e9, noise_sd=1e-6)
+    >>> list(k.parameters), bool(abs(k.R - 1e-4) < 4 * k.standard_error)
+    (['R', 'Ac', 'As'], True)
+    >>> bool(np.allclose(psi - k.fitted(t + 1e9), 0, atol=5e-6))
+    True
     """
 
     R: np.ndarray | float
@@ -104,6 +127,29 @@ class KalmanResult(Result):
     omega: float = math.nan
     xi: float = 0.0
     duration: float = math.nan
+    epoch: float = 0.0
+
+    @property
+    def names(self) -> tuple:
+        """The names of the state's entries (:data:`STATE_NAMES` of the variant)."""
+        return STATE_NAMES[self.variant]
+
+    @property
+    def converged(self) -> bool:
+        """True: a filter has nothing to iterate (one that diverges raises instead)."""
+        return True
+
+    @property
+    def parameters(self) -> dict:
+        """The final state by name (class docstring): floats, or arrays (m,) for a batch."""
+        x = self.state
+        return {name: (float(x[..., i]) if x.ndim == 1 else x[..., i]) for i, name in enumerate(self.names)}
+
+    @property
+    def standard_errors(self) -> dict:
+        """The filter's own standard deviations of :attr:`parameters`: sqrt of the final covariance's diagonal."""
+        sd = np.sqrt(np.maximum(np.diagonal(np.asarray(self.covariance), axis1=-2, axis2=-1), 0.0))
+        return {name: (float(sd[..., i]) if sd.ndim == 1 else sd[..., i]) for i, name in enumerate(self.names)}
 
     @property
     def state(self) -> np.ndarray:
@@ -117,9 +163,9 @@ class KalmanResult(Result):
         return float(sd) if sd.ndim == 0 else sd
 
     def fitted(self, t) -> np.ndarray:
-        """The signal the final state implies at times ``t`` (s from the first sample; class docstring):
+        """The signal the final state implies at times ``t`` (s, on the input's clock; class docstring):
         shape (len(t),), or (m, len(t)) for a batch."""
-        t = v.evaluation_times(t)
+        t = v.evaluation_times(t) - self.epoch
         x = self.state
         if self.variant == "static":
             return signal(t, x[..., 0], x[..., 1], x[..., 2], self.omega)
@@ -151,11 +197,13 @@ class KalmanResult(Result):
         return call("KalmanResult", [items[0], ("R", items[1][1].split(" (")[0]), items[2]])
 
     def summary(self) -> str:
-        """The final estimate in arcseconds with the filter's own standard deviation of R (which is
-        right only when the noise_sd given to the filter is)."""
-        from ._display import lines
+        """A fit report: the final state, each entry with the filter's own standard deviation (which is
+        right only when the noise_sd given to the filter is); angles in arcseconds."""
+        from ._display import lines, parameters
 
-        return lines([("method", "Kalman filter")] + self._items())
+        items = self._items()
+        return lines([("method", "Kalman filter")] + items[:2] + parameters(self.parameters, self.standard_errors)
+                     + items[2:])
 
 
 def oscillator_transition(omega, xi, dt):
@@ -490,7 +538,7 @@ def fit_kalman(psi, dt: float | None = None, omega: float | None = None, *, t=No
     single = psi.ndim == 1
     batch = np.atleast_2d(psi)
     m, n = batch.shape
-    times, _, step = v.time_grid(n, dt, t)
+    times, epoch, step = v.time_grid(n, dt, t)
     if omega is None:
         raise ValueError("omega, the frequency the filter assumes (rad/s), must be given")
     omega = v.positive_finite(omega, "omega")
@@ -582,7 +630,7 @@ def fit_kalman(psi, dt: float | None = None, omega: float | None = None, *, t=No
     P[..., :3, 3:] *= level
     P[..., 3:, :3] *= level
     R = history[:, -1, 0]
-    told = dict(omega=omega, xi=xi, duration=float(times[-1]))
+    told = dict(omega=omega, xi=xi, duration=float(times[-1]), epoch=epoch)
     if single:
         return KalmanResult(float(R[0]), history[0], P[0], variant, **told)
     return KalmanResult(R, history, P, variant, **told)

@@ -355,13 +355,28 @@ class TurningPointEstimate(Result):
         ``standard_error``: s sqrt(6) / 4 under white reading errors, else the scatter of the
         means themselves (Schuler route only; empty for the damped model).
     parameters, standard_errors : dict
-        The damped model's ``A`` (rad) and ``q`` (the factor per half-swing), and theirs.
+        R, then the damped model's ``A`` (rad) and ``q`` (the factor per half-swing), and their
+        standard errors (R's is ``standard_error``). The damped model's come from its
+        least-squares covariance, scaled as R's is where the residuals are not white. The Schuler
+        route fits A and q only to shape the alternation the damping leaves in its means and
+        gives them no standard error (NaN): :func:`fit_damped` estimates them, with one.
     residuals : numpy.ndarray
         What the whiteness test looks at: the damped model's residuals (rad), or for the
         Schuler route the means' scatter about level and alternation (rad, not yet whitened).
     lag1, whiteness_p_value : float
         The lag-1 autocorrelation and Ljung-Box p-value of the (whitened) residuals.
     warnings : tuple of str
+
+    ``converged`` is True: the Schuler route is closed form, and the damped model's search over q
+    is bounded and always ends. ``fitted(t)`` raises: the readings have no times.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv import reversal as rv
+    >>> est = rv.fit_damped(rv.simulate_readings(20, rng=np.random.default_rng(0)))
+    >>> list(est.parameters), list(est.standard_errors), est.converged
+    (['R', 'A', 'q'], ['R', 'A', 'q'], True)
     """
 
     R: float
@@ -380,6 +395,17 @@ class TurningPointEstimate(Result):
     whiteness_p_value: float = math.nan
     warnings: tuple = ()
 
+    def __post_init__(self):
+        # R first in both dicts, with the standard error the result reports for it
+        object.__setattr__(self, "parameters", {"R": self.R, **{k: x for k, x in self.parameters.items() if k != "R"}})
+        object.__setattr__(self, "standard_errors", {"R": self.standard_error, **{
+            k: self.standard_errors.get(k, math.nan) for k in self.parameters if k != "R"}})
+
+    @property
+    def converged(self) -> bool:
+        """True (class docstring)."""
+        return True
+
     @property
     def correlated(self) -> bool:
         """Whether the residuals failed the whiteness test (the standard error then allows for it)."""
@@ -395,9 +421,9 @@ class TurningPointEstimate(Result):
                  ("white SE", f"{self.standard_error_white / ARCSEC:.2g}'' ({self.dof} degrees of freedom)"),
                  ("correlated SE", f"{self.standard_error_correlated / ARCSEC:.2g}'' (long-run, lag-1 {self.lag1:.2f})"),
                  ("whiteness p", f"{self.whiteness_p_value:.2g}")]
-        if "q" in self.parameters:
-            items.append(("A, q", f"{self.parameters['A'] / ARCSEC:.5g}'', {self.parameters['q']:.4f}"))
-        return items + [("warning", w) for w in self.warnings]
+        from ._display import parameters
+
+        return items + parameters(self.parameters, self.standard_errors) + [("warning", w) for w in self.warnings]
 
     def __repr__(self) -> str:
         from ._display import call
@@ -534,7 +560,8 @@ def fit_schuler(readings) -> TurningPointEstimate:
     else:
         se, each = white, np.full(N.size, s_white * math.sqrt(6) / 4)
     return TurningPointEstimate(R + ref, se, "schuler", white, corr, dof, c, N + ref, each,
-                                {"A": A, "q": q}, {}, resid, lag1, pval, tuple(warnings))
+                                # A and q only shape the alternation here: no standard error (class docstring)
+                                {"A": A, "q": q}, {"A": math.nan, "q": math.nan}, resid, lag1, pval, tuple(warnings))
 
 
 def fit_damped(readings) -> TurningPointEstimate:
