@@ -19,7 +19,7 @@ The library behind the book. Modules follow the paper:
   writes them (Schuler means, Schuler's multi-point weights, the damped turning-point model);
 - :mod:`gyrograv.crlb`: the Cramer-Rao bound, the yardstick;
 - :mod:`gyrograv.result`: the interface every result shares (``R``, ``standard_error``,
-  ``fitted(t)``, ``summary()``);
+  ``parameters``, ``standard_errors``, ``converged``, ``fitted(t)`` on the input's clock, ``summary()``);
 - :mod:`gyrograv.csvfile`: reading a logger's file, in the dialects real files come in;
 - :mod:`gyrograv.recording`: a real recording (stamps as logged, spikes, the noise model) fitted
   by any method into one result type, :class:`Fit`; :mod:`gyrograv.noise` holds the noise models,

@@ -94,7 +94,8 @@ class JointEstimate(Result):
             se_A, se_beta = amplitude_phase_standard_errors(self.Ac, self.As, sub)
             se["A"], se["beta"] = float(se_A), float(se_beta)
         if "omega" in names:
-            se["period"] = 2 * math.pi * se.get("omega", math.nan) / self.omega**2
+            with np.errstate(all="ignore"):   # an estimate far out of scale has its period's inf or NaN
+                se["period"] = float(2 * np.pi * np.float64(se.get("omega", math.nan)) / np.float64(self.omega) ** 2)
         object.__setattr__(self, "standard_errors", se)
 
     @property
@@ -106,7 +107,8 @@ class JointEstimate(Result):
         if "Ac" in out:
             out.update(A=float(self.A), beta=float(self.beta))
         if "omega" in out:
-            out["period"] = 2 * math.pi / self.omega
+            with np.errstate(divide="ignore"):
+                out["period"] = float(2 * np.pi / np.float64(self.omega))
         return out
 
     def _phase_shift(self, t):

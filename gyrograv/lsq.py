@@ -169,9 +169,9 @@ class LSQEstimate(Result):
             unit = np.full((3, 3), math.nan)
         unit = np.asarray(unit, dtype=float)
         se = np.asarray(self.standard_error, dtype=float)
-        with np.errstate(invalid="ignore", divide="ignore"):
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             sigma2 = se * se / unit[0, 0]   # se = sigma-hat sqrt([(H^T H)^-1]_00)
-        return sigma2[..., None, None] * unit
+            return sigma2[..., None, None] * unit
 
     @property
     def parameters(self) -> dict:
@@ -229,8 +229,8 @@ def amplitude_phase_standard_errors(Ac, As, covariance):
     Ac, As = np.asarray(Ac, dtype=float), np.asarray(As, dtype=float)
     C = np.asarray(covariance, dtype=float)
     c11, c12, c22 = C[..., 0, 0], C[..., 0, 1], C[..., 1, 1]
-    A2 = Ac * Ac + As * As
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore", under="ignore"):
+        A2 = Ac * Ac + As * As
         var_A = (Ac * Ac * c11 + 2 * Ac * As * c12 + As * As * c22) / A2
         var_b = (As * As * c11 - 2 * Ac * As * c12 + Ac * Ac * c22) / (A2 * A2)
         se_A = np.sqrt(np.where(A2 > 0, np.maximum(var_A, 0.0), math.nan))

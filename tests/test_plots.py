@@ -44,7 +44,7 @@ def test_record_fit_draws_any_results_fitted_curve(record):
 
     t, psi = record
     est = gg.fit_lsq(psi, t=t, omega=NOMINAL.omega0)
-    fig = plots.record_fit(t - t[0], psi, est.fitted(t - t[0]), title="lsq")
+    fig = plots.record_fit(t - t[0], psi, est.fitted(t), title="lsq")   # fitted on the stamps' own clock
     try:
         top, bottom = fig.axes
         assert [line.get_label() for line in top.get_lines()] == ["samples psi_i", "fitted model"]
