@@ -159,6 +159,13 @@ class Fit(Result):
     spikes: object = field(default=None, compare=False, repr=False)
     _whitened: object = field(default=None, compare=False, repr=False)  # whitened residuals, for the spike rule
 
+    def __post_init__(self):
+        # R first in both dicts, as the result reports it: a fit that gives R no standard error (it did not
+        # converge) says so in standard_errors too
+        object.__setattr__(self, "parameters", {"R": self.R, **{k: x for k, x in self.parameters.items() if k != "R"}})
+        object.__setattr__(self, "standard_errors", {"R": self.standard_error, **{
+            k: self.standard_errors.get(k, math.nan) for k in self.parameters if k != "R"}})
+
     def fitted(self, t) -> np.ndarray:
         """The fitted signal at times ``t`` (s, on the input's clock). Raises for methods without one."""
         if self._curve is None:

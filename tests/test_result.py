@@ -360,3 +360,15 @@ def test_no_amplitude_no_phase_standard_error():
     assert math.isnan(se_A) and math.isnan(se_beta)
     se_A, se_beta = amplitude_phase_standard_errors(3.0, 4.0, np.eye(2) * 0.01)
     assert se_A == pytest.approx(0.1) and se_beta == pytest.approx(0.1 / 5)
+
+
+def test_a_fit_that_did_not_converge_says_so_in_standard_errors_too():
+    """A noisy ramp, no swing: the recording's joint fit does not converge and gives R no standard error
+    (NaN); standard_errors["R"] says the same, as the interface promises."""
+    from gyrograv.scenario import ARCSEC as arcsec
+
+    t = np.arange(0, 1300, 4.0)
+    ramp = (0.2 * t + np.random.default_rng(0).normal(0, 0.2, t.size)) * arcsec
+    fit = gg.fit_recording(ramp, t, period=420.0)
+    assert not fit.converged and math.isnan(fit.standard_error)
+    assert list(fit.standard_errors) == list(fit.parameters) and math.isnan(fit.standard_errors["R"])
