@@ -154,18 +154,10 @@ class JointEstimate(Result):
         The standard errors of A and beta come from those of (Ac, As) by the delta method on the
         covariance (NaN when the fit did not converge); the period's from omega's.
         """
-        se = dict(self.standard_errors)
+        se = dict(self.standard_errors)   # A's and beta's by the delta method (__post_init__)
         params = {"R": self.R, "A": self.A, "beta": self.beta, "omega": self.omega, "xi": self.xi}
-        ses = {"R": se["R"], "A": math.nan, "beta": math.nan, "omega": se["omega"], "xi": se.get("xi", math.nan)}
+        ses = {"R": se["R"], "A": se["A"], "beta": se["beta"], "omega": se["omega"], "xi": se.get("xi", math.nan)}
         names = list(self.names)
-        C = self.covariance
-        if self.converged and np.all(np.isfinite(C)):
-            ia, ib = names.index("Ac"), names.index("As")
-            Ac, As = self.A * math.cos(self.beta), self.A * math.sin(self.beta)
-            g_A = np.array([Ac, As]) / self.A
-            g_b = np.array([-As, Ac]) / self.A**2
-            sub = C[np.ix_([ia, ib], [ia, ib])]
-            ses["A"], ses["beta"] = math.sqrt(g_A @ sub @ g_A), math.sqrt(g_b @ sub @ g_b)
         if "D" in names:
             params.update(D=self.D, tau=self.tau)
             ses.update(D=se["D"], tau=se["tau"])
