@@ -111,17 +111,17 @@ class ClassicalEstimate(Result):
 
     @property
     def parameters(self) -> dict:
-        """``{"R": R}``: the only parameter the method estimates."""
+        """R alone, the only parameter the method estimates."""
         return {"R": self.R}
 
     @property
     def standard_errors(self) -> dict:
-        """``{"R": standard_error}``."""
+        """The standard error of R alone."""
         return {"R": self.standard_error}
 
     @property
     def converged(self) -> bool:
-        """True: nothing is iterated (class docstring)."""
+        """Always True, as nothing is iterated (class docstring)."""
         return True
 
     def fitted(self, t):

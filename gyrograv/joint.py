@@ -44,7 +44,7 @@ class JointEstimate(Result):
     the covariance of (Ac, As) (NaN when the fit did not converge: those of ``names`` are then
     inf, the covariance being unknown), the period's from omega's; ``standard_error``
     is R's. ``converged`` says whether the solver met its tolerances. ``epoch`` is the first stamp
-    the fit was given (0 for ``dt``): ``fitted(t)`` takes times on that clock (:mod:`gyrograv.result`).
+    the fit was given (0 for ``dt``): ``fitted(t)`` takes times on that clock (``gyrograv.result``).
 
     Examples
     --------
@@ -100,7 +100,7 @@ class JointEstimate(Result):
 
     @property
     def parameters(self) -> dict:
-        """Every parameter the fit reports: those of ``names`` and A, beta and the period (class docstring)."""
+        """Every parameter the fit reports, those of ``names`` and A, beta and the period (class docstring)."""
         values = {"R": self.R, "Ac": self.Ac, "As": self.As, "omega": self.omega, "xi": self.xi, "D": self.D,
                   "tau": self.tau, "r": self.r, "H3s": self.h3s, "H3c": self.h3c}
         out = {k: float(values[k]) for k in self.names}
@@ -896,7 +896,7 @@ class JointBatch(Result):
 
     @property
     def parameters(self) -> dict:
-        """Every parameter over the records, (m,) each: those of ``names``, then A, beta and the period."""
+        """Every parameter over the records, (m,) each, those of ``names`` then A, beta and the period."""
         out = {name: self.values[:, i] for i, name in enumerate(self.names)}
         out["A"], out["beta"] = np.hypot(out["Ac"], out["As"]), np.arctan2(out["As"], out["Ac"])
         out["period"] = 2 * math.pi / out["omega"]
@@ -904,7 +904,7 @@ class JointBatch(Result):
 
     @property
     def standard_errors(self) -> dict:
-        """The standard errors of :attr:`parameters`, (m,) each (class docstring)."""
+        """The standard errors of ``parameters``, (m,) each (class docstring)."""
         from .lsq import amplitude_phase_standard_errors
 
         out = {name: self.value_errors[:, i] for i, name in enumerate(self.names)}

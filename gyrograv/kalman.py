@@ -98,7 +98,7 @@ class KalmanResult(Result):
 
     ``standard_error`` is the filter's own standard deviation of R, sqrt of the final covariance's
     (0, 0) entry: right when the ``noise_sd`` the filter was told is. ``parameters`` is the final
-    state by name, :data:`STATE_NAMES` of the variant: R, Ac, As (rad, at the first sample) for
+    state by name, ``STATE_NAMES`` of the variant: R, Ac, As (rad, at the first sample) for
     "static"; R, phi (rad) and dphi (phi', rad/s) at the last sample for "oscillator", and the
     estimates of omega (rad/s) and xi (1/s) too for "ukf". ``standard_errors`` are the square
     roots of the final covariance's diagonal, on the same assumption. ``converged`` is True: a
@@ -131,23 +131,23 @@ class KalmanResult(Result):
 
     @property
     def names(self) -> tuple:
-        """The names of the state's entries (:data:`STATE_NAMES` of the variant)."""
+        """The names of the state's entries (``STATE_NAMES`` of the variant)."""
         return STATE_NAMES[self.variant]
 
     @property
     def converged(self) -> bool:
-        """True: a filter has nothing to iterate (one that diverges raises instead)."""
+        """Always True, as a filter has nothing to iterate (one that diverges raises instead)."""
         return True
 
     @property
     def parameters(self) -> dict:
-        """The final state by name (class docstring): floats, or arrays (m,) for a batch."""
+        """The final state by name (class docstring), floats, or arrays (m,) for a batch."""
         x = self.state
         return {name: (float(x[..., i]) if x.ndim == 1 else x[..., i]) for i, name in enumerate(self.names)}
 
     @property
     def standard_errors(self) -> dict:
-        """The filter's own standard deviations of :attr:`parameters`: sqrt of the final covariance's diagonal."""
+        """The filter's own standard deviations of ``parameters``, the square roots of the final covariance's diagonal."""
         sd = np.sqrt(np.maximum(np.diagonal(np.asarray(self.covariance), axis1=-2, axis2=-1), 0.0))
         return {name: (float(sd[..., i]) if sd.ndim == 1 else sd[..., i]) for i, name in enumerate(self.names)}
 

@@ -92,7 +92,7 @@ class LSQEstimate(Result):
         The frequency the estimator assumed, rad/s (NaN where it was not given).
     epoch : float
         The first time stamp the estimator was given, s (0 for a step ``dt``): :meth:`fitted` takes
-        times on that clock (:mod:`gyrograv.result`).
+        times on that clock (``gyrograv.result``).
 
     Notes
     -----
@@ -157,12 +157,12 @@ class LSQEstimate(Result):
 
     @property
     def converged(self) -> bool:
-        """True: least squares has nothing to iterate (a record it cannot solve raises instead)."""
+        """Always True, as least squares has nothing to iterate (a record it cannot solve raises instead)."""
         return True
 
     @property
     def covariance(self) -> np.ndarray:
-        """The covariance of [R, Ac, As] under white noise of the residuals' variance, sigma-hat^2 (H^T H)^-1:
+        """The covariance of [R, Ac, As] under white noise of the residuals' variance, sigma-hat^2 (H^T H)^-1,
         shape (3, 3), or (m, 3, 3) for a batch (NaN where the estimate does not hold (H^T H)^-1, or n = 3)."""
         unit = self._unit_covariance
         if unit is None:
@@ -180,8 +180,9 @@ class LSQEstimate(Result):
 
     @property
     def standard_errors(self) -> dict:
-        """The standard errors of :attr:`parameters` under white noise (class docstring): R, Ac, As from
-        :attr:`covariance`, A and beta from it by the delta method."""
+        """The standard errors of ``parameters`` under white noise (class docstring).
+
+        Those of R, Ac and As come from ``covariance``, those of A and beta from it by the delta method."""
         C = self.covariance
         single = np.ndim(self.R) == 0
         se_A, se_beta = amplitude_phase_standard_errors(self.Ac, self.As, C[..., 1:, 1:])

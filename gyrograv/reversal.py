@@ -359,7 +359,7 @@ class TurningPointEstimate(Result):
         standard errors (R's is ``standard_error``). The damped model's come from its
         least-squares covariance, scaled as R's is where the residuals are not white. The Schuler
         route fits A and q only to shape the alternation the damping leaves in its means and
-        gives them no standard error (NaN): :func:`fit_damped` estimates them, with one.
+        gives them no standard error (NaN): :func:`gyrograv.reversal.fit_damped` estimates them, with one.
     residuals : numpy.ndarray
         What the whiteness test looks at: the damped model's residuals (rad), or for the
         Schuler route the means' scatter about level and alternation (rad, not yet whitened).
