@@ -26,6 +26,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from . import _validation as v
+from .lsq import amplitude_phase_standard_errors
 from .model import sample_times, signal, signal_jacobian
 from .result import Result
 
@@ -89,8 +90,6 @@ class JointEstimate(Result):
             sub = C[np.ix_([ia, ib], [ia, ib])] if C.shape == (len(names), len(names)) else np.full((2, 2), np.nan)
             if not (self.converged and np.all(np.isfinite(sub))):
                 sub = np.full((2, 2), np.nan)
-            from .lsq import amplitude_phase_standard_errors
-
             se_A, se_beta = amplitude_phase_standard_errors(self.Ac, self.As, sub)
             se["A"], se["beta"] = float(se_A), float(se_beta)
         if "omega" in names:
@@ -905,8 +904,6 @@ class JointBatch(Result):
     @property
     def standard_errors(self) -> dict:
         """The standard errors of ``parameters``, (m,) each (class docstring)."""
-        from .lsq import amplitude_phase_standard_errors
-
         out = {name: self.value_errors[:, i] for i, name in enumerate(self.names)}
         ia, ib = self.names.index("Ac"), self.names.index("As")
         with np.errstate(invalid="ignore", divide="ignore"):
