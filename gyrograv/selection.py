@@ -361,7 +361,8 @@ def _model_uncertainty(options):
     rivals = [(o, w) for o, w in zip(options[1:], weights[1:])
               if w >= MODEL_WEIGHT and abs(o.R - best.R) > o.se + best.se]
     if not rivals:
-        return _moving_zero(options)
+        se, notes, warnings = _moving_zero(options, best.R, best.se)
+        return best.R, se, notes, warnings
     R, standard_error, _ = model_average(bics, values, ses)
     o, w = max(rivals, key=lambda x: x[1])
     warnings = []
@@ -376,30 +377,32 @@ def _model_uncertainty(options):
              f"(weight {weights[0]:.2f} on the best): a rival of weight {w:.2f} ({o.name}, "
              f"{o.model.kind} noise) disagrees on R by more than their standard errors; the spread between "
              "them is added to the variance"]
-    return R, standard_error, notes, warnings
+    standard_error, more_notes, more_warnings = _moving_zero(options, R, standard_error)
+    return R, standard_error, notes + more_notes, warnings + more_warnings
 
 
-def _moving_zero(options):
-    """The best candidate's R, with its SE widened where a moving zero was kept out only by its margin.
+def _moving_zero(options, R: float, se: float):
+    """R's SE, widened where a moving zero was kept out only by its margin: (SE, notes, warnings).
 
     A zero that moves from the first sample (the walk, the drift under two-component noise) must beat the
     rest by WALK_EVIDENCE (a prior against it, for the opposite mistake's sake). Where such a candidate
     would have scored within MOVING_ZERO_TIE of the best without that margin, the record does not
     decide between them, and their R differ in meaning (the zero at the first sample against a mean
-    level): the reported interval is then the one that covers both candidates' +/-1 SE intervals
-    (its half-width as the SE, about the best's R), and a note names the rival. Chapter 7's drifting
-    zero: 3 of 200 records more than 5 SE off without a warning were such (the walk's R within its own
-    SE of the truth). Returns (R, SE, notes, warnings)."""
+    level): the reported interval about R (the best's, or the models' average) is then widened to cover
+    the tied candidates' +/-1 SE intervals and the best's, its half-width the SE, and a note names the
+    rival. Chapter 7's drifting zero: 3 of 200 records more than 5 SE off without a warning were such
+    (the walk's R within its own SE of the truth).
+    """
     best = options[0]
     tied = [o for o in options[1:] if _slow(o) and o.bic - WALK_EVIDENCE - best.bic < MOVING_ZERO_TIE
             and math.isfinite(o.se)]
-    if not tied or _slow(best):
-        return best.R, best.se, [], []
-    lo = min([best.R - best.se] + [o.R - o.se for o in tied])
-    hi = max([best.R + best.se] + [o.R + o.se for o in tied])
-    se = max(best.se, best.R - lo, hi - best.R)
-    if se <= best.se:
-        return best.R, best.se, [], []
+    if not tied or _slow(best) or not math.isfinite(se):
+        return se, [], []
+    lo = min([R - se, best.R - best.se] + [o.R - o.se for o in tied])
+    hi = max([R + se, best.R + best.se] + [o.R + o.se for o in tied])
+    wide = max(se, R - lo, hi - R)
+    if wide <= se:
+        return se, [], []
     o = min(tied, key=lambda o: o.bic)
     notes = [f"a zero that moves from the first sample ({o.name}, {o.model.kind} noise: R {o.R / ARCSEC:.4g}'' +/- "
              f"{o.se / ARCSEC:.2g}'') fits about as well as the best once its margin of {WALK_EVIDENCE:g} is set aside "
@@ -410,7 +413,7 @@ def _moving_zero(options):
         warnings.append(f"a zero moving from the first sample ({o.name}, {o.model.kind} noise) and the best model "
                         f"({best.name}, {best.model.kind} noise) fit about equally well but put R at "
                         f"{o.R / ARCSEC:.4g}'' and {best.R / ARCSEC:.4g}''; the standard error covers both")
-    return best.R, se, notes, warnings
+    return wide, notes, warnings
 
 
 def _slow(o) -> bool:
