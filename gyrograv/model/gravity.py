@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 
-from . import _validation as v
+from .. import _validation as v
 
 __all__ = ["G", "MGAL", "EARTH_RATE", "EARTH_RADIUS", "frequency_reading", "nonisochronism_reading",
            "amplitude_for", "eotvos", "heading_error_reading", "tilt_reading", "tilt_for"]

@@ -14,13 +14,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _validation as v
-from .model import exponential_disturbance, sample_times
+from .. import _validation as v
+from ..units import ARCSEC
+from .motion import exponential_disturbance, sample_times
 
 __all__ = ["Scenario", "NOMINAL", "ARCSEC", "RECORD_SOURCES"]
-
-ARCSEC = math.pi / (180 * 3600)
-"""One arcsecond in radians."""
 
 RECORD_SOURCES = ("nonlinearity", "damping", "frequency_mismatch", "disturbance")
 """The error sources :meth:`Scenario.simulate_record` can switch on (the vocabulary of
@@ -117,7 +115,7 @@ class Scenario:
         ``"disturbance"``. Returns
         (t, psi, omega the estimator should use).
         """
-        from .model import simulate
+        from .motion import simulate
 
         sources = set(sources)
         unknown = sources - set(RECORD_SOURCES)

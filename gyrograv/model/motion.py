@@ -34,7 +34,7 @@ from functools import cache
 
 import numpy as np
 
-from . import _validation as v
+from .. import _validation as v
 
 __all__ = [
     "sample_times",

@@ -17,7 +17,7 @@ import numpy as np
 from scipy.optimize import fsolve
 from scipy.special import ellipk
 
-from . import _validation as v
+from .. import _validation as v
 
 __all__ = [
     "lindstedt_frequency",
