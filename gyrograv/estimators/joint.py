@@ -25,9 +25,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
-from . import _validation as v
-from .model import sample_times, signal, signal_jacobian
-from .result import Result
+from .. import _validation as v
+from ..model.motion import sample_times, signal, signal_jacobian
+from ..result import Result
 
 __all__ = ["JointEstimate", "JointBatch", "fit_joint", "fit_joint_batch", "fit_joint_linearised",
            "ml_estimate", "VariableProjection", "LINEARISED_TOLERANCE"]
@@ -129,7 +129,7 @@ class JointEstimate(Result):
         return params, ses
 
     def _items(self):
-        from ._display import angle, angle_pm, measured
+        from .._display import angle, angle_pm, measured
 
         se = self.standard_errors
         items = [("R", angle_pm(self.R, se.get('R', math.nan))),
@@ -143,7 +143,7 @@ class JointEstimate(Result):
         return items
 
     def __repr__(self) -> str:
-        from ._display import angle, call
+        from .._display import angle, call
 
         return call("JointEstimate", self._items()[:1] + [(k, v.split(" +/- ")[0]) for k, v in self._items()[1:]]
                     + [("residual_rms", angle(self.residual_rms)), ("converged", self.converged)])
@@ -151,7 +151,7 @@ class JointEstimate(Result):
     def summary(self) -> str:
         """A readable report: arcseconds, seconds, 1/s; the standard errors are those of the noise model
         the fit was whitened by (white noise unless ``whiten`` was given)."""
-        from ._display import angle, lines
+        from .._display import angle, lines
 
         return lines([("method", "joint fit" + ("" if self.converged else "  (NOT converged: " + self.message + ")"))]
                      + self._items() + [("residual RMS", angle(self.residual_rms))])
@@ -842,13 +842,13 @@ class JointBatch(Result):
                              message="linearised batch step" if self.linearised[i] else "fitted on its own")
 
     def __repr__(self) -> str:
-        from ._display import angle, call
+        from .._display import angle, call
 
         return call("JointBatch", [("records", str(self.values.shape[0])), ("R", angle(self.R)),
                                    ("linearised", f"{int(self.linearised.sum())} of {self.linearised.size}")])
 
     def summary(self) -> str:
-        from ._display import angle, angle_pm, lines, number
+        from .._display import angle, angle_pm, lines, number
 
         items = [("method", "joint fit, linearised batch"), ("records", str(self.values.shape[0])),
                  ("linearised", f"{int(self.linearised.sum())} (the rest fitted one by one)"),
@@ -865,7 +865,7 @@ def _gauss_newton_reference(psi, t, omega_guess, omega_search, *, damping, nonne
     None where it does not converge (steps below ``tolerance`` standard errors within
     ``iterations``) or ends with negative damping under ``nonnegative_damping``: the caller then
     uses :func:`fit_joint`."""
-    from .model import signal_gradient
+    from ..model.motion import signal_gradient
 
     level = float(np.max(np.abs(psi)))
     if not level > 0 or not math.isfinite(level):
@@ -933,7 +933,7 @@ def fit_joint_linearised(records, dt: float | None = None, omega_guess: float | 
     """
     from scipy.linalg import solve_triangular
 
-    from .model import signal_gradient, signal_hessian
+    from ..model.motion import signal_gradient, signal_hessian
 
     batch = v.real_array(records, "records", "an array of real numbers (radians)")
     if batch.ndim != 2 or batch.shape[0] < 1 or batch.shape[1] < v.MIN_SAMPLES:

@@ -40,12 +40,12 @@ import mpmath
 import numpy as np
 import sympy as sp
 
-from . import _validation as v
-from . import symbolic as S
-from ._precision import EPS, until_double_accurate
+from .. import _validation as v
+from ..model import symbolic as S
+from .._precision import EPS, until_double_accurate
 from .cofactor import cramer, normal_matrix
 from .lsq import check_gamma, fit_lsq
-from .model import exponential_disturbance
+from ..model.motion import exponential_disturbance
 
 __all__ = [
     "SOURCES",
@@ -316,8 +316,8 @@ def one_source_check(source: str, size: float, *, scenario, observation_periods:
     Other parameters (T0, beta, dt, R) come from ``scenario``; for the two nonlinear sources the
     amplitude and phase of the Lindstedt form are matched to the simulation's initial conditions.
     """
-    from .model import simulate
-    from .pendulum import exact_frequency, lindstedt_frequency, match_initial_conditions, turning_amplitude
+    from ..model.motion import simulate
+    from ..model.pendulum import exact_frequency, lindstedt_frequency, match_initial_conditions, turning_amplitude
 
     if source not in SOURCES:
         raise ValueError(f"unknown error source {source!r}; allowed: {list(SOURCES)}")

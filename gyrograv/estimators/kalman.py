@@ -49,10 +49,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import solve_triangular
 
-from . import _validation as v
+from .. import _validation as v
 from .lsq import check_gamma, regressors, require_conditioning
-from .model import signal
-from .result import Result
+from ..model.motion import signal
+from ..result import Result
 
 __all__ = ["KalmanResult", "fit_kalman", "VARIANTS", "oscillator_transition", "initial_samples"]
 
@@ -138,14 +138,14 @@ class KalmanResult(Result):
         return v.finite_curve(out)
 
     def _items(self):
-        from ._display import angle_pm
+        from .._display import angle_pm
 
         sd = np.sqrt(np.maximum(np.asarray(self.covariance)[..., 0, 0], 0.0))
         return [("variant", repr(self.variant)), ("R", f"{angle_pm(self.R, sd)} (the filter's own covariance)"),
                 ("samples", str(np.shape(self.history)[-2]))]
 
     def __repr__(self) -> str:
-        from ._display import call
+        from .._display import call
 
         items = self._items()
         return call("KalmanResult", [items[0], ("R", items[1][1].split(" (")[0]), items[2]])
@@ -153,7 +153,7 @@ class KalmanResult(Result):
     def summary(self) -> str:
         """The final estimate in arcseconds with the filter's own standard deviation of R (which is
         right only when the noise_sd given to the filter is)."""
-        from ._display import lines
+        from .._display import lines
 
         return lines([("method", "Kalman filter")] + self._items())
 

@@ -29,8 +29,8 @@ import math
 import numpy as np
 from scipy.linalg import solve_triangular
 
-from . import _validation as v
-from .model import sample_times, signal_jacobian
+from .. import _validation as v
+from ..model.motion import sample_times, signal_jacobian
 
 __all__ = ["fisher_information", "cramer_rao_bound"]
 

@@ -36,9 +36,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _validation as v
-from .result import Result
-from .spikes import find_spikes
+from .. import _validation as v
+from ..result import Result
+from ..recordings.spikes import find_spikes
 
 __all__ = ["ClassicalEstimate", "turning_points", "fit_turning_points", "fit_transit", "model_bias", "DAMPING_BIAS_LEVEL",
            "band_mean_standard_error",
@@ -100,19 +100,19 @@ class ClassicalEstimate(Result):
         raise ValueError(f"method {self.method!r} fits no curve (it reads turning points or crossings)")
 
     def _items(self):
-        from ._display import angle_pm
+        from .._display import angle_pm
 
         return [("method", repr(self.method)), ("R", angle_pm(self.R, self.standard_error)),
                 ("parts", f"{np.size(self.parts)} ({self.dof} degrees of freedom)"), ("rejected", str(self.rejected))]
 
     def __repr__(self) -> str:
-        from ._display import call
+        from .._display import call
 
         return call("ClassicalEstimate", self._items())
 
     def summary(self) -> str:
         """A readable report in arcseconds."""
-        from ._display import lines
+        from .._display import lines
 
         return lines(self._items())
 

@@ -39,8 +39,8 @@ import math
 import mpmath
 import numpy as np
 
-from . import _validation as v
-from ._precision import EPS, until_double_accurate
+from .. import _validation as v
+from .._precision import EPS, until_double_accurate
 from .lsq import LSQEstimate, check_gamma, design_matrix, make_estimate, regressors, require_conditioning, \
     residual_standard_error
 

@@ -33,10 +33,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import solve_triangular
 
-from . import _validation as v
-from ._precision import EPS
-from .model import signal
-from .result import Result
+from .. import _validation as v
+from .._precision import EPS
+from ..model.motion import signal
+from ..result import Result
 
 __all__ = [
     "LSQEstimate",
@@ -137,12 +137,12 @@ class LSQEstimate(Result):
         return signal(t, self.R, self.Ac, self.As, self.omega)
 
     def _items(self):
-        from ._display import angle, number
+        from .._display import angle, number
 
         return [("R", angle(self.R)), ("amplitude", angle(self.amplitude)), ("phase", number(self.phase, " rad", 4))]
 
     def __repr__(self) -> str:
-        from ._display import call
+        from .._display import call
 
         return call("LSQEstimate", self._items())
 
@@ -150,7 +150,7 @@ class LSQEstimate(Result):
         """The estimate in arcseconds (a batch as its mean and spread). Its standard error, ``standard_error``,
         assumes white noise; :func:`gyrograv.recording.fit_recording` gives one under a noise model chosen
         from the data."""
-        from ._display import angle_pm, lines
+        from .._display import angle_pm, lines
 
         items = self._items()
         try:

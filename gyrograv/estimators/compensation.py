@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from . import _validation as v
+from .. import _validation as v
 from .errors import SOURCES, error_state_map
 from .lsq import amplitude_phase, fit_lsq
 

@@ -53,8 +53,8 @@ from pathlib import Path
 import numpy as np
 
 from .classical import band_matrix
-from .result import Result
-from .scenario import ARCSEC
+from ..result import Result
+from ..units import ARCSEC
 
 __all__ = ["TurningPointReadings", "TurningPointEstimate", "parse_angle", "format_dms", "read_turning_points",
            "schuler_means", "multipoint_weights", "fit_schuler", "fit_damped", "data_path", "read_printed_table",
@@ -400,13 +400,13 @@ class TurningPointEstimate(Result):
         return items + [("warning", w) for w in self.warnings]
 
     def __repr__(self) -> str:
-        from ._display import call
+        from .._display import call
 
         return call("TurningPointEstimate", self._items()[:2])
 
     def summary(self) -> str:
         """A readable report (R in D°M'S", standard errors in arcseconds)."""
-        from ._display import lines
+        from .._display import lines
 
         return lines(self._items())
 
@@ -478,7 +478,7 @@ def _lag1(x):
 
 
 def _whiteness(x):
-    from .noise import ljung_box
+    from ..recordings.noise import ljung_box
 
     return ljung_box(x, max(1, min(10, x.size // 4)))
 
