@@ -58,8 +58,8 @@ from scipy.optimize import minimize_scalar
 from scipy.linalg import lapack as _lapack
 from scipy.special import chdtrc  # the chi-square survival function (scipy.stats costs 0.3 s to import)
 
-from . import _validation as v
-from .scenario import ARCSEC
+from .. import _validation as v
+from ..units import ARCSEC
 
 __all__ = ["NoiseModel", "WHITE", "KINDS", "loglikelihood", "estimate_noise", "whiteness", "ljung_box",
            "hac_standard_error", "ESCALATE_ALPHA", "WALK_EVIDENCE"]

@@ -40,7 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .scenario import ARCSEC
+from ..units import ARCSEC
 
 __all__ = ["read_recording", "Recording", "RecordingFileError", "ANGLE_UNITS", "TIME_UNITS", "DELIMITERS"]
 
@@ -159,7 +159,7 @@ def read_recording(path, *, time_column: str | int = "time", angle_column: str |
     has_header = bool(header)
     sep = _delimiter(delimiter)
     if max_rows is not None:
-        from ._validation import integer
+        from .._validation import integer
 
         max_rows = integer(max_rows, "max_rows", 3, 10**12)
     if progress is not None and not callable(progress):

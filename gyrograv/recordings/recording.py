@@ -47,10 +47,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _validation as v
+from .. import _validation as v
 from .noise import KINDS, WALK_EVIDENCE, WHITE, NoiseModel, estimate_noise, loglikelihood, low_frequency_p, whiteness
-from .result import Result
-from .scenario import ARCSEC
+from ..result import Result
+from ..units import ARCSEC
 
 __all__ = ["Fit", "fit_recording", "model_average", "METHODS", "MIN_SAMPLES_PER_PERIOD", "MAX_PERIODS", "PERIOD_MISMATCH",
            "MIN_PERIODS_DISTURBANCE", "WHITENESS_ALPHA"]
@@ -158,7 +158,7 @@ class Fit(Result):
         than a tenth of their standard error (``gyrograv._display.to_precision``); a
         parameter without one gets six significant digits.
         """
-        from ._display import measured
+        from .._display import measured
 
         def angle(x, digits=3):
             return "n/a" if not math.isfinite(x) else f"{x / ARCSEC:.{digits}g}''"
@@ -188,7 +188,7 @@ class Fit(Result):
         return "\n".join(lines)
 
     def __repr__(self) -> str:
-        from ._display import measured
+        from .._display import measured
 
         r = measured(self.R, self.standard_error, "''", ARCSEC)
         return (f"Fit(method={self.method!r}, R={r}, "
@@ -366,7 +366,7 @@ def _residual_spikes(r, w=None):
 # --- the joint fit with model choice ---------------------------------------------------------
 
 def _joint_jacobian(t, j):
-    from .model import signal_jacobian
+    from ..model.motion import signal_jacobian
 
     disturbance = math.isfinite(j.tau)
     case = "frequency_damping_disturbance_unknown" if disturbance else "frequency_and_damping_unknown"
@@ -384,7 +384,7 @@ def _whitened_rss(psi, t, j, whiten):
 
 def _warm_starts(start, T):
     """JointEstimate starts for each signal model (keyed (transient, drift)), from a previous Fit."""
-    from .joint import JointEstimate
+    from ..estimators.joint import JointEstimate
 
     if start is None:
         return None
@@ -428,7 +428,7 @@ def _fit_joint(psi, t, omega, disturbance, noise, start=None, drift="auto"):
 
     Returns (best fit, its noise model, its whitened residuals, notes, warnings, R, standard error,
     whitened design of the best fit)."""
-    from .joint import _TAU_AT_BOUND, fit_joint
+    from ..estimators.joint import _TAU_AT_BOUND, fit_joint
     from .noise import hac_standard_error
 
     warnings = []
@@ -895,7 +895,7 @@ def _joint_result(psi, t, epoch, period, disturbance, noise, rejected, notes, st
 
 
 def _linear_result(psi, t, epoch, period, method, noise, rejected, notes):
-    from .lsq import fit_lsq, stamped_operator
+    from ..estimators.lsq import fit_lsq, stamped_operator
 
     omega = 2 * math.pi / period
     if psi.size <= 3:
@@ -908,7 +908,7 @@ def _linear_result(psi, t, epoch, period, method, noise, rejected, notes):
         if not uniform:
             raise ValueError("the cofactor route (the paper's closed-form sums (8)) needs a uniform step; these "
                              "time stamps are not uniform (jitter or gaps): use method='lsq', the same estimator on any stamps")
-        from .cofactor import fit_lsq_cofactor
+        from ..estimators.cofactor import fit_lsq_cofactor
 
         est = fit_lsq_cofactor(psi, float(t[1]), omega)
         notes.append("the cofactor route is least squares solved in closed form (the paper's sums (8)): the same "
@@ -965,7 +965,7 @@ def _linear_result(psi, t, epoch, period, method, noise, rejected, notes):
 def _classical_result(psi, t, epoch, period, method, rejected, notes):
     from scipy.special import stdtr  # Student's t distribution function (scipy.stats is slow to import)
 
-    from .classical import fit_transit, fit_turning_points
+    from ..estimators.classical import fit_transit, fit_turning_points
 
     fit = (fit_turning_points if method == "turning-points" else fit_transit)(psi, t=t, reject_spikes=False)
     warnings = []
@@ -997,7 +997,7 @@ def _classical_result(psi, t, epoch, period, method, rejected, notes):
 def _classical_bias_warning(psi, t, epoch, period, method, R, se):
     """The warning the linear methods give, for the classical ones: their bias on the joint fit's noiseless
     curve of this record (:func:`gyrograv.classical.model_bias`), when above DAMPING_BIAS_LEVEL standard errors."""
-    from .classical import DAMPING_BIAS_LEVEL, model_bias
+    from ..estimators.classical import DAMPING_BIAS_LEVEL, model_bias
 
     guess = period or _crossing_period(psi, t)
     if guess is None or not math.isfinite(se):

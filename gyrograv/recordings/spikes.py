@@ -21,7 +21,7 @@ import numpy as np
 from scipy.ndimage import maximum_filter1d
 from scipy.special import ndtri
 
-from . import _validation as v
+from .. import _validation as v
 
 __all__ = ["find_spikes", "DEGREE", "NEIGHBOURS", "SUSPECT_LEVEL", "FALSE_ALARM", "MAX_PASSES",
            "MAX_VARIANCE_FACTOR", "BLOCK", "BLOCK_PAD"]
