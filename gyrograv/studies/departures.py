@@ -56,7 +56,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .scenario import ARCSEC, NOMINAL
+from ..model.scenario import NOMINAL
+from ..units import ARCSEC
 
 __all__ = ["Departure", "CASES", "DEPARTURES", "OUTSIDE", "OUTSIDE_CASES", "recordings", "true_bound", "study", "table",
            "ESTIMATORS", "verdict_rows"]
@@ -177,7 +178,7 @@ def _ar1(t, sd, time, records, rng):
 
 
 def _transient(d: Departure):
-    from .model import exponential_disturbance
+    from ..model.motion import exponential_disturbance
 
     if not d.transient:
         return None
@@ -188,7 +189,7 @@ def _transient(d: Departure):
 def recordings(case: str, records: int, *, seed: int, periods: float = 3.5, frequency_error: float = 0.01):
     """Seeded records of one case (of :data:`DEPARTURES` or :data:`OUTSIDE`): ``(t, psi (records, n),
     told_period, true_R)``; true_R is the zero at the first sample where the zero moves."""
-    from .model import simulate
+    from ..model.motion import simulate
 
     if case not in _ALL:
         raise ValueError(f"case must be one of {CASES + OUTSIDE_CASES}, got {case!r}")
@@ -234,7 +235,7 @@ def true_bound(case: str, t) -> float:
     robust fit that finds them removes them; the slow wander as a random-phase sinusoid). For the
     large swing the Jacobian is the small-oscillation model's at that amplitude.
     """
-    from .model import signal_jacobian
+    from ..model.motion import signal_jacobian
 
     d = _ALL[case]
     sc = NOMINAL
@@ -257,7 +258,7 @@ def true_bound(case: str, t) -> float:
 
 def _lsq(t, psi, period):
     """The paper's LSQ at the told frequency, with its white-noise standard error (the residual RMS)."""
-    from .lsq import stamped_operator
+    from ..estimators.lsq import stamped_operator
 
     omega = 2 * math.pi / period
     op = stamped_operator(t - t[0], omega)
@@ -271,14 +272,14 @@ def _lsq(t, psi, period):
 
 def _ukf(t, psi, period):
     """The unscented Kalman filter with the frequency and the damping in its state, told the nominal noise."""
-    from .kalman import fit_kalman
+    from ..estimators.kalman import fit_kalman
 
     kf = fit_kalman(psi, omega=2 * math.pi / period, t=t, noise_sd=NOMINAL.noise_sd, variant="ukf")
     return np.asarray(kf.R), np.sqrt(kf.covariance[:, 0, 0]), np.zeros(len(psi), bool)
 
 
 def _turning_points(t, psi, period):
-    from .classical import fit_turning_points
+    from ..estimators.classical import fit_turning_points
 
     R, se = np.full(len(psi), np.nan), np.full(len(psi), np.nan)
     for i, record in enumerate(psi):
@@ -298,7 +299,7 @@ def _joint(t, psi, period, reference=None):
     cold start (tested). :func:`study` passes the mean of the whole case, so that its answer
     does not depend on how the records are shared out.
     """
-    from .recording import fit_recording
+    from ..recordings.recording import fit_recording
 
     R, se, warned = np.empty(len(psi)), np.empty(len(psi)), np.zeros(len(psi), bool)
     mean = fit_recording(psi.mean(axis=0) if reference is None else reference, t, period=period)
@@ -433,7 +434,7 @@ def table(rows: list, case: str | None = None) -> str:
     of :data:`CHAOTIC` to two significant digits throughout. The coverage is a count of records
     and is printed as it is. The full values are in the rows.
     """
-    from ._display import significant, to_uncertainty
+    from .._display import significant, to_uncertainty
 
     chosen = [r for r in rows if case is None or r["case"] == case]
     head = (f"{'case':<13} {'estimator':<15} {'RMS':>8} {'mean SE':>8} {'coverage':>9} {'95 % interval':>14} "

@@ -33,8 +33,8 @@ from typing import Any
 
 import numpy as np
 
-from . import _validation as v
-from .scenario import ARCSEC
+from .. import _validation as v
+from ..units import ARCSEC
 
 __all__ = ["LSQ", "Kalman", "Compensated", "TrueCompensated", "PerRecord", "Joint", "MaximumLikelihood",
            "monte_carlo", "run_tasks", "bias_rms", "nearest", "first_reaching", "settled_from", "predicted_rms"]
@@ -46,7 +46,7 @@ class LSQ:
     dt: float
 
     def __call__(self, records, omega):
-        from .lsq import fit_lsq
+        from ..estimators.lsq import fit_lsq
         return np.atleast_1d(fit_lsq(records, self.dt, omega).R)
 
 
@@ -60,7 +60,7 @@ class Kalman:
     options: dict = field(default_factory=dict)
 
     def __call__(self, records, omega):
-        from .kalman import fit_kalman
+        from ..estimators.kalman import fit_kalman
         return np.atleast_1d(fit_kalman(records, self.dt, omega, noise_sd=self.noise_sd, variant=self.variant, **self.options).R)
 
 
@@ -72,7 +72,7 @@ class Compensated:
     options: dict = field(default_factory=dict)
 
     def __call__(self, records, omega):
-        from .compensation import fit_compensated
+        from ..estimators.compensation import fit_compensated
         return np.atleast_1d(fit_compensated(records, self.dt, omega, **self.options)[0].R)
 
 
@@ -87,14 +87,14 @@ class TrueCompensated:
     sources: tuple = ("nonlinearity", "damping", "frequency_mismatch", "disturbance")
 
     def __post_init__(self):
-        from .scenario import RECORD_SOURCES
+        from ..model.scenario import RECORD_SOURCES
         unknown = set(self.sources) - set(RECORD_SOURCES)
         if unknown:
             raise ValueError(f"unknown sources {sorted(unknown)}; allowed: {sorted(RECORD_SOURCES)}")
 
     def __call__(self, records, omega):
-        from .errors import error_terms
-        from .lsq import fit_lsq
+        from ..estimators.errors import error_terms
+        from ..estimators.lsq import fit_lsq
         sc, on = self.scenario, set(self.sources)
         terms = error_terms(np.shape(records)[-1], sc.sampling_step, omega, A=sc.amplitude, beta=sc.phase,
                             xi=sc.damping if "damping" in on else 0.0,
@@ -139,7 +139,7 @@ class Joint:
             raise ValueError("fallback=True falls back from disturbance=True: pass options={'disturbance': True}")
 
     def _fit(self, records, omega, options):
-        from .joint import fit_joint_batch
+        from ..estimators.joint import fit_joint_batch
         fits = fit_joint_batch(records, self.dt, omega, raise_on_failure=False, **options)
         return np.array([f.R if f.converged else np.nan for f in fits])
 
@@ -159,7 +159,7 @@ class MaximumLikelihood:
     dt: float
 
     def __call__(self, records, omega):
-        from .joint import fit_joint_batch
+        from ..estimators.joint import fit_joint_batch
         fits = fit_joint_batch(records, self.dt, omega, nonnegative_damping=False, raise_on_failure=False)
         return np.array([f.R if f.converged else np.nan for f in fits])
 
@@ -306,8 +306,8 @@ def predicted_rms(scenario, observation_periods: float, unit: float = ARCSEC) ->
     """RMS error of the uncompensated LSQ estimate predicted without simulation: the first-order bias of
     the five sources (:func:`gyrograv.errors.summed_error`) and the noise-limited spread
     sigma_R (the cofactor inverse, in 40 digits) added in quadrature, in ``unit``."""
-    from .cofactor import cramer_inverse
-    from .errors import summed_error
+    from ..estimators.cofactor import cramer_inverse
+    from ..estimators.errors import summed_error
     sc = scenario
     n = sc.n_samples(observation_periods)
     bias = summed_error(sc, observation_periods)

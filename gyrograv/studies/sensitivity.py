@@ -26,8 +26,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from .errors import projected_error_states
-from .scenario import ARCSEC, NOMINAL
+from ..estimators.errors import projected_error_states
+from ..model.scenario import NOMINAL
+from ..units import ARCSEC
 
 __all__ = ["Quantity", "QUANTITIES", "GRIDS", "quantities", "sweep", "flips", "table", "ranges"]
 
