@@ -52,7 +52,7 @@ __all__ = ["main", "read_recording", "METHODS", "UNITS"]
 # The estimators, joint first (the default); kept in step with gyrograv.recording.METHODS by a test,
 # and written out here so that --help does not import the fitting code.
 METHODS = ("joint", "lsq", "cofactor", "kalman", "turning-points", "transit")
-from .csvfile import ANGLE_UNITS as _UNIT_RAD  # noqa: E402 (numpy only: the reader imports pandas when it reads)
+from ..recordings.csvfile import ANGLE_UNITS as _UNIT_RAD  # noqa: E402 (numpy only: the reader imports pandas when it reads)
 
 UNITS = tuple(_UNIT_RAD)
 _PLOT_FORMATS = ("png", "pdf", "svg", "svgz", "ps", "eps", "jpg", "jpeg", "tif", "tiff", "webp")
@@ -75,13 +75,13 @@ class InputError(ValueError):
 
 def read_recording(path, **options):
     """:func:`gyrograv.csvfile.read_recording` (kept here for callers of earlier versions)."""
-    from .csvfile import read_recording as read
+    from ..recordings.csvfile import read_recording as read
 
     return read(path, **options)
 
 
 def _parser():
-    from . import __version__
+    from .. import __version__
 
     p = argparse.ArgumentParser(
         prog="gyrograv",
@@ -146,7 +146,7 @@ class _SampleAction(argparse.Action):
         super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kwargs)
 
     def __call__(self, parser, namespace, values, option_string=None):
-        from .sample import sample_path
+        from ..sample import sample_path
 
         print(sample_path())
         parser.exit()
@@ -234,7 +234,7 @@ def _main(argv) -> int:
     except InputError as exc:
         _error(str(exc))
         return 2
-    from . import __version__
+    from .. import __version__
 
     results = []
     progress = _progress(args.recordings)
@@ -350,7 +350,7 @@ def _check_arguments(args) -> dict:
         except ImportError:
             raise InputError("--plot needs matplotlib, which is not installed: pip install 'gyrograv[plots]' "
                              "(or run without --plot)") from None
-    from ._outputs import OutputError, plan
+    from .outputs import OutputError, plan
 
     inputs = list(args.recordings)  # "-" stands for the file behind standard input
     targets, seen = {}, {}
@@ -372,8 +372,8 @@ def _one(path, args, version, start=None) -> dict:
     """Read and fit one file: a result row with the Fit, or with the error that stopped it."""
     row = {"file": str(path), "tool": f"gyrograv {version}", "fit": None, "error": None, "record": None}
     try:
-        from .csvfile import read_recording as read
-        from .recording import fit_recording
+        from ..recordings.csvfile import read_recording as read
+        from ..recordings.recording import fit_recording
 
         bar = _FileProgress(path)
         try:
@@ -451,7 +451,7 @@ _ANGLES = {"R", "A", "D", "Ac", "As", "residual_rms", "standard_error", "H3s", "
 
 
 def _report(fit, unit, row) -> str:
-    from ._display import measured, to_precision
+    from .._display import measured, to_precision
 
     scale = _UNIT_RAD[unit]
 
@@ -536,7 +536,7 @@ def _lines(results, unit) -> str:
         if r["error"] is not None:
             out.append(f"{name:<{width}}  FAILED: {r['error']}")
             continue
-        from ._display import measured
+        from .._display import measured
 
         fit = r["fit"]
         scale = _UNIT_RAD[unit]
@@ -576,7 +576,7 @@ def _payload(r, unit) -> dict:
 def _write_outputs(targets, results, args) -> bool:
     """Render every output to memory, then write them all (:mod:`gyrograv._outputs`); False and a
     message if any cannot be written, with no existing file replaced."""
-    from ._outputs import WriteFailure, write_all
+    from .outputs import WriteFailure, write_all
 
     rendered = []
     try:
@@ -624,7 +624,7 @@ def _figure(r, unit, fmt) -> bytes:
 
     matplotlib.use("Agg")
 
-    from .plots import recording_fit
+    from ..plots import recording_fit
 
     record, fit = r["record"], r["fit"]
     fig = recording_fit(record.t, record.psi, fit, angle_scale=_UNIT_RAD[unit], angle_unit=unit,
@@ -657,8 +657,8 @@ def _turning_points_main(args) -> int:
     if args.recordings.count("-") > 1:
         _error("standard input ('-') can be read once")
         return 2
-    from . import __version__
-    from .reversal import fit_damped, fit_schuler, read_turning_points
+    from .. import __version__
+    from ..estimators.reversal import fit_damped, fit_schuler, read_turning_points
 
     failed, blocks = 0, []
     for path in args.recordings:
@@ -688,8 +688,8 @@ def _turning_points_main(args) -> int:
 
 
 def _turning_points_report(path, readings, schuler, damped, version) -> str:
-    from .reversal import format_dms
-    from .scenario import ARCSEC
+    from ..estimators.reversal import format_dms
+    from ..units import ARCSEC
 
     def se(x):
         return "n/a" if not math.isfinite(x) else f'{x / ARCSEC:.2g}"'
@@ -753,7 +753,7 @@ def _untidy_reading(args) -> dict:
 
 def _check_day_arguments(args):
     """The options of issue 26 that can be checked before any file is read."""
-    from .csvfile import RecordingFileError, _untidy_arguments
+    from ..recordings.csvfile import RecordingFileError, _untidy_arguments
 
     try:
         _untidy_arguments(args.skip_rows, args.date, args.time_format, args.valid_column, args.valid_value)
@@ -781,7 +781,7 @@ def _period_for(record, args, disturbance):
     for the linear methods, which take it as exact)."""
     if args.period is not None or args.method in ("turning-points", "transit"):
         return args.period, []
-    from .recording import _crossing_period, fit_recording
+    from ..recordings.recording import _crossing_period, fit_recording
 
     measured = _crossing_period(record.psi, record.t - record.t[0])
     if measured is None:
@@ -823,7 +823,7 @@ def _with_period_notes(fit, notes, args):
     one by more than --period-uncertainty."""
     import dataclasses
 
-    from ._display import measured
+    from .._display import measured
 
     extra = list(notes)
     if args.period is not None and args.period_uncertainty is not None and "period" in fit.parameters:
@@ -843,7 +843,7 @@ def _in_unit(text, unit):
     """A sentence of the library's (angles in arcseconds, written 12.3'') with its angles in ``unit``."""
     import re
 
-    from .scenario import ARCSEC
+    from ..units import ARCSEC
 
     scale = ARCSEC / _UNIT_RAD[unit]
     text = re.sub(r"method='([\w-]+)'", r"--method \1", text)  # the option, where the library names its argument
@@ -851,7 +851,7 @@ def _in_unit(text, unit):
 
 
 def _damping(fit):
-    from .day import damping_per_period
+    from ..recordings.day import damping_per_period
 
     return damping_per_period(fit.parameters["xi"], fit.parameters["period"], fit.standard_errors.get("xi", math.nan))
 
@@ -891,8 +891,8 @@ def _day_text(results, unit):
     """The --summary block: the files' R combined (gyrograv.day.combine)."""
     import numpy as np
 
-    from ._display import measured
-    from .day import AGREEMENT_LEVEL, combine
+    from .._display import measured
+    from ..recordings.day import AGREEMENT_LEVEL, combine
 
     scale = _UNIT_RAD[unit]
     use = _combinable(results)
@@ -925,8 +925,8 @@ def _day_figure(results, unit, fmt) -> bytes:
 
     matplotlib.use("Agg")
 
-    from .day import combine
-    from .plots import day_summary
+    from ..recordings.day import combine
+    from ..plots import day_summary
 
     scale = _UNIT_RAD[unit]
     use = [r for r in results if r["fit"] is not None and math.isfinite(r["fit"].R)]
