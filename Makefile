@@ -81,7 +81,7 @@ browser: $(STAMP) chromium
 	$(BIN)/python tests/browser_check.py book/_build/html
 
 notebooks: $(STAMP)
-	$(BIN)/python -m gyrograv.book notebooks/*.ipynb
+	$(BIN)/python -m gyrobook.book notebooks/*.ipynb
 
 bench: $(STAMP)
 	$(BIN)/python tests/benchmarks/run.py

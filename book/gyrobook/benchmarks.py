@@ -28,7 +28,7 @@ import tracemalloc
 
 import numpy as np
 
-from .model import sample_times, signal
+from gyrograv.model.motion import sample_times, signal
 
 __all__ = [
     "best_time",
@@ -77,7 +77,7 @@ def _joint_by_curve_fit(r, t, dt, omega):
     state at ``omega``: the alternative a user would pick, against which the joint fits are timed."""
     from scipy.optimize import curve_fit
 
-    from .lsq import fit_lsq
+    from gyrograv.estimators.lsq import fit_lsq
 
     def model(t, R, Ac, As, w, xi):
         return signal(t, R, Ac, As, w, xi)
@@ -88,7 +88,7 @@ def _joint_by_curve_fit(r, t, dt, omega):
 
 def _records(m: int, n: int, seed: int) -> np.ndarray:
     """m records of model (4) plus noise (the estimators' cost does not depend on the values)."""
-    from .lsq import regressors
+    from gyrograv.estimators.lsq import regressors
 
     s, c = regressors(n, _OMEGA * _DT)
     clean = 1e-4 + 0.02 * s + 0.01 * c
@@ -137,7 +137,7 @@ def lsq_costs(n_values=(100, 300, 1000, 3000, 10000), *, records: int = 1000, lo
     """
     from scipy.optimize import curve_fit
 
-    from .lsq import design_matrix, fit_lsq
+    from gyrograv.estimators.lsq import design_matrix, fit_lsq
 
     rows = []
     for n in n_values:
@@ -172,7 +172,7 @@ def lsq_costs(n_values=(100, 300, 1000, 3000, 10000), *, records: int = 1000, lo
 
 def lsq_batch_scaling(m_values=(1, 10, 100, 1000, 10000), *, n: int = 1000, seed: int = 0) -> list:
     """Seconds per batch of the batched LSQ and of the floor as the number of records m grows."""
-    from .lsq import fit_lsq
+    from gyrograv.estimators.lsq import fit_lsq
 
     rows = []
     for m in m_values:
@@ -189,7 +189,7 @@ def lsq_extra_memory(m: int = 2000, n: int = 2000, seed: int = 0) -> dict:
     The data are read in place, never copied: the extra memory is the (m, 4) product and the
     (m,)-sized fields of the result, a few dozen bytes per record whatever n is.
     """
-    from .lsq import fit_lsq
+    from gyrograv.estimators.lsq import fit_lsq
 
     psi = _records(m, n, seed)
     fit_lsq(psi, _DT, _OMEGA)  # the cached operator is not counted: it is per (n, omega)
@@ -213,7 +213,7 @@ def kalman_costs(n_values=(420, 1260, 2520), *, records: int = 200, filterpy_rec
     nothing, differ by more (1e-9 relative); the difference decays to rounding within a few
     dozen samples.
     """
-    from .kalman import fit_kalman
+    from gyrograv.estimators.kalman import fit_kalman
 
     sd = 1e-5
     rows = []
@@ -254,8 +254,8 @@ def joint_costs(periods=(1.5, 3.0, 6.0), *, records: int = 30, seed: int = 3) ->
     away).
     """
 
-    from .joint import fit_joint, fit_joint_batch
-    from .scenario import NOMINAL as sc
+    from gyrograv.estimators.joint import fit_joint, fit_joint_batch
+    from gyrograv.model.scenario import NOMINAL as sc
 
     rows = []
     for P in periods:
@@ -291,8 +291,8 @@ def linearised_costs(records: int = 1000, *, periods: float = 3.0, compare: int 
     on ``records`` nominal records, against curve_fit and fit_joint per record (timed on ``compare``
     of them), and the largest difference from fit_joint in standard errors over those."""
 
-    from .joint import fit_joint, fit_joint_linearised
-    from .scenario import NOMINAL as sc
+    from gyrograv.estimators.joint import fit_joint, fit_joint_linearised
+    from gyrograv.model.scenario import NOMINAL as sc
 
     t, clean, omega = sc.simulate_record(periods)
     psi = clean + np.random.default_rng(seed).normal(0.0, sc.noise_sd, size=(records, t.size))
@@ -322,11 +322,11 @@ def stamped_costs(periods: float = 3.5, *, records: int = 20, seed: int = 5) -> 
     (AR(1)) noise, where the noise models cost most. Also the largest difference in R between
     the two grids' answers, in standard errors of the joint fit.
     """
-    from . import departures
-    from .joint import fit_joint
-    from .lsq import fit_lsq
-    from .recording import fit_recording
-    from .scenario import NOMINAL as sc
+    from gyrograv.studies import departures
+    from gyrograv.estimators.joint import fit_joint
+    from gyrograv.estimators.lsq import fit_lsq
+    from gyrograv.recordings.recording import fit_recording
+    from gyrograv.model.scenario import NOMINAL as sc
 
     t, psi, period, _ = departures.recordings("white", records, seed=seed, periods=periods)
     rng = np.random.default_rng(seed)
@@ -371,7 +371,7 @@ def cli_batch_costs(files: int = 200, *, separate: int = 10, method: str = "join
     import sys
     import tempfile
 
-    from .sample import sample_path
+    from gyrograv.sample import sample_path
 
     folder = tempfile.mkdtemp(prefix="gyrograv-bench-")
     try:
@@ -413,7 +413,7 @@ def cli_day_costs(files: int = 50, *, separate: int = 5) -> dict:
     import sys
     import tempfile
 
-    from .sample import sample_path
+    from gyrograv.sample import sample_path
 
     rows = np.loadtxt(sample_path(), delimiter=",", skiprows=1)
     rng = np.random.default_rng(26)

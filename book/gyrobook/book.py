@@ -89,7 +89,7 @@ def main(argv=None) -> int:
     import sys
     paths = sys.argv[1:] if argv is None else argv
     if not paths:
-        print("usage: python -m gyrograv.book NOTEBOOK.ipynb ...", file=sys.stderr)
+        print("usage: python -m gyrobook.book NOTEBOOK.ipynb ...", file=sys.stderr)
         return 2
     for path in sync(paths):
         print("wrote", path)
