@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from .scenario import ARCSEC
+from .units import ARCSEC
 
 
 def angle(x, digits: int = 4) -> str:

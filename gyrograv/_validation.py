@@ -176,7 +176,7 @@ def time_grid(n: int, dt=None, t=None) -> tuple[np.ndarray, float, float | None]
     itself, or the mean step of stamps whose steps agree to :data:`UNIFORM_TOLERANCE`), else
     ``None``. Exactly one of ``dt`` and ``t`` must be given.
     """
-    from .model import sample_times  # here: the model module imports this one
+    from .model.motion import sample_times  # here: the model module imports this one
 
     if (dt is None) == (t is None):
         raise ValueError("give either dt (a uniform sampling step, s) or t (the sample times, s), not both or neither")

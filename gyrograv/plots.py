@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .scenario import ARCSEC
+from .units import ARCSEC
 """One arcsecond in radians."""
 
 STYLE = {
@@ -377,7 +377,7 @@ def turning_point_run(readings, *, reference: float, title: str, printed=None, l
     """
     import matplotlib.pyplot as plt
 
-    from .reversal import format_dms, schuler_means
+    from .estimators.reversal import format_dms, schuler_means
 
     a = np.asarray(readings, dtype=float)
     N = (schuler_means(a) - reference) / ARCSEC
