@@ -29,7 +29,7 @@ def examples(n):
 
 def run(*args):
     """The tool in this process (the import is paid once for the whole file), as a subprocess would see it."""
-    from gyrograv import cli
+    from gyrograv.cli import command as cli
 
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):

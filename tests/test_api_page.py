@@ -63,7 +63,7 @@ def test_every_public_callable_has_a_docstring(name):
 
 @pytest.mark.parametrize("name", sorted(DATA))
 def test_every_public_constant_has_a_docstring_in_its_module(name):
-    source = Path(gyrograv.__file__).with_name(f"{gyrograv._EXPORTS[name]}.py").read_text()
+    source = Path(gyrograv.__file__).parent.joinpath(*gyrograv._EXPORTS[name].split(".")).with_suffix(".py").read_text()
     assert re.search(rf'^{name} = .*\n"""\S', source, re.M), f"{name} has no docstring after its assignment"
 
 

@@ -3,7 +3,7 @@ reference routes' answers. No timing is asserted: times belong to the machine (s
 
 import pytest
 
-from gyrograv import benchmarks as B
+from gyrobook import benchmarks as B
 
 
 def test_best_time_is_positive_and_counts_calls():

@@ -8,7 +8,7 @@ import shutil
 
 import pytest
 
-from gyrograv import book
+from gyrobook import book
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))

@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from gyrograv import classical as C
-from gyrograv.model import simulate
-from gyrograv.scenario import ARCSEC, NOMINAL as S
+from gyrograv.estimators import classical as C
+from gyrograv.model.motion import simulate
+from gyrograv.model.scenario import NOMINAL as S
+from gyrograv.units import ARCSEC
 
 N_NOMINAL = S.n_samples(3.5)  # 1471 samples at 1 s
 
@@ -246,8 +247,8 @@ def test_model_bias_is_zero_on_an_undamped_swing_and_found_on_a_damped_one():
     import math
 
     from gyrograv import fit_recording
-    from gyrograv.classical import model_bias
-    from gyrograv.model import signal
+    from gyrograv.estimators.classical import model_bias
+    from gyrograv.model.motion import signal
 
     t = np.arange(0.0, 6 * 420.0, 1.0)
     omega = 2 * math.pi / 420

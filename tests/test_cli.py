@@ -9,7 +9,8 @@ import sys
 import numpy as np
 import pytest
 
-from gyrograv import cli, sample
+from gyrograv import sample
+from gyrograv.cli import command as cli
 from support import run
 
 
@@ -168,7 +169,7 @@ def sample_rows():
 
 
 def test_the_cli_lists_the_librarys_methods():
-    from gyrograv import recording
+    from gyrograv.recordings import recording
 
     assert cli.METHODS == recording.METHODS
 
@@ -295,7 +296,7 @@ def test_no_progress_bar_when_stderr_is_not_a_terminal(tmp_path):
 
 
 def test_start_up_imports_neither_sympy_nor_matplotlib():
-    code = ("import sys, gyrograv.cli as c; c.main([sys.argv[1], '--period', '420', '--units', 'arcsec']); "
+    code = ("import sys, gyrograv.cli.command as c; c.main([sys.argv[1], '--period', '420', '--units', 'arcsec']); "
             "print(sorted(m for m in ('sympy', 'matplotlib', 'scipy.stats') if m in sys.modules))")
     p = subprocess.run([sys.executable, "-c", code, str(sample.sample_path())], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr

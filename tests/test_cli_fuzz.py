@@ -15,7 +15,7 @@ import math
 import numpy as np
 from hypothesis import given, strategies as st
 
-from gyrograv import cli
+from gyrograv.cli import command as cli
 from support import examples
 
 T = np.arange(0, 1300, 10.0)

@@ -208,7 +208,7 @@ def test_writing_through_standard_output_appends_to_the_file_behind_it(tmp_path)
 @pytest.mark.parametrize("how", ["made a directory during the fit", "immutable", "rename fails"])
 def test_a_batch_is_written_all_or_nothing(tmp_path, monkeypatch, how):
     """--json A.json --table B.csv with B.csv unwritable at the end: A.json was replaced, and the message said not."""
-    from gyrograv import _outputs, cli
+    from gyrograv.cli import outputs as _outputs, command as cli
 
     a, b = tmp_path / "A.json", tmp_path / "B.csv"
     a.write_text(PRE)
@@ -247,7 +247,7 @@ def test_a_batch_is_written_all_or_nothing(tmp_path, monkeypatch, how):
 
 def test_the_rollback_restores_a_hard_linked_output_too(tmp_path, monkeypatch):
     """The device written last fails: the table rewritten in place (it has two links) gets its old bytes back."""
-    from gyrograv import _outputs
+    from gyrograv.cli import outputs as _outputs
 
     h, h2 = tmp_path / "h.csv", tmp_path / "h2.csv"
     h.write_text("old,table\n")
@@ -275,7 +275,7 @@ def test_two_hard_links_of_one_file_are_one_output(tmp_path):
 
 
 def test_a_fifo_without_a_reader_is_refused_not_waited_on_forever(tmp_path, monkeypatch):
-    from gyrograv import _outputs
+    from gyrograv.cli import outputs as _outputs
 
     monkeypatch.setattr(_outputs, "FIFO_WAIT", 0.2)
     fifo, pre = tmp_path / "keep.json", tmp_path / "pre.csv"
@@ -293,7 +293,7 @@ def test_a_signal_while_staging_leaves_no_temporary_file(tmp_path, monkeypatch, 
     """The signal arrives during the fsync of a staged file; it is held until the batch is undone."""
     import signal
 
-    from gyrograv import _outputs
+    from gyrograv.cli import outputs as _outputs
 
     number = getattr(signal, signame)
     real = os.fsync
@@ -365,7 +365,7 @@ def test_a_hard_linked_output_is_written_when_there_is_room(full_disk):
 
 def test_without_hard_links_the_backup_is_a_copy_and_the_rollback_still_works(tmp_path, monkeypatch):
     """A file system without hard links (EPERM from link): the replaced file is kept as a copy instead."""
-    from gyrograv import _outputs
+    from gyrograv.cli import outputs as _outputs
 
     def no_links(src, dst):
         raise PermissionError(1, "Operation not permitted (simulated: no hard links)", str(src))

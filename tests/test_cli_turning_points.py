@@ -5,9 +5,9 @@ import re
 
 import pytest
 
-from gyrograv import cli
-from gyrograv import reversal as rv
-from gyrograv.scenario import ARCSEC
+from gyrograv.cli import command as cli
+from gyrograv.estimators import reversal as rv
+from gyrograv.units import ARCSEC
 
 DATA = str(rv.data_path())
 

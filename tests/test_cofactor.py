@@ -5,14 +5,14 @@ import numpy as np
 import pytest
 
 import gyrograv as g
-from gyrograv.cofactor import (
+from gyrograv.estimators.cofactor import (
     COFACTOR_RTOL,
     closed_form_sums,
     cramer_inverse,
     normal_matrix,
     paper_R_coefficients,
 )
-from gyrograv.lsq import design_matrix
+from gyrograv.estimators.lsq import design_matrix
 
 from support import random_well_conditioned_cases
 
@@ -125,7 +125,7 @@ def test_rtol_constant_is_below_the_contract():
 
 def test_paper_readings_and_R_from_coefficients():
     """The derived coefficients are the cofactor solution (R of LSQ); each literal reading changes what it says it changes."""
-    from gyrograv import cofactor
+    from gyrograv.estimators import cofactor
     n, gamma = 1081, 2 * np.pi / 360
     readings = cofactor.paper_readings(n, gamma)
     assert tuple(readings) == cofactor.PAPER_READINGS

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 import gyrograv as gg
-from gyrograv import compensation as C
-from gyrograv import errors as E
-from gyrograv.scenario import NOMINAL
+from gyrograv.estimators import compensation as C
+from gyrograv.estimators import errors as E
+from gyrograv.model.scenario import NOMINAL
 
 
 def test_compensation_with_true_parameters_removes_most_of_the_error():
@@ -47,7 +47,7 @@ def test_fit_compensated_batch_equals_record_by_record():
     observed differences are about 5e-18 rad against a bound of about 8e-15 here: the test holds
     the bound, not today's last bits, which other BLAS and SIMD kernels move (relative 1.85e-14 to
     4.7e-15 on three of them)."""
-    from gyrograv.lsq import lsq_operator
+    from gyrograv.estimators.lsq import lsq_operator
 
     s = NOMINAL
     t, clean, om = s.simulate_record(2.5)

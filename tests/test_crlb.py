@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 
 import gyrograv as gg
-from gyrograv import crlb
-from gyrograv.cofactor import cramer_inverse
-from gyrograv.joint import ml_estimate
-from gyrograv.model import CASES, sample_times, signal
-from gyrograv.scenario import NOMINAL as S
+from gyrograv.estimators import crlb
+from gyrograv.estimators.cofactor import cramer_inverse
+from gyrograv.estimators.joint import ml_estimate
+from gyrograv.model.motion import CASES, sample_times, signal
+from gyrograv.model.scenario import NOMINAL as S
 
 W0 = S.omega0
 

@@ -7,9 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from gyrograv import csvfile, sample
-from gyrograv.csvfile import RecordingFileError, read_recording
-from gyrograv.scenario import ARCSEC
+from gyrograv import sample
+from gyrograv.recordings import csvfile
+from gyrograv.recordings.csvfile import RecordingFileError, read_recording
+from gyrograv.units import ARCSEC
 
 # A short record with negative values, many digits and a non-integer step: what a dialect could garble.
 T = np.round(np.arange(40) * 0.75 + 3.25, 4)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from gyrograv.day import AGREEMENT_LEVEL, combine, damping_per_period
+from gyrograv.recordings.day import AGREEMENT_LEVEL, combine, damping_per_period
 
 
 def test_combine_is_the_inverse_variance_weighted_mean():

@@ -6,9 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from gyrograv import crlb
-from gyrograv import departures as dp
-from gyrograv.scenario import ARCSEC, NOMINAL
+from gyrograv.estimators import crlb
+from gyrograv.studies import departures as dp
+from gyrograv.model.scenario import NOMINAL
+from gyrograv.units import ARCSEC
 
 
 def test_each_case_is_the_departure_it_names():
@@ -30,7 +31,7 @@ def test_each_case_is_the_departure_it_names():
 def test_coloured_noise_has_its_correlation():
     t, psi, _, _ = dp.recordings("coloured", 40, seed=2)
     _, clean, _, _ = dp.recordings("coloured", 1, seed=2)
-    from gyrograv.model import simulate
+    from gyrograv.model.motion import simulate
 
     sc = NOMINAL
     e = psi - simulate(t, R=sc.R, A=sc.amplitude, beta=sc.phase, omega0=sc.omega0, xi=sc.damping)
@@ -90,7 +91,7 @@ def test_study_refuses_unknown_names():
 # --- issue 23: the departures outside the fit's own model family ---------------------------------
 
 def test_each_outside_case_is_the_departure_it_names():
-    from gyrograv.model import simulate
+    from gyrograv.model.motion import simulate
 
     sc = NOMINAL
     t, psi, _, R = dp.recordings("linear drift", 30, seed=1, periods=3.25)

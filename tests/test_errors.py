@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 import gyrograv as gg
-from gyrograv import errors as E
-from gyrograv import pendulum as P
-from gyrograv import symbolic as S
-from gyrograv.scenario import NOMINAL
+from gyrograv.estimators import errors as E
+from gyrograv.model import pendulum as P
+from gyrograv.model import symbolic as S
+from gyrograv.model.scenario import NOMINAL
 
 W0 = NOMINAL.omega0
 FULL = dict(A=0.03, beta=0.7, xi=2e-5, d_omega=1e-3 * W0, D=5e-5, tau=200.0)

@@ -8,9 +8,11 @@ import numpy as np
 import pytest
 
 import gyrograv as gg
-from gyrograv import classical, compensation, errors, experiment as E
-from gyrograv.joint import fit_joint_batch
-from gyrograv.scenario import ARCSEC, NOMINAL
+from gyrograv.estimators import classical, compensation, errors
+from gyrograv.studies import experiment as E
+from gyrograv.estimators.joint import fit_joint_batch
+from gyrograv.model.scenario import NOMINAL
+from gyrograv.units import ARCSEC
 
 SC = NOMINAL
 DT = SC.sampling_step

@@ -35,7 +35,7 @@ from hypothesis import given, strategies as st
 from hypothesis.extra.numpy import array_shapes, arrays
 
 import gyrograv as gg
-from gyrograv.scenario import ARCSEC
+from gyrograv.units import ARCSEC
 from support import examples
 
 SECONDS = 5.0

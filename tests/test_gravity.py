@@ -10,9 +10,9 @@ import math
 import numpy as np
 import pytest
 
-from gyrograv import gravity as gv
-from gyrograv.pendulum import lindstedt_frequency
-from gyrograv.scenario import ARCSEC
+from gyrograv.model import gravity as gv
+from gyrograv.model.pendulum import lindstedt_frequency
+from gyrograv.units import ARCSEC
 
 
 def test_frequency_reading_is_the_derivative_of_g_proportional_to_omega_squared():

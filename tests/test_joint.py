@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 
 import gyrograv as gg
-from gyrograv import crlb
-from gyrograv.joint import VariableProjection, fit_joint, fit_joint_batch, ml_estimate
-from gyrograv.scenario import ARCSEC, NOMINAL as S
+from gyrograv.estimators import crlb
+from gyrograv.estimators.joint import VariableProjection, fit_joint, fit_joint_batch, ml_estimate
+from gyrograv.model.scenario import NOMINAL as S
+from gyrograv.units import ARCSEC
 
 
 def test_joint_recovers_every_parameter_without_noise():
@@ -204,7 +205,7 @@ def _check_record_by_record(batch, psi, t, omega, se_rtol=1e-3, **model):
 
 
 def test_linearised_batch_equals_the_per_record_fits():
-    from gyrograv.joint import fit_joint_linearised
+    from gyrograv.estimators.joint import fit_joint_linearised
 
     t, psi, omega = _records(60, seed=11)
     batch = fit_joint_linearised(psi, omega_guess=omega, t=t)
@@ -217,8 +218,8 @@ def test_linearised_batch_equals_the_per_record_fits():
 def test_outlying_records_are_fitted_on_their_own_and_still_agree():
     """A record of another motion (the period 2 % off, another swing) fails the second-order check
     and goes through fit_joint; the batch's other records keep the linearised answer."""
-    from gyrograv.joint import fit_joint_linearised
-    from gyrograv.model import simulate
+    from gyrograv.estimators.joint import fit_joint_linearised
+    from gyrograv.model.motion import simulate
 
     t, psi, omega = _records(30, seed=12)
     rng = np.random.default_rng(5)
@@ -233,7 +234,7 @@ def test_outlying_records_are_fitted_on_their_own_and_still_agree():
 
 
 def test_linearised_batch_with_the_disturbance():
-    from gyrograv.joint import fit_joint_linearised
+    from gyrograv.estimators.joint import fit_joint_linearised
 
     t, psi, omega = _records(20, seed=13, periods=3.5)
     batch = fit_joint_linearised(psi, omega_guess=omega, t=t, disturbance=True)
@@ -246,7 +247,7 @@ def test_linearised_batch_with_the_disturbance():
 
 
 def test_linearised_batch_refuses_bad_records():
-    from gyrograv.joint import fit_joint_linearised
+    from gyrograv.estimators.joint import fit_joint_linearised
 
     t, psi, omega = _records(4, seed=14)
     psi[2, 100] = np.nan
@@ -261,7 +262,7 @@ def test_linearised_batch_refuses_bad_records():
 def test_the_gauss_newton_reference_is_fit_joints_minimum():
     """The linearised batch starts from the reference record's minimum found by Gauss-Newton (a tenth
     of fit_joint's cost): it must be the minimum fit_joint finds, to far below a standard error."""
-    from gyrograv.joint import _gauss_newton_reference
+    from gyrograv.estimators.joint import _gauss_newton_reference
 
     t, psi, omega = _records(5, seed=21)
     for record in psi:
@@ -276,8 +277,8 @@ def test_the_gauss_newton_reference_is_fit_joints_minimum():
 def test_the_gauss_newton_reference_gives_way_to_fit_joint():
     """Where Gauss-Newton cannot give the reference (negative damping under the constraint, or no
     convergence), it says so and the batch's reference comes from fit_joint: the answers still agree."""
-    from gyrograv.joint import _gauss_newton_reference, fit_joint_linearised
-    from gyrograv.model import simulate
+    from gyrograv.estimators.joint import _gauss_newton_reference, fit_joint_linearised
+    from gyrograv.model.motion import simulate
 
     t, _, omega = _records(1, seed=22)
     rng = np.random.default_rng(23)
@@ -299,7 +300,7 @@ def test_a_wide_frequency_scan_of_a_long_record_is_bounded(monkeypatch):
     SCAN_WORK lowered to match (the mechanism is the same; the real case costs seconds)."""
     import math
 
-    from gyrograv import joint
+    from gyrograv.estimators import joint
 
     monkeypatch.setattr(joint, "SCAN_WORK", 100_000)
     n, w = 6_000, 2 * np.pi / 420

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 import gyrograv as gg
-from gyrograv import kalman
-from gyrograv.kalman import fit_kalman, oscillator_transition
-from gyrograv.scenario import NOMINAL as S
+from gyrograv.estimators import kalman
+from gyrograv.estimators.kalman import fit_kalman, oscillator_transition
+from gyrograv.model.scenario import NOMINAL as S
 
 W0 = S.omega0
 

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 import gyrograv as g
-from gyrograv.lsq import MAX_CONDITION, amplitude_phase, design_matrix, lsq_operator, regressors
-from gyrograv.model import sample_times, signal
+from gyrograv.estimators.lsq import MAX_CONDITION, amplitude_phase, design_matrix, lsq_operator, regressors
+from gyrograv.model.motion import sample_times, signal
 from support import random_well_conditioned_cases
 
 
@@ -223,7 +223,7 @@ def test_operator_accepts_non_contiguous_and_integer_batches():
 
 
 def test_the_operator_memo_is_bounded_in_bytes():
-    from gyrograv import lsq
+    from gyrograv.estimators import lsq
 
     lsq.clear_operator_memo()
     n = 200_000  # 6.4 MB of weights each

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import gyrograv as g
-from gyrograv.model import (CASES, case_name, damped_frequency, integrate_precession, signal,
+from gyrograv.model.motion import (CASES, case_name, damped_frequency, integrate_precession, signal,
                             signal_jacobian, symbolic_signal)
-from gyrograv.scenario import NOMINAL as S
+from gyrograv.model.scenario import NOMINAL as S
 
 T0 = 360.0  # a precession period of minutes, as in instruments of this class
 OMEGA0 = 2 * np.pi / T0
@@ -142,7 +142,7 @@ def test_exponential_disturbance_validates():
 def test_closed_form_gradient_is_sympys(tau):
     """model.signal_gradient (hand-written, so that a fit never imports sympy) equals the derivatives
     sympy takes of s itself, column by column, to rounding."""
-    from gyrograv.model import SIGNAL_PARAMETERS, signal_gradient
+    from gyrograv.model.motion import SIGNAL_PARAMETERS, signal_gradient
 
     t = np.linspace(0.0, 1500.0, 301)
     p = dict(R=1e-4, Ac=3e-3, As=-2e-3, omega=W0 * 1.01, xi=2e-4, D=5e-4 if np.isfinite(tau) else 0.0, tau=tau)
@@ -162,7 +162,7 @@ def test_closed_form_hessian_is_sympys():
 
     import sympy as sp
 
-    from gyrograv.model import SIGNAL_PARAMETERS, signal_hessian
+    from gyrograv.model.motion import SIGNAL_PARAMETERS, signal_hessian
 
     s, _, _ = symbolic_signal()
     names = {"R": "R", "Ac": "A_c", "As": "A_s", "omega": "omega", "xi": "xi", "D": "D", "tau": "tau"}

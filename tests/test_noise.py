@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from gyrograv import noise
-from gyrograv.noise import NoiseModel
-from gyrograv.scenario import ARCSEC
+from gyrograv.recordings import noise
+from gyrograv.recordings.noise import NoiseModel
+from gyrograv.units import ARCSEC
 
 
 def uneven_grid(n=300, seed=0):
@@ -145,7 +145,7 @@ def test_hac_standard_error_is_the_bartlett_sandwich():
     """hac_standard_error against the dense sandwich e_c' (J'J)^-1 J' Omega J (J'J)^-1 e_c with the
     Bartlett-weighted Omega_kl = (1 - |k-l|/(L+1)) w_k w_l for |k-l| <= L; for white residuals it is
     near the model's sigma sqrt([(J'J)^-1]_cc) (within 15 % at n = 400: the sandwich's own scatter)."""
-    from gyrograv.noise import hac_standard_error
+    from gyrograv.recordings.noise import hac_standard_error
 
     rng = np.random.default_rng(4)
     n = 400

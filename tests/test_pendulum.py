@@ -5,8 +5,8 @@ import pytest
 from scipy.special import ellipk
 
 import gyrograv as gg
-from gyrograv import pendulum as P
-from gyrograv import symbolic as S
+from gyrograv.model import pendulum as P
+from gyrograv.model import symbolic as S
 
 OMEGA0 = 2 * np.pi / 420.0
 

@@ -7,9 +7,10 @@ import pytest
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from gyrograv import plots, scenario
-from gyrograv.recording import fit_recording
-from gyrograv.scenario import NOMINAL
+from gyrograv import plots
+from gyrograv.model import scenario
+from gyrograv.recordings.recording import fit_recording
+from gyrograv.model.scenario import NOMINAL
 
 
 @pytest.fixture(scope="module")
@@ -61,7 +62,7 @@ def test_record_fit_draws_any_results_fitted_curve(record):
 def test_turning_point_run_draws_means_levels_and_half_swings():
     import math
 
-    from gyrograv import reversal
+    from gyrograv.estimators import reversal
 
     a = reversal.read_turning_points(reversal.data_path()).readings
     fit = reversal.fit_damped(a[6:])

@@ -35,7 +35,8 @@ def test_findings_are_the_books_recorded_numbers(claim, quoted):
 
 
 def test_sample_output_is_what_the_tool_prints():
-    from gyrograv import cli, sample
+    from gyrograv import sample
+    from gyrograv.cli import command as cli
 
     import contextlib
     import io

@@ -7,9 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from gyrograv import departures as dp
-from gyrograv.recording import Fit, fit_recording
-from gyrograv.scenario import ARCSEC, NOMINAL
+from gyrograv.studies import departures as dp
+from gyrograv.recordings.recording import Fit, fit_recording
+from gyrograv.model.scenario import NOMINAL
+from gyrograv.units import ARCSEC
 
 
 @pytest.fixture(scope="module")
@@ -200,7 +201,7 @@ def test_a_record_the_model_cannot_describe_is_warned_of(sample):
 def test_the_route_s_solver_tolerance_costs_nothing_in_R(sample):
     """fit_recording stops its joint fits at 1e-10 (recording.SOLVER_TOLERANCE); the tight 1e-15
     answer is within 1e-5 of a standard error of it."""
-    from gyrograv import recording
+    from gyrograv.recordings import recording
 
     t, psi, period, _ = sample
     loose = fit_recording(psi, t, period=period)
@@ -262,7 +263,7 @@ def test_a_short_arc_is_not_taken_for_a_line():
 @pytest.mark.parametrize("method", ["lsq", "kalman", "cofactor"])
 def test_the_linear_standard_error_never_forms_the_dense_covariance(sample, method, monkeypatch):
     """Issue 22 item 8: 12,000 rows of coloured noise took 2.4 GB; the product is O(n) (test_noise.py)."""
-    from gyrograv.noise import NoiseModel
+    from gyrograv.recordings.noise import NoiseModel
 
     def dense(self, t):
         raise AssertionError("the n x n covariance was formed")
@@ -288,7 +289,7 @@ def test_a_linear_drift_is_fitted_and_r_is_the_zero_at_the_first_sample():
 def test_a_transient_slower_than_the_record_is_not_kept():
     """tau is bounded by LONGEST_TAU record lengths: on a drifting zero the transient's fit runs to that
     bound (it would report an asymptote far outside the record) and the drift describes it instead."""
-    from gyrograv.recording import LONGEST_TAU
+    from gyrograv.recordings.recording import LONGEST_TAU
 
     t, psi, period, _ = dp.recordings("linear drift", 1, seed=9, periods=3.25)
     fit = fit_recording(psi[0], t, period=period)
@@ -316,7 +317,7 @@ def test_a_large_swing_is_fitted_with_the_pendulums_nonlinearity():
     """A 10 degree swing: the third harmonic A^3/192 (5.7'') is far above half the SE of R, so the route
     fits the Lindstedt solution, says so, and covers; the nominal 1.5 degree swing keeps the linear model;
     a 40 degree swing, where the fifth harmonic A^5/20480 (0.9'') is above half the SE, is warned."""
-    from gyrograv.model import simulate
+    from gyrograv.model.motion import simulate
 
     t, psi, period, R = dp.recordings("10 deg swing", 1, seed=2, periods=3.25)
     fit = fit_recording(psi[0], t, period=period)
@@ -332,7 +333,7 @@ def test_a_large_swing_is_fitted_with_the_pendulums_nonlinearity():
 
 
 def test_model_average_adds_the_spread_between_models():
-    from gyrograv.recording import model_average
+    from gyrograv.recordings.recording import model_average
 
     R, se, w = model_average([10.0, 10.0], [0.0, 10.0], [1.0, 1.0])  # equally good, 10 SE apart
     assert R == pytest.approx(5.0) and se == pytest.approx(math.sqrt(1 + 25)) and w == pytest.approx([0.5, 0.5])

@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 import gyrograv as gg
-from gyrograv.joint import fit_joint_linearised
-from gyrograv.model import signal
+from gyrograv.estimators.joint import fit_joint_linearised
+from gyrograv.model.motion import signal
 from gyrograv.result import Result, is_result
-from gyrograv.scenario import ARCSEC, NOMINAL as S
+from gyrograv.model.scenario import NOMINAL as S
+from gyrograv.units import ARCSEC
 
 
 @pytest.fixture(scope="module")

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gyrograv import reversal as rv
-from gyrograv.scenario import ARCSEC
+from gyrograv.estimators import reversal as rv
+from gyrograv.units import ARCSEC
 
 ROOT = Path(__file__).resolve().parent.parent
 SHARED = ROOT.parent / "shared" / "data" / "williams-belling-1967"

@@ -5,9 +5,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from gyrograv import errors
-from gyrograv.model import simulate
-from gyrograv.scenario import ARCSEC, NOMINAL, RECORD_SOURCES
+from gyrograv.estimators import errors
+from gyrograv.model.motion import simulate
+from gyrograv.model.scenario import NOMINAL, RECORD_SOURCES
+from gyrograv.units import ARCSEC
 
 
 def test_scenario_is_validated_and_describes_itself():

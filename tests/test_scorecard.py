@@ -6,7 +6,7 @@ import pathlib
 
 import pytest
 
-from gyrograv import scorecard as S
+from gyrobook import scorecard as S
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "book" / "results"
@@ -86,7 +86,7 @@ def test_the_scorecard_page_shows_what_the_records_say():
     assert shown[0] == S.table(records) and shown[-1] == S.additions_table(records)
     # between them the sensitivity section: its grids, and its table (recomputed by nbval, which
     # executes the page and compares this stored output; here only its shape)
-    from gyrograv import sensitivity
+    from gyrograv.studies import sensitivity
     assert len(shown) == 4 and shown[1] == sensitivity.ranges()
     assert shown[2].startswith("| verdict | the number it rests on |") and shown[2].count("\n") > len(sensitivity.QUANTITIES)
 

@@ -6,10 +6,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from gyrograv import compensation as C
-from gyrograv import errors, sensitivity as S
-from gyrograv.cofactor import cramer_inverse
-from gyrograv.scenario import NOMINAL
+from gyrograv.estimators import compensation as C
+from gyrograv.estimators import errors
+from gyrograv.studies import sensitivity as S
+from gyrograv.estimators.cofactor import cramer_inverse
+from gyrograv.model.scenario import NOMINAL
 
 
 @pytest.fixture(scope="module")

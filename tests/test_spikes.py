@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 from scipy.signal import lfilter
 
-from gyrograv.model import simulate
-from gyrograv.scenario import ARCSEC, NOMINAL as S
-from gyrograv.spikes import find_spikes
+from gyrograv.model.motion import simulate
+from gyrograv.model.scenario import NOMINAL as S
+from gyrograv.units import ARCSEC
+from gyrograv.recordings.spikes import find_spikes
 
 
 def nominal_at(t):
@@ -130,7 +131,7 @@ def test_find_spikes_input_validation():
 
 def test_a_long_record_is_judged_in_blocks_as_it_would_be_whole(monkeypatch):
     """Blocks bound the memory; the flags are those of the whole-record rule, spikes at block edges included."""
-    from gyrograv import spikes
+    from gyrograv.recordings import spikes
 
     rng = np.random.default_rng(21)
     n = 45_000

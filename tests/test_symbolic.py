@@ -6,8 +6,8 @@ import pytest
 import sympy as sp
 
 import gyrograv as g
-from gyrograv import symbolic as S
-from gyrograv.cofactor import cramer_inverse, paper_R_coefficients
+from gyrograv.model import symbolic as S
+from gyrograv.estimators.cofactor import cramer_inverse, paper_R_coefficients
 
 s = S.symbols()
 
@@ -86,7 +86,7 @@ def test_geometric_sum_and_closed_forms_8():
 def test_symbolic_sums_match_library_closed_forms():
     forms = S.closed_form_sums()
     f = {key: sp.lambdify((s.n, s.gamma), expr, "mpmath") for key, expr in forms.items()}
-    from gyrograv.cofactor import closed_form_sums
+    from gyrograv.estimators.cofactor import closed_form_sums
 
     for n, gamma in [(3, 0.7), (50, 0.05), (1001, 2.2)]:
         lib = closed_form_sums(n, gamma, dps=30)
@@ -120,7 +120,7 @@ def test_paper_R_form_is_cramer_and_matches_library():
 @pytest.mark.parametrize("Ac, As", [(0.03, 0.04), (-0.03, 0.04), (-0.03, -0.04), (0.03, -0.04), (0.0, 0.05)])
 def test_amplitude_phase_rule_matches_library(Ac, As):
     A, beta = S.amplitude_phase_rule()
-    from gyrograv.lsq import amplitude_phase
+    from gyrograv.estimators.lsq import amplitude_phase
 
     amp, phase = amplitude_phase(Ac, As)
     exact = {s.Ac: sp.Rational(Ac), s.As: sp.Rational(As)}  # the doubles, exactly

@@ -32,7 +32,7 @@ import platform
 import sys
 import time
 
-from gyrograv import benchmarks as B
+from gyrobook import benchmarks as B
 
 
 def suite(quick: bool) -> dict:
