@@ -4,7 +4,7 @@ title: "gyrograv: state estimation of a gyroscopic gravimeter"
 author: gyrograv contributors
 copyright: "2026"
 only_build_toc_files: true
-exclude_patterns: [".venv", "notebooks/myst", "book/_build", "tests", "gyrograv", ".ci", "README.md", "*.egg-info", "**/.ipynb_checkpoints", ".pytest_cache", ".hypothesis", "**/.pytest_cache", "**/.hypothesis", "build"]
+exclude_patterns: [".venv", "notebooks/myst", "book/_build", "tests", "gyrograv", "book/gyrobook", ".ci", "README.md", "*.egg-info", "**/.ipynb_checkpoints", ".pytest_cache", ".hypothesis", "**/.pytest_cache", "**/.hypothesis", "build"]
 
 execute:
   execute_notebooks: cache   # book/execute.py has executed them into the cache side by side (make book)
@@ -41,6 +41,7 @@ html:
 sphinx:
   local_extensions:
     gyrograv_bibstyle: _ext   # relative to this file
+    gyrograv_moved: _ext      # references to a module's old (flat) path resolve to its new one
   extra_extensions:
     - sphinx-mathjax-offline   # the package installs under this hyphenated module name
     - sphinx.ext.autodoc       # book/api.md: the API reference, from the docstrings
