@@ -122,12 +122,13 @@ def test_book_tooling_is_gone_from_gyrograv_and_says_where(name):
     assert import_module(f"gyrobook.{name}").__file__ == str(GYROBOOK / f"{name}.py")
 
 
-def test_the_installed_packages_are_the_folders():
-    """pyproject lists the packages by hand (gyrobook has a package-dir): a folder left out would be
-    missing from a wheel although the editable install finds it."""
-    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+def test_the_install_finds_every_package_and_gyrobook_in_book():
+    """pyproject's package discovery (two roots: the repository and book/) finds every folder of the
+    library and gyrobook, and nothing else."""
+    from setuptools import find_packages
+
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]["find"]
+    found = {name for where in config["where"] for name in find_packages(ROOT / where, include=config["include"])}
     folders = {".".join(p.parent.relative_to(ROOT).parts) for p in LIBRARY.rglob("__init__.py")}
-    folders |= {"gyrobook." + ".".join(p.parent.relative_to(GYROBOOK).parts) if p.parent != GYROBOOK else "gyrobook"
-                for p in GYROBOOK.rglob("__init__.py")}
-    assert set(config["packages"]) == folders
-    assert config["package-dir"] == {"gyrobook": "book/gyrobook"}
+    assert found == folders | {"gyrobook"}
+    assert {"gyrograv.model", "gyrograv.estimators", "gyrograv.recordings", "gyrograv.studies", "gyrograv.cli"} <= found
