@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 import gyrograv as gg
-from gyrograv.joint import fit_joint_batch, fit_joint_linearised, ml_estimate
-from gyrograv.model import signal
+from gyrograv.estimators.joint import fit_joint_batch, fit_joint_linearised, ml_estimate
+from gyrograv.model.motion import signal
 from gyrograv.result import INTERFACE, Result, is_result
-from gyrograv.scenario import ARCSEC, NOMINAL as S
+from gyrograv.model.scenario import NOMINAL as S
+from gyrograv.units import ARCSEC
 
 
 @pytest.fixture(scope="module")
@@ -354,7 +355,7 @@ def test_a_recordings_lsq_fit_gives_the_standard_errors_of_A_and_beta(records):
 
 def test_no_amplitude_no_phase_standard_error():
     """At A = 0 exactly the phase is undefined: the delta method has no gradient there, and says NaN."""
-    from gyrograv.lsq import amplitude_phase_standard_errors
+    from gyrograv.estimators.lsq import amplitude_phase_standard_errors
 
     se_A, se_beta = amplitude_phase_standard_errors(0.0, 0.0, np.eye(2))
     assert math.isnan(se_A) and math.isnan(se_beta)
@@ -365,7 +366,7 @@ def test_no_amplitude_no_phase_standard_error():
 def test_a_fit_that_did_not_converge_says_so_in_standard_errors_too():
     """A noisy ramp, no swing: the recording's joint fit does not converge and gives R no standard error
     (NaN); standard_errors["R"] says the same, as the interface promises."""
-    from gyrograv.scenario import ARCSEC as arcsec
+    from gyrograv.units import ARCSEC as arcsec
 
     t = np.arange(0, 1300, 4.0)
     ramp = (0.2 * t + np.random.default_rng(0).normal(0, 0.2, t.size)) * arcsec

@@ -5,13 +5,14 @@ import math
 import numpy as np
 import pytest
 
-from gyrograv import departures as dp
-from gyrograv import selection
-from gyrograv.joint import Start, fit_joint
-from gyrograv.noise import WHITE, NoiseModel
-from gyrograv.recording import fit_recording
-from gyrograv.scenario import ARCSEC, NOMINAL
-from gyrograv.selection import Candidate, Selection, select
+from gyrograv.estimators.joint import Start, fit_joint
+from gyrograv.model.scenario import NOMINAL
+from gyrograv.recordings import selection
+from gyrograv.recordings.noise import WHITE, NoiseModel
+from gyrograv.recordings.recording import fit_recording
+from gyrograv.recordings.selection import Candidate, Selection, select
+from gyrograv.studies import departures as dp
+from gyrograv.units import ARCSEC
 
 
 def test_select_returns_every_candidate_best_first():
