@@ -148,7 +148,7 @@ CALLS = {
     "turning_points": (gg.turning_points, ("psi", "dt"), {"psi": PSI, "dt": DT}),
     "fit_recording": (gg.fit_recording, ("psi", "t"), {"psi": PSI, "t": T, "period": 420.0, "method": "lsq",
                                                        "disturbance": "auto", "noise": "auto",
-                                                       "reject_spikes": True, "start": None}),
+                                                       "reject_spikes": True, "start": None, "check_bias": False}),
     "fit_compensated": (gg.fit_compensated, ("psi", "dt", "omega"), {"psi": PSI, "dt": DT, "omega": W, "xi": 2e-5,
                                                                      "d_omega": 0.0, "D": 0.0, "tau": math.inf,
                                                                      "sources": ("damping",), "iterations": 2}),
@@ -186,7 +186,7 @@ CHOICES = {
 }
 """Arguments that take one of a set of values: drawn from the valid ones and the hostile SCALARS."""
 
-BOOLEANS = {"damping", "raise_on_failure", "nonnegative_damping", "reject_spikes", "nonlinear"}
+BOOLEANS = {"damping", "raise_on_failure", "nonnegative_damping", "reject_spikes", "nonlinear", "check_bias"}
 """Arguments that are True or False only: "no", 1 and None must be refused, not taken as truthy."""
 
 HOSTILE_STRINGS = st.sampled_from(["no", "yes", "", "static ", "WHITE", "auto\n", "joint\x00", "ä" * 3, "1"])

@@ -134,8 +134,36 @@ def test_transient_is_kept_by_the_bic_and_reported():
 def test_the_linear_method_warns_on_a_whole_period_damped_record():
     """The issue's case: 3.0 periods with a settling transient; LSQ was 9 SE off, with no warning."""
     t, psi, period, R = dp.recordings("transient", 1, seed=3, periods=3.0, frequency_error=0.0)
-    fit = fit_recording(psi[0], t, period=period, method="lsq")
+    fit = fit_recording(psi[0], t, period=period, method="lsq", check_bias=True)
     assert any("biased" in w for w in fit.warnings), fit.warnings
+    plain = fit_recording(psi[0], t, period=period, method="lsq")   # the check is opt-in
+    assert not any("biased" in w for w in plain.warnings) and plain.R == fit.R
+
+
+def test_the_bias_check_is_opt_in_and_never_silent(monkeypatch):
+    """Without check_bias the linear route makes no joint fit (it cost more than the linear fit itself); with
+    it, a joint fit that is refused or does not converge is said, not swallowed."""
+    from gyrograv.recordings import recording
+
+    t, psi, period, _ = dp.recordings("white", 1, seed=3)
+    calls = []
+    real = recording._joint_result
+    monkeypatch.setattr(recording, "_joint_result", lambda *a, **k: calls.append(1) or real(*a, **k))
+    fit_recording(psi[0], t, period=period, method="lsq")
+    assert calls == []
+    fit_recording(psi[0], t, period=period, method="lsq", check_bias=True)
+    assert calls == [1]
+
+    def refuse(*a, **k):
+        raise ValueError("no swing")
+
+    monkeypatch.setattr(recording, "_joint_result", refuse)
+    fit = fit_recording(psi[0], t, period=period, method="lsq", check_bias=True)
+    assert any("bias check could not be made" in w and "no swing" in w for w in fit.warnings)
+    with pytest.raises(ValueError, match="check_bias"):
+        fit_recording(psi[0], t, period=period, check_bias=True)        # the joint route itself
+    with pytest.raises(ValueError, match="check_bias"):
+        fit_recording(psi[0], t, period=period, method="lsq", check_bias="yes")
 
 
 def test_white_noise_model_on_coloured_noise_warns():

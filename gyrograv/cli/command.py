@@ -429,7 +429,7 @@ def _one(path, args, version, start=None) -> dict:
     row = {"file": str(path), "tool": f"gyrograv {version}", "fit": None, "error": None, "record": None}
     try:
         from ..recordings.csvfile import read_recording as read
-        from ..recordings.recording import fit_recording
+        from ..recordings.recording import LINEAR_METHODS, fit_recording
 
         bar = _FileProgress(path)
         try:
@@ -440,8 +440,10 @@ def _one(path, args, version, start=None) -> dict:
             bar.fitting(record.t.size, args.method)
             disturbance = {"auto": "auto", "yes": True, "no": False}[args.disturbance]
             period, period_notes = _period_for(record, args, disturbance)
+            # the tool checks a linear method against the joint fit (the library leaves it to the caller)
             fit = fit_recording(record.psi, record.t, period=period, method=args.method, disturbance=disturbance,
-                                noise=args.noise, reject_spikes=not args.keep_spikes, start=_start_for(start, period))
+                                noise=args.noise, reject_spikes=not args.keep_spikes, start=_start_for(start, period),
+                                check_bias=args.method in LINEAR_METHODS)
             fit = _with_period_notes(fit, period_notes, args)
         finally:
             bar.close()

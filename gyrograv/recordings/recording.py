@@ -60,6 +60,9 @@ __all__ = ["Fit", "fit_recording", "METHODS", "MIN_SAMPLES_PER_PERIOD", "MAX_PER
 METHODS = ("joint", "lsq", "cofactor", "kalman", "turning-points", "transit")
 """The estimators :func:`fit_recording` runs; ``"joint"`` is the recommended one and the default."""
 
+LINEAR_METHODS = ("lsq", "cofactor", "kalman")
+"""The methods that fit the paper's linear model at the told frequency (``check_bias`` checks them)."""
+
 MIN_SAMPLES_PER_PERIOD = 4.0
 """Fewest samples per period accepted (module docstring, step 1)."""
 
@@ -376,7 +379,7 @@ warning on a sound fit costs a reader a look, a small error bar that lies costs 
 
 def fit_recording(psi, t=None, *, dt: float | None = None, period: float | None = None, method: str = "joint",
                   disturbance="auto", noise: str = "auto", reject_spikes: bool = True, start: Fit | None = None,
-                  drift="auto") -> Fit:
+                  drift="auto", check_bias: bool = False) -> Fit:
     """Fit one recording and return a :class:`Fit` (module docstring for the pipeline).
 
     Parameters
@@ -409,6 +412,12 @@ def fit_recording(psi, t=None, *, dt: float | None = None, period: float | None 
     drift : "auto", True or False
         ``"joint"`` only: fit a linear drift of the zero, R + r (t - t0), if the BIC supports it
         (``"auto"``), always, or never. With the drift, R is the zero at the first sample.
+    check_bias : bool
+        The linear methods (``"lsq"``, ``"cofactor"``, ``"kalman"``) only: also make the joint fit of the
+        same record and warn where the linear R differs from it by more than three of the joint fit's
+        standard errors, a misfit the linear standard error does not include (off by default: it costs
+        a joint fit, which then costs more than the linear one). Where the joint fit fails or does not
+        converge, a warning says that the check could not be made.
 
     Raises
     ------
@@ -434,7 +443,7 @@ def fit_recording(psi, t=None, *, dt: float | None = None, period: float | None 
     """
     try:
         return _fit_recording(psi, t, dt=dt, period=period, method=method, disturbance=disturbance, noise=noise,
-                              reject_spikes=reject_spikes, start=start, drift=drift)
+                              reject_spikes=reject_spikes, start=start, drift=drift, check_bias=check_bias)
     except np.linalg.LinAlgError as exc:  # numpy's own words ("SVD did not converge") say nothing about the record
         raise ValueError(f"the fit failed numerically ({exc}): the record is degenerate for method {method!r} "
                          "(a constant, too few distinct samples, or values far out of scale)") from None
@@ -442,7 +451,7 @@ def fit_recording(psi, t=None, *, dt: float | None = None, period: float | None 
 
 def _fit_recording(psi, t=None, *, dt: float | None = None, period: float | None = None, method: str = "joint",
                    disturbance="auto", noise: str = "auto", reject_spikes: bool = True, start: Fit | None = None,
-                   drift="auto") -> Fit:
+                   drift="auto", check_bias: bool = False) -> Fit:
     psi = v.checked_record(psi)
     if psi.ndim != 1:
         raise ValueError("fit_recording takes one record of shape (n,); fit a batch with the estimators' batch paths")
@@ -451,6 +460,10 @@ def _fit_recording(psi, t=None, *, dt: float | None = None, period: float | None
     noise = v.choice(noise, ("auto", *KINDS), "noise")
     reject_spikes = v.boolean(reject_spikes, "reject_spikes")
     drift = v.choice(drift, ("auto", True, False), "drift")
+    check_bias = v.boolean(check_bias, "check_bias")
+    if check_bias and method not in LINEAR_METHODS:
+        raise ValueError(f"check_bias checks a linear method ({', '.join(LINEAR_METHODS)}) against the joint fit; "
+                         f"method {method!r} is not one")
     largest = float(np.max(np.abs(psi)))
     if largest > MAX_ANGLE or 0 < largest < MIN_ANGLE:
         raise ValueError(f"psi must be in radians: its largest |value| is {largest:.3g}, outside "
@@ -472,7 +485,8 @@ def _fit_recording(psi, t=None, *, dt: float | None = None, period: float | None
     if method == "joint" and start is not None and (not isinstance(start, Fit) or start.method != "joint"
                                                     or not start.converged):
         raise ValueError("start must be a converged Fit of method 'joint' (of a record of the same motion)")
-    fit, kept = _fit_after_checks(psi, times, epoch, period, method, disturbance, noise, reject_spikes, start, drift)
+    fit, kept = _fit_after_checks(psi, times, epoch, period, method, disturbance, noise, reject_spikes, start, drift,
+                                  check_bias)
     return _with_spikes(fit, given, kept)
 
 
@@ -488,7 +502,7 @@ def _with_spikes(fit, given, kept):
     return dataclasses.replace(fit, spikes=np.flatnonzero(mask))
 
 
-def _fit_after_checks(psi, times, epoch, period, method, disturbance, noise, reject_spikes, start, drift):
+def _fit_after_checks(psi, times, epoch, period, method, disturbance, noise, reject_spikes, start, drift, check_bias):
     """The fit after the first checks (spikes dropped, then the method), and the kept samples' times as given."""
     psi, times, rejected = _drop_spikes(psi, times, reject_spikes)
     _check_period(psi, times, period)
@@ -514,7 +528,7 @@ def _fit_after_checks(psi, times, epoch, period, method, disturbance, noise, rej
         return fit, times + epoch
     if method in ("turning-points", "transit"):
         return _classical_result(psi, times, epoch, period, method, rejected, notes), times + epoch
-    return _linear_result(psi, times, epoch, period, method, noise, rejected, notes), times + epoch
+    return _linear_result(psi, times, epoch, period, method, noise, rejected, notes, check_bias), times + epoch
 
 
 MIN_SWING_SE = 5.0
@@ -603,7 +617,7 @@ def _joint_result(psi, t, epoch, period, disturbance, noise, rejected, notes, st
                warnings=tuple(warnings), notes=tuple(notes), epoch=epoch, _curve=j.fitted, _whitened=wres)
 
 
-def _linear_result(psi, t, epoch, period, method, noise, rejected, notes):
+def _linear_result(psi, t, epoch, period, method, noise, rejected, notes, check_bias=False):
     from ..estimators.lsq import amplitude_phase_standard_errors, fit_lsq, stamped_operator
 
     omega = 2 * math.pi / period
@@ -647,26 +661,8 @@ def _linear_result(psi, t, epoch, period, method, noise, rejected, notes):
     whiten = model.whitener(t)
     d, more = _diagnostics(r if whiten is None else whiten(r))
     warnings += more
-    # the misfit that biases the linear model: compare with the joint fit on the same record
-    try:
-        joint = _joint_result(psi, t, epoch, period, "auto", noise, rejected, [])
-        if joint.converged and math.isfinite(joint.standard_error):
-            # The joint model contains the linear one; if the linear one were right, the two
-            # estimates would differ by at most about the joint fit's standard error (the
-            # difference of an estimator and a more efficient one has the variance of their
-            # difference, here at most Var(joint)): three of them flag a misfit that biases R.
-            gap = est.R - joint.R
-            if abs(gap) > 3 * joint.standard_error:
-                periods = float(t[-1]) / period
-                whole = abs(periods - round(periods)) < 0.15 and joint.parameters["xi"] > 2 * joint.standard_errors["xi"]
-                warnings.append(
-                    f"the linear model is biased on this record: its R differs from the joint fit's by "
-                    f"{gap / ARCSEC:.3g}'' ({abs(gap) / joint.standard_error:.1f} standard errors of the joint fit), which "
-                    "its own standard error does not include" + ("; the record spans a whole number of periods and the "
-                                                                  "oscillation is damped, where the paper's linear model is worst"
-                                                                  if whole else "") + "; use method='joint'")
-    except ValueError:
-        pass
+    if check_bias:
+        warnings += _bias_check(psi, t, epoch, period, noise, rejected, est.R)
     T = float(t[-1])
     return Fit(method=method, R=float(est.R), standard_error=se, converged=True, noise_model=model.describe(),
                parameters={"R": float(est.R), "A": float(est.amplitude), "beta": float(est.phase)},
@@ -674,6 +670,31 @@ def _linear_result(psi, t, epoch, period, method, noise, rejected, notes):
                observation_time=T, periods=T / period, residual_rms=d["rms"],
                lag1_autocorrelation=d["lag1_autocorrelation"], whiteness_p_value=d["whiteness_p_value"],
                warnings=tuple(warnings), notes=tuple(notes), epoch=epoch, _curve=est.fitted)
+
+
+def _bias_check(psi, t, epoch, period, noise, rejected, R_linear) -> list:
+    """The misfit that biases the linear model: the warning where the joint fit of the same record puts R more
+    than three of its standard errors away, or where that fit could not be made (never silent)."""
+    try:
+        joint = _joint_result(psi, t, epoch, period, "auto", noise, rejected, [])
+    except ValueError as exc:
+        return [f"the bias check could not be made: the joint fit of this record was refused ({exc})"]
+    if not (joint.converged and math.isfinite(joint.standard_error)):
+        return ["the bias check could not be made: the joint fit of this record did not converge, so the linear "
+                "model's misfit on it is unknown"]
+    # The joint model contains the linear one; if the linear one were right, the two estimates would differ
+    # by at most about the joint fit's standard error (the difference of an estimator and a more efficient
+    # one has the variance of their difference, here at most Var(joint)): three of them flag a misfit.
+    gap = R_linear - joint.R
+    if abs(gap) <= 3 * joint.standard_error:
+        return []
+    periods = float(t[-1]) / period
+    whole = abs(periods - round(periods)) < 0.15 and joint.parameters["xi"] > 2 * joint.standard_errors["xi"]
+    return [f"the linear model is biased on this record: its R differs from the joint fit's by "
+            f"{gap / ARCSEC:.3g}'' ({abs(gap) / joint.standard_error:.1f} standard errors of the joint fit), which "
+            "its own standard error does not include" + ("; the record spans a whole number of periods and the "
+                                                          "oscillation is damped, where the paper's linear model is worst"
+                                                          if whole else "") + "; use method='joint'"]
 
 
 def _classical_result(psi, t, epoch, period, method, rejected, notes):
