@@ -176,15 +176,13 @@ def time_grid(n: int, dt=None, t=None) -> tuple[np.ndarray, float, float | None]
     itself, or the mean step of stamps whose steps agree to :data:`UNIFORM_TOLERANCE`), else
     ``None``. Exactly one of ``dt`` and ``t`` must be given.
     """
-    from .model.motion import sample_times  # here: the model module imports this one
-
     if (dt is None) == (t is None):
         raise ValueError("give either dt (a uniform sampling step, s) or t (the sample times, s), not both or neither")
     if t is None:
         dt = positive_finite(dt, "dt")
         if not np.isfinite(max(n - 1, 0) * dt):
             raise ValueError(f"dt = {dt!r} makes the record's span, (n - 1) dt, overflow; dt must be a step in seconds")
-        return sample_times(n, dt), 0.0, dt
+        return np.arange(n, dtype=float) * dt, 0.0, dt   # gyrograv.model.sample_times, without its checks again
     stamps = times(t, n)
     epoch = float(stamps[0])
     rel = stamps - epoch
@@ -195,7 +193,7 @@ def time_grid(n: int, dt=None, t=None) -> tuple[np.ndarray, float, float | None]
     # the stamps' own rounding (a large epoch leaves fewer digits for the fraction) is not jitter
     tolerance = UNIFORM_TOLERANCE * step + 8 * float(np.spacing(np.max(np.abs(stamps))))
     if np.max(np.abs(steps - step)) <= tolerance:
-        return sample_times(n, step), epoch, step
+        return np.arange(n, dtype=float) * step, epoch, step
     return rel, epoch, None
 
 

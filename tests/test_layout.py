@@ -138,6 +138,6 @@ def test_the_top_level_holds_only_what_is_not_a_layer():
     """A module added at the top level belongs in a layer (or in gyrobook); the top level keeps the
     package's face, the shared helpers and what users call directly."""
     top = {p.stem for p in LIBRARY.glob("*.py")}
-    assert top == {"__init__", "__main__", "_validation", "_display", "_precision", "result", "units", "plots",
-                   "sample"}
+    assert top == {"__init__", "__main__", "_validation", "_display", "_precision", "result", "record", "units",
+                   "plots", "sample"}   # record: the checked record every layer's kernels take
     assert {p.name for p in LIBRARY.iterdir() if p.is_dir() and p.name != "__pycache__"} == {*SUBPACKAGES, "data"}

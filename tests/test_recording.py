@@ -405,3 +405,35 @@ def test_1f_noise_is_warned_of_on_most_records():
     t, psi, period, _ = dp.recordings("1/f noise", 12, seed=41, periods=3.25)
     warned = [any("longest time scales" in w for w in fit_recording(r, t, period=period).warnings) for r in psi]
     assert sum(warned) >= 4
+
+
+def test_the_record_is_checked_once_per_fit():
+    """fit_recording checks its record once at its edge (gyrograv.record.Record) and hands it to kernels that
+    trust it: on chapter 7's "all at once" (AR(1) noise, spikes, jitter, gaps), checked_record and time_grid run
+    once (they ran 8 and 7 times before)."""
+    import cProfile
+    import pstats
+
+    t, psi, period, _ = dp.recordings("all at once", 1, seed=4)
+    fit_recording(psi[0], t, period=period)
+    profile = cProfile.Profile()
+    profile.enable()
+    fit_recording(psi[0], t, period=period)
+    profile.disable()
+    calls = {fn: nc for (_, _, fn), (_, nc, *_rest) in pstats.Stats(profile).stats.items()}
+    assert calls.get("time_grid", 0) == 1 and calls.get("sample_times", 0) == 0
+    assert calls.get("checked_record", 0) == 1
+
+
+def test_a_record_is_read_only_and_never_freezes_the_callers_array():
+    from gyrograv.record import Record
+
+    psi = np.array([0.1, 0.3, 0.2, 0.0])
+    r = Record.checked(psi, dt=2.0)
+    assert psi.flags.writeable and not r.samples.flags.writeable and not r.t.flags.writeable
+    assert (r.epoch, r.step, r.t.tolist()) == (0.0, 2.0, [0.0, 2.0, 4.0, 6.0])
+    with pytest.raises(ValueError, match="either dt"):
+        Record.checked(psi)
+    with pytest.raises(ValueError, match="one record"):
+        Record.checked(np.zeros((2, 4)), dt=1.0)
+    assert r.kept(np.ones(4, bool)) is r

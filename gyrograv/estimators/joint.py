@@ -132,7 +132,11 @@ class JointEstimate(Result):
         """The fitted signal R + exp(-xi t) (Ac sin(omega t) + As cos(omega t)) [+ D exp(-t/tau)] [+ r t],
         t counted from the first sample, at times ``t`` (s, on the input's clock: the stamps the fit was given,
         else from the first sample)."""
-        t = v.evaluation_times(t) - self.epoch
+        return v.finite_curve(self.curve(v.evaluation_times(t) - self.epoch))
+
+    def curve(self, t: np.ndarray) -> np.ndarray:
+        """:meth:`fitted` at times ``t`` from the first sample (s), for a kernel that has checked ``t``: the
+        signal, unchecked (values that overflow come back as they are)."""
         delta = self._phase_shift(t)
         if np.ndim(delta):  # the swing's phase bent by the pendulum's decaying amplitude
             decay = np.exp(-self.xi * t)
@@ -143,8 +147,7 @@ class JointEstimate(Result):
             out = signal(t, self.R, self.Ac, self.As, self.omega, self.xi, self.D, self.tau)
         out = out + self.r * t if self.r != 0.0 else out
         with np.errstate(over="ignore", invalid="ignore"):
-            out = out + _harmonic(t, self.omega, self.xi, self.h3s, self.h3c, delta)
-        return v.finite_curve(out)
+            return out + _harmonic(t, self.omega, self.xi, self.h3s, self.h3c, delta)
 
     def physical_parameters(self) -> tuple[dict, dict]:
         """The parameters as a user reads them, and their standard errors: two dicts over R, A, beta,
@@ -568,6 +571,68 @@ def fit_joint(psi, dt: float | None = None, omega_guess: float | None = None, *,
     return _on_clock(est, epoch)
 
 
+def fit_joint_checked(psi, t, omega_guess: float, *, disturbance: bool, drift: bool, whiten, tolerance: float,
+                      longest_tau: float | None, harmonic: bool = False, chirp=None, start=None) -> JointEstimate:
+    """:func:`fit_joint` on inputs the caller has checked: the kernel of the default route.
+
+    ``psi`` and ``t`` are a :class:`gyrograv.record.Record`'s samples and its times from the first
+    sample, ``whiten`` None or a :class:`gyrograv.recordings.noise.NoiseModel`'s whitening map, and
+    every setting is valid; nothing is checked again (:func:`fit_joint` checks each call's inputs,
+    which a fit_recording that makes a dozen joint fits of one record paid a dozen times). The
+    model is fit_joint's with its defaults (damping fitted and non-negative, omega searched over
+    +/- 5 %, the disturbance's tau started at a third of the record), and a fit that does not
+    converge is returned, not raised.
+
+    Parameters
+    ----------
+    psi, t : numpy.ndarray, (n,)
+        The record (rad) and its times from the first sample (s), checked.
+    omega_guess : float
+        Start of the frequency, rad/s.
+    disturbance, drift : bool
+        Whether the model has the settling transient, the drift.
+    whiten : callable or None
+        The noise model's whitening map.
+    tolerance : float
+        The solver's xtol = ftol = gtol.
+    longest_tau : float or None
+        The longest tau, in record lengths.
+    harmonic : bool
+        Whether the model has the third harmonic (a large swing).
+    chirp : tuple of float, optional
+        The phase bend (c, xi_c) of a large decaying swing.
+    start : JointEstimate or Start, optional
+        Where the search starts.
+
+    Returns
+    -------
+    JointEstimate
+        As :func:`fit_joint` on the same record with ``t`` given, ``raise_on_failure=False``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import gyrograv as gg
+    >>> from gyrograv.estimators.joint import fit_joint_checked
+    >>> t = gg.sample_times(300, 1.0)
+    >>> psi = gg.simulate(t, R=60 * gg.ARCSEC, A=0.02, beta=0.6, omega0=2 * np.pi / 100, xi=1e-3,
+    ...                   noise_sd=2 * gg.ARCSEC, rng=np.random.default_rng(1))
+    >>> kernel = fit_joint_checked(psi, t, 2 * np.pi / 98, disturbance=False, drift=False, whiten=None,
+    ...                            tolerance=1e-10, longest_tau=None)
+    >>> kernel.R == gg.fit_joint(psi, t=t, omega_guess=2 * np.pi / 98, tolerance=1e-10).R
+    True
+    """
+    _parameter_count(psi.size, True, disturbance, drift + 2 * harmonic)
+    tau0 = t[-1] / 3
+    tau_lower = None
+    if longest_tau is not None:
+        tau_lower = min(max(1.0 / longest_tau, _TAU_LOWER), 0.5 * _TAU_UPPER)
+        tau0 = min(tau0, 0.9 * t[-1] / tau_lower)
+    return _fit_joint(psi, t, omega_guess, 0.05, tau0, damping=True, disturbance=disturbance, raise_on_failure=False,
+                      start=start, nonnegative_damping=True, whiten=whiten, tolerance=tolerance, drift=drift,
+                      tau_lower=tau_lower, harmonic=harmonic, chirp=chirp)
+
+
 def _on_clock(est: JointEstimate, epoch: float) -> JointEstimate:
     """The estimate with ``fitted(t)`` on the input's clock, whose first stamp is ``epoch`` (:mod:`gyrograv.result`)."""
     return est if epoch == 0.0 else dataclasses.replace(est, epoch=float(epoch))
@@ -617,11 +682,16 @@ def _checked_model(n, omega_guess, omega_search, damping, disturbance, nonnegati
     if not omega_search < 1.0:
         raise ValueError(f"omega_search must be < 1 (the scan covers omega_guess (1 +/- omega_search), which must stay "
                          f"above 0), got {omega_search!r}")
+    _parameter_count(n, damping, disturbance, drift)
+    return omega_guess, omega_search
+
+
+def _parameter_count(n, damping, disturbance, drift):
+    """Refuse a record of ``n`` samples that has no more samples than the joint model has parameters."""
     n_linear = 3 + (1 if disturbance else 0) + int(drift)  # drift: the count of extra linear columns
     n_params = n_linear + 1 + (1 if damping else 0) + (1 if disturbance else 0)
     if n <= n_params:
         raise ValueError(f"psi has {n} samples; the joint model has {n_params} parameters and needs more")
-    return omega_guess, omega_search
 
 
 def _tau_start(t, tau_guess):

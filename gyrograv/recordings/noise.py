@@ -529,6 +529,39 @@ def estimate_noise(residuals, t, *, dof: int | None = None, design=None, kinds=K
         design = v.real_array(design, "design", "an (n, p) array of real numbers (the fitted model's Jacobian)")
         if design.ndim != 2 or design.shape[0] != n or not 0 < design.shape[1] < n or not np.all(np.isfinite(design)):
             raise ValueError(f"design must be a finite ({n}, p) array with 0 < p < {n}, got shape {design.shape}")
+    return estimate_noise_checked(e, t, dof=dof, design=design, kinds=tuple(kinds))
+
+
+def estimate_noise_checked(e: np.ndarray, t: np.ndarray, *, dof: int, design=None, kinds=KINDS) -> tuple[NoiseModel, dict]:
+    """:func:`estimate_noise` on inputs its caller has checked (a fit's residuals of a checked record, its
+    Jacobian, valid kinds): the same model and evidence, with nothing checked again.
+
+    Parameters
+    ----------
+    e, t : numpy.ndarray, (n,)
+        The residuals and their times, s.
+    dof : int
+        Divides the whitened sum of squares for the scale.
+    design : numpy.ndarray, (n, p), optional
+        The fitted model's Jacobian (restricted likelihood).
+    kinds : tuple of str
+        The models to choose among.
+
+    Returns
+    -------
+    NoiseModel, dict
+        As :func:`estimate_noise`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.recordings.noise import estimate_noise, estimate_noise_checked
+    >>> t = np.arange(500.0)
+    >>> e = np.random.default_rng(3).normal(0.0, 1e-5, t.size)
+    >>> estimate_noise_checked(e, t, dof=500)[0] == estimate_noise(e, t)[0]
+    True
+    """
+    n = e.size
     lo, hi = math.log(0.1 * float(np.diff(t).min())), math.log(10.0 * float(t[-1] - t[0]))
     ll = {"white": loglikelihood(e, t, WHITE, design)}
     models = {"white": WHITE}

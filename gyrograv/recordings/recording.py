@@ -49,6 +49,7 @@ import numpy as np
 
 from .. import _validation as v
 from .noise import KINDS, NoiseModel, estimate_noise, low_frequency_p, whiteness
+from ..record import Record
 from ..result import Result
 from .selection import LINEAR_SWING_FRACTION, MIN_PERIODS_DISTURBANCE, select
 from .selection import kinds as _kinds
@@ -321,16 +322,16 @@ def _time_unit_hint(ratio):
     return ""
 
 
-def _drop_spikes(psi, t, reject):
+def _drop_spikes(record, reject):
+    """The record without the samples :func:`gyrograv.recordings.spikes.find_spikes` flags, and their count."""
     if not reject:
-        return psi, t, 0
-    from .spikes import find_spikes
+        return record, 0
+    from .spikes import find_spikes_checked
 
-    bad = find_spikes(psi, t)
+    bad = find_spikes_checked(record.samples, record.t)
     if not bad.any():
-        return psi, t, 0
-    keep = ~bad
-    return psi[keep], t[keep], int(bad.sum())
+        return record, 0
+    return record.kept(~bad), int(bad.sum())
 
 
 def _residual_spikes(r, w=None):
@@ -474,20 +475,19 @@ def _fit_recording(psi, t=None, *, dt: float | None = None, period: float | None
         raise ValueError(f"psi must be in radians: it swings by +/-{0.5 * (high - low):.4g} (half its 1st-99th percentile "
                          f"range), more than pi rad, which no pendulum swinging about north does; is the angle in degrees, "
                          "arcminutes or arcseconds? Convert it to radians (the command-line tool: --units deg|arcmin|arcsec)")
-    times, epoch, _ = v.time_grid(psi.size, dt, t)
+    times, epoch, step = v.time_grid(psi.size, dt, t)
     if period is None and method not in ("turning-points", "transit"):
         raise ValueError(f"period (the precession period T0, s) is required for method {method!r}")
     if period is not None:
         period = v.positive_finite(period, "period")
     _check(psi, times, period, method, disturbance)
     _check_oscillates(psi, times)
-    given = times + epoch  # the samples' times as given, to name the rejected ones at the end
     if method == "joint" and start is not None and (not isinstance(start, Fit) or start.method != "joint"
                                                     or not start.converged):
         raise ValueError("start must be a converged Fit of method 'joint' (of a record of the same motion)")
-    fit, kept = _fit_after_checks(psi, times, epoch, period, method, disturbance, noise, reject_spikes, start, drift,
-                                  check_bias)
-    return _with_spikes(fit, given, kept)
+    record = Record.trusted(psi, times, epoch, step)   # checked above, once: the kernels below trust it
+    fit, kept = _fit_after_checks(record, period, method, disturbance, noise, reject_spikes, start, drift, check_bias)
+    return _with_spikes(fit, record.stamps, kept)   # the rejected samples named by their times as given
 
 
 def _with_spikes(fit, given, kept):
@@ -502,33 +502,31 @@ def _with_spikes(fit, given, kept):
     return dataclasses.replace(fit, spikes=np.flatnonzero(mask))
 
 
-def _fit_after_checks(psi, times, epoch, period, method, disturbance, noise, reject_spikes, start, drift, check_bias):
-    """The fit after the first checks (spikes dropped, then the method), and the kept samples' times as given."""
-    psi, times, rejected = _drop_spikes(psi, times, reject_spikes)
-    _check_period(psi, times, period)
-    if rejected:  # the record now starts at its first kept sample
-        epoch += float(times[0])
-        times = times - times[0]
+def _fit_after_checks(record, period, method, disturbance, noise, reject_spikes, start, drift, check_bias):
+    """The fit of a checked :class:`gyrograv.record.Record` (spikes dropped, then the method), and the kept
+    samples' times as given."""
+    record, rejected = _drop_spikes(record, reject_spikes)   # the kept record starts at its first kept sample
+    _check_period(record.samples, record.t, period)
     notes = []
     if rejected:
         notes.append(f"{rejected} sample(s) rejected as spikes (samples standing far off their neighbours) and "
                      "fitted around as gaps")
+    psi, times, epoch = record.samples, record.t, record.epoch
     if method == "joint":
         fit = _joint_result(psi, times, epoch, period, disturbance, noise, rejected, notes, start, drift)
         if reject_spikes and fit.converged:
-            late = _residual_spikes(psi - fit.fitted(times + epoch), fit._whitened)
+            late = _residual_spikes(psi - fit.fitted(record.stamps), fit._whitened)
             if late.any():  # spikes the raw-record search missed: drop them too and fit again
-                keep = ~late
                 rejected += int(late.sum())
-                shift = float(times[keep][0])
-                psi, times, epoch = psi[keep], times[keep] - shift, epoch + shift
+                record = record.kept(~late)
                 notes = [f"{rejected} sample(s) rejected as spikes ({int(late.sum())} of them in the residuals of a first "
                          "fit) and fitted around as gaps"]
-                fit = _joint_result(psi, times, epoch, period, disturbance, noise, rejected, notes, fit, drift)
-        return fit, times + epoch
+                fit = _joint_result(record.samples, record.t, record.epoch, period, disturbance, noise, rejected, notes,
+                                    fit, drift)
+        return fit, record.stamps
     if method in ("turning-points", "transit"):
-        return _classical_result(psi, times, epoch, period, method, rejected, notes), times + epoch
-    return _linear_result(psi, times, epoch, period, method, noise, rejected, notes, check_bias), times + epoch
+        return _classical_result(psi, times, epoch, period, method, rejected, notes), record.stamps
+    return _linear_result(psi, times, epoch, period, method, noise, rejected, notes, check_bias), record.stamps
 
 
 MIN_SWING_SE = 5.0
@@ -585,7 +583,7 @@ def _joint_result(psi, t, epoch, period, disturbance, noise, rejected, notes, st
     notes = notes + list(chosen.notes)
     warnings = list(chosen.warnings)
     d, more = _diagnostics(wres)
-    warnings += more + _misfit_warning(psi - j.fitted(t), j.residual_rms)
+    warnings += more + _misfit_warning(psi - j.curve(t), j.residual_rms)
     params, ses = j.physical_parameters()
     params["R"], ses["R"] = R, standard_error
     if j.converged and j.residual_rms > params["A"]:

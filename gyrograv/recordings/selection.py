@@ -35,9 +35,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..estimators.joint import _TAU_AT_BOUND, JointEstimate, Start, fit_joint
+from ..estimators.joint import _TAU_AT_BOUND, JointEstimate, Start, fit_joint_checked
 from ..model.motion import signal_jacobian
-from .noise import (KINDS, WALK_EVIDENCE, WHITE, NoiseModel, _fit_rw_white, estimate_noise, hac_standard_error,
+from .noise import (KINDS, WALK_EVIDENCE, WHITE, NoiseModel, _fit_rw_white, estimate_noise_checked, hac_standard_error,
                     loglikelihood, whiteness)
 from ..units import ARCSEC
 
@@ -169,7 +169,7 @@ def joint_jacobian(t, j: JointEstimate) -> np.ndarray:
 
 def whitened_rss(psi, t, j: JointEstimate, whiten):
     """The whitened residual sum of squares of a fit, and the whitened residuals."""
-    r = psi - j.fitted(t)
+    r = psi - j.curve(t)   # t checked: the trusted curve
     if whiten is not None:
         r = whiten(r)
     return float(r @ r), r
@@ -215,12 +215,12 @@ class _Fitter:
         self.harmonic, self.chirp = False, None   # the pendulum's nonlinearity, where the swing needs it
 
     def fit(self, key, whiten, start) -> JointEstimate:
-        common = dict(omega_guess=self.omega, t=self.t, disturbance=key[0], drift=key[1], whiten=whiten,
-                      raise_on_failure=False, tolerance=SOLVER_TOLERANCE, longest_tau=LONGEST_TAU,
-                      harmonic=self.harmonic, chirp=self.chirp)
-        j = fit_joint(self.psi, start=start, **common) if start is not None else None
+        # the record is checked (select's caller): the joint fits go to the kernel, which checks nothing again
+        common = dict(disturbance=key[0], drift=key[1], whiten=whiten, tolerance=SOLVER_TOLERANCE,
+                      longest_tau=LONGEST_TAU, harmonic=self.harmonic, chirp=self.chirp)
+        j = fit_joint_checked(self.psi, self.t, self.omega, start=start, **common) if start is not None else None
         if j is None or not j.converged:
-            j = fit_joint(self.psi, **common)
+            j = fit_joint_checked(self.psi, self.t, self.omega, **common)
         return j
 
     def noise_refit(self, key, j, allowed, walk):
@@ -231,8 +231,8 @@ class _Fitter:
             model, _ = _fit_rw_white(r, self.t, joint_jacobian(self.t, j))
         elif allowed != ("white",):
             _, r = whitened_rss(self.psi, self.t, j, None)
-            model, _ = estimate_noise(r, self.t, dof=self.n - len(j.names), design=joint_jacobian(self.t, j),
-                                      kinds=allowed)
+            model, _ = estimate_noise_checked(r, self.t, dof=self.n - len(j.names), design=joint_jacobian(self.t, j),
+                                              kinds=allowed)
             if model.kind == "white":
                 return (None, None) if j.message.startswith("at the bound") else (j, WHITE)
         else:
@@ -247,7 +247,7 @@ class _Fitter:
         if j is None:
             return None
         psi, t = self.psi, self.t
-        raw = psi - j.fitted(t)
+        raw = psi - j.curve(t)
         whiten = model.whitener(t)
         w = raw if whiten is None else whiten(raw)
         p = whiteness(w)["whiteness_p_value"]

@@ -219,12 +219,41 @@ def find_spikes(psi, t, *, threshold: float = 5.0, false_alarm: float = FALSE_AL
     psi = v.checked_record(psi)
     if psi.ndim != 1:
         raise ValueError(f"find_spikes takes one record of shape (n,), got shape {psi.shape}")
-    n = psi.size
-    stamps = v.times(t, n)
+    stamps = v.times(t, psi.size)
     threshold = v.positive_finite(threshold, "threshold")
     false_alarm = v.positive_finite(false_alarm, "false_alarm")
     if not false_alarm < 1.0:
         raise ValueError(f"false_alarm must be in (0, 1), got {false_alarm!r}")
+    return find_spikes_checked(psi, stamps, threshold=threshold, false_alarm=false_alarm)
+
+
+def find_spikes_checked(psi: np.ndarray, stamps: np.ndarray, *, threshold: float = 5.0,
+                        false_alarm: float = FALSE_ALARM) -> np.ndarray:
+    """:func:`find_spikes` on a record its caller has checked (a :class:`gyrograv.record.Record`'s samples
+    and times): the same mask, with nothing checked again.
+
+    Parameters
+    ----------
+    psi, stamps : numpy.ndarray, (n,)
+        The samples and their (strictly increasing, finite) times, s.
+    threshold, false_alarm : float
+        As :func:`find_spikes`, valid.
+
+    Returns
+    -------
+    numpy.ndarray of bool, (n,)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.recordings.spikes import find_spikes, find_spikes_checked
+    >>> t = np.arange(200.0)
+    >>> psi = 0.01 * np.sin(2 * np.pi * t / 50) + 1e-5 * np.random.default_rng(0).normal(size=t.size)
+    >>> psi[80] += 1e-3
+    >>> np.flatnonzero(find_spikes_checked(psi, t)).tolist(), bool((find_spikes(psi, t) == find_spikes_checked(psi, t)).all())
+    ([80], True)
+    """
+    n = psi.size
     flags = np.zeros(n, dtype=bool)
     if n < DEGREE + 3:
         return flags  # no sample can have DEGREE + 2 neighbours
