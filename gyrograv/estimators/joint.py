@@ -1264,6 +1264,41 @@ def _gauss_newton_reference(psi, t, omega_guess, omega_search, *, damping, nonne
             "xi": float(x[4]) if damping else 0.0, "D": 0.0, "tau": math.inf}
 
 
+def _linearised_batch(records, dt, t, tolerance):
+    """The checks of :func:`fit_joint_linearised`: (batch (m, n), times from 0, epoch, tolerance)."""
+    batch = v.real_array(records, "records", "an array of real numbers (radians)")
+    if batch.ndim != 2 or batch.shape[0] < 1 or batch.shape[1] < v.MIN_SAMPLES:
+        raise ValueError(f"records must have shape (m, n) with m >= 1 and n >= {v.MIN_SAMPLES}, got {batch.shape}")
+    tolerance = v.positive_finite(tolerance, "tolerance")
+    t, epoch, _ = v.time_grid(batch.shape[1], dt, t)
+    if not np.all(np.isfinite(np.einsum("mn->m", batch))):  # one pass: a NaN or inf anywhere makes its row's sum one
+        v.checked_record(batch, "records")                   # raises, naming the first NaN or infinite sample
+    return batch, t, epoch, tolerance
+
+
+def _linearised_reference(batch, t, single, omega_guess, omega_search, *, damping, disturbance, nonnegative_damping):
+    """The parameters of the batch's reference record, from which the linearised step starts: (theta dict, the
+    reference's JointEstimate or None where Gauss-Newton found it, the reference record)."""
+    m = batch.shape[0]
+    # The reference record: the sample-by-sample median of up to 31 records spread over the batch, which
+    # a minority of outlying records (another motion, a jump) does not move as they would move a mean.
+    reference = np.median(batch[np.linspace(0, m - 1, min(m, 31)).astype(int)], axis=0)
+    # Without the disturbance the reference's minimum is found by Gauss-Newton from the frequency scan
+    # of fit_joint (a tenth of fit_joint's cost; the same minimum of the same sum of squares); where
+    # that does not converge cleanly, and with the disturbance, by fit_joint itself.
+    theta = None if disturbance else _gauss_newton_reference(reference, t, omega_guess, omega_search, damping=damping,
+                                                             nonnegative_damping=nonnegative_damping)
+    if theta is not None:
+        return theta, None, reference
+    shared = single(reference, raise_on_failure=False, tolerance=1e-8)
+    if not shared.converged:
+        raise ValueError(f"the fit of the batch's reference (median) record did not converge ({shared.message}); the records do "
+                         "not share one motion closely enough for a linearised batch: fit them one by one")
+    theta = {"R": shared.R, "Ac": shared.A * math.cos(shared.beta), "As": shared.A * math.sin(shared.beta),
+             "omega": shared.omega, "xi": shared.xi, "D": shared.D, "tau": shared.tau}
+    return theta, shared, reference
+
+
 def fit_joint_linearised(records, dt: float | None = None, omega_guess: float | None = None, *, t=None,
                          damping: bool = True, disturbance: bool = False, tau_guess: float | None = None,
                          omega_search: float = 0.05, nonnegative_damping: bool = True,
@@ -1319,34 +1354,14 @@ def fit_joint_linearised(records, dt: float | None = None, omega_guess: float | 
 
     from ..model.motion import signal_gradient, signal_hessian
 
-    batch = v.real_array(records, "records", "an array of real numbers (radians)")
-    if batch.ndim != 2 or batch.shape[0] < 1 or batch.shape[1] < v.MIN_SAMPLES:
-        raise ValueError(f"records must have shape (m, n) with m >= 1 and n >= {v.MIN_SAMPLES}, got {batch.shape}")
-    tolerance = v.positive_finite(tolerance, "tolerance")
-    t, epoch, _ = v.time_grid(batch.shape[1], dt, t)
+    batch, t, epoch, tolerance = _linearised_batch(records, dt, t, tolerance)
     m, n = batch.shape
-    if not np.all(np.isfinite(np.einsum("mn->m", batch))):  # one pass: a NaN or inf anywhere makes its row's sum one
-        v.checked_record(batch, "records")                   # raises, naming the first NaN or infinite sample
-    # The reference record: the sample-by-sample median of up to 31 records spread over the batch, which
-    # a minority of outlying records (another motion, a jump) does not move as they would move a mean.
-    reference = np.median(batch[np.linspace(0, m - 1, min(m, 31)).astype(int)], axis=0)
     # 1e-8: the reference fit is only the point the step starts from; the step and its correction land
     # on each record's own minimum (the answers agree with fit_joint's to 0.01 SE and better, tested)
     single = _single_fits(n, t, omega_guess, omega_search, tau_guess, damping=damping, disturbance=disturbance,
                           nonnegative_damping=nonnegative_damping)
-    # Without the disturbance the reference's minimum is found by Gauss-Newton from the frequency scan
-    # of fit_joint (a tenth of fit_joint's cost; the same minimum of the same sum of squares); where
-    # that does not converge cleanly, and with the disturbance, by fit_joint itself.
-    theta = None if disturbance else _gauss_newton_reference(reference, t, omega_guess, omega_search, damping=damping,
-                                                             nonnegative_damping=nonnegative_damping)
-    shared = None
-    if theta is None:
-        shared = single(reference, raise_on_failure=False, tolerance=1e-8)
-        if not shared.converged:
-            raise ValueError(f"the fit of the batch's reference (median) record did not converge ({shared.message}); the records do "
-                             "not share one motion closely enough for a linearised batch: fit them one by one")
-        theta = {"R": shared.R, "Ac": shared.A * math.cos(shared.beta), "As": shared.A * math.sin(shared.beta),
-                 "omega": shared.omega, "xi": shared.xi, "D": shared.D, "tau": shared.tau}
+    theta, shared, reference = _linearised_reference(batch, t, single, omega_guess, omega_search, damping=damping,
+                                                     disturbance=disturbance, nonnegative_damping=nonnegative_damping)
     names = ["R", "Ac", "As", "omega"] + (["xi"] if damping else []) + (["D", "tau"] if disturbance else [])
     p = len(names)
     tau_eval = theta["tau"] if disturbance else math.inf
