@@ -273,34 +273,132 @@ def loglikelihood(residuals, t, model: NoiseModel, design=None) -> float:
     removes part of the noise's slow wander; plain ML then finds the correlation too short and
     the standard error too small, and REML corrects that to first order.
     """
-    e = np.asarray(residuals, dtype=float)
-    t = np.asarray(t, dtype=float)
-    n = e.size
-    whiten, log_s = _filter(model, t)
-    half_logdet = 0.5 * float(np.sum(log_s))
-    if design is None:
-        w = whiten(e)
-        return -0.5 * n * math.log(float(w @ w) / n) - half_logdet
-    both = whiten(np.vstack([e, np.asarray(design, dtype=float).T]))  # one filter pass for all columns
-    w, Jw = both[0], both[1:].T
-    scale = np.linalg.norm(Jw, axis=0)
-    scale[scale == 0] = 1.0
-    Js = Jw / scale                      # unit columns: the Gram matrix is well scaled
-    L = np.linalg.cholesky(Js.T @ Js)
-    y = np.linalg.solve(L, Js.T @ w)
-    rss = max(float(w @ w) - float(y @ y), 1e-300 * float(w @ w))
-    p = Jw.shape[1]
-    logdet_J = 2.0 * float(np.sum(np.log(np.diag(L)))) + 2.0 * float(np.sum(np.log(scale)))
-    return -0.5 * (n - p) * math.log(rss / (n - p)) - half_logdet - 0.5 * logdet_J
+    return _Likelihood(residuals, t, design)(model.kind, model.correlation_time, model.ratio)
 
 
-def _fit_ar1(e, t, design, lo, hi):
-    best = minimize_scalar(lambda u: -loglikelihood(e, t, NoiseModel("ar1", math.exp(u)), design), bounds=(lo, hi),
+class _Likelihood:
+    """:func:`loglikelihood` of one record's residuals (and design) as a function of the noise
+    parameters, for the searches of :func:`estimate_noise`, which evaluate it a hundred times.
+
+    What does not depend on the noise parameters is done once: the design's columns and the
+    residuals stacked as the rows of one (p + 1, n) array X, their first differences (the random
+    walk's differencing, phi = 1), the steps, and whether they are all equal. An evaluation then
+    whitens X in one pass and forms the Gram matrix G = X_w X_w^T, with the residuals last. Under
+    the covariance Sigma, G = X Sigma^-1 X^T, and for the two-component models it is Z T^-1 Z^T
+    with Z = B X^T the differenced columns and T the tridiagonal covariance of
+    :func:`_banded_whitener`, solved by LAPACK's tridiagonal LDL^T (pttrf/pttrs; D holds the
+    innovation variances s_k, so log det Sigma = sum log D_k). The Cholesky factor of G, its
+    columns scaled to unit length as :func:`loglikelihood` did with J_w, holds everything the
+    restricted likelihood needs: its leading p x p block is the factor of J_w^T J_w, and its last
+    pivot squared is the GLS residual sum of squares w^T w - y^T y. No NoiseModel is built per
+    evaluation (nor validated), and no whitening closure.
+
+    The tests hold every evaluation to the dense Gaussian formulas (tests/test_noise.py).
+    """
+
+    def __init__(self, residuals, t, design=None):
+        e = np.asarray(residuals, dtype=float)
+        t = np.asarray(t, dtype=float)
+        n = e.size
+        J = None if design is None else np.asarray(design, dtype=float)
+        p = 0 if J is None else J.shape[1]
+        X = np.empty((p + 1, n))
+        if p:
+            X[:p] = J.T
+        X[p] = e
+        self.X, self.n, self.p = X, n, p
+        self.steps = np.diff(t)
+        # equal steps (a uniform grid): phi and the innovation terms are one number each
+        self.step = float(self.steps[0]) if n > 1 and bool(np.all(self.steps == self.steps[0])) else None
+        self._differences = None
+        self._Z = np.empty((p + 1, n))
+
+    def _ar1_terms(self, tau):
+        """phi_k and 1 - phi_k^2 (floored at 1e-300) of the AR(1) on the steps, as in :func:`_filter`."""
+        h = self.steps if self.step is None else self.step
+        if self.step is None:
+            phi = np.exp(-h / tau)
+            one_minus = np.maximum(-np.expm1(-2.0 * h / tau), 1e-300)
+        else:
+            phi = math.exp(-h / tau)
+            one_minus = max(-math.expm1(-2.0 * h / tau), 1e-300)
+        return phi, one_minus
+
+    def __call__(self, kind, correlation_time=0.0, ratio=0.0) -> float:
+        X, n, p = self.X, self.n, self.p
+        if kind == "white":
+            G = X @ X.T
+            half_logdet = 0.0
+        elif kind == "ar1":
+            if not (correlation_time > 0 and math.isfinite(correlation_time)):
+                v.positive_finite(correlation_time, "correlation_time")
+            phi, one_minus = self._ar1_terms(correlation_time)
+            Xw = self._Z
+            Xw[:, 0] = X[:, 0]
+            np.multiply(phi, X[:, :-1], out=Xw[:, 1:])
+            np.subtract(X[:, 1:], Xw[:, 1:], out=Xw[:, 1:])
+            if self.step is None:
+                Xw[:, 1:] *= 1.0 / np.sqrt(one_minus)
+                half_logdet = 0.5 * float(np.sum(np.log(one_minus)))
+            else:
+                Xw[:, 1:] *= 1.0 / math.sqrt(one_minus)
+                half_logdet = 0.5 * (n - 1) * math.log(one_minus)
+            G = Xw @ Xw.T
+        elif kind in ("rw+white", "ar1+white"):
+            if not (ratio > 0 and math.isfinite(ratio)):
+                v.positive_finite(ratio, "ratio")
+            Z = self._Z
+            Z[:, 0] = X[:, 0]
+            d = np.empty(n)
+            if kind == "rw+white":
+                if self._differences is None:
+                    self._differences = np.diff(X, axis=1)
+                Z[:, 1:] = self._differences
+                d[0] = 1.0                                    # p0 = 0: the walk starts at zero
+                d[1:] = ratio * self.steps + 2.0              # increment + 1 + phi^2, phi = 1
+                off = np.full(n - 1, -1.0)
+            else:
+                if not (correlation_time > 0 and math.isfinite(correlation_time)):
+                    v.positive_finite(correlation_time, "correlation_time")
+                phi, one_minus = self._ar1_terms(correlation_time)
+                np.multiply(phi, X[:, :-1], out=Z[:, 1:])
+                np.subtract(X[:, 1:], Z[:, 1:], out=Z[:, 1:])
+                d[0] = ratio + 1.0                            # p0 = ratio: the stationary AR(1) part
+                d[1:] = ratio * one_minus + 1.0 + phi * phi
+                off = np.broadcast_to(-phi, (n - 1,)).copy() if self.step is not None else -phi
+            dd, ee, info = _lapack.dpttrf(d, off)
+            if info != 0:  # T is positive definite by construction; only a non-finite model gets here
+                raise ValueError(f"the noise model's covariance is not positive definite (LAPACK pttrf info {info})")
+            S, info = _lapack.dpttrs(dd, ee, Z.T)             # T^-1 Z^T, (n, p + 1)
+            if info != 0:
+                raise ValueError(f"the noise model's whitening failed (LAPACK pttrs info {info})")
+            G = Z @ S
+            half_logdet = 0.5 * float(np.sum(np.log(dd)))
+        else:
+            raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+        ww = float(G[p, p])
+        if p == 0:
+            return -0.5 * n * math.log(ww / n) - half_logdet
+        scale = np.sqrt(np.diagonal(G)[:p].copy())
+        scale[scale == 0] = 1.0
+        full = np.append(scale, 1.0)
+        c, info = _lapack.dpotrf(G / np.outer(full, full), lower=1)
+        if 0 < info <= p:
+            raise np.linalg.LinAlgError("Matrix is not positive definite")  # the design is singular
+        diag = np.diagonal(c)
+        rss = max(float(diag[p]) ** 2 if info == 0 else 0.0, 1e-300 * ww)
+        logdet_J = 2.0 * float(np.sum(np.log(diag[:p]))) + 2.0 * float(np.sum(np.log(scale)))
+        return -0.5 * (n - p) * math.log(rss / (n - p)) - half_logdet - 0.5 * logdet_J
+
+
+def _fit_ar1(e, t, design, lo, hi, like=None):
+    like = _Likelihood(e, t, design) if like is None else like
+    best = minimize_scalar(lambda u: -like("ar1", math.exp(u)), bounds=(lo, hi),
                            method="bounded", options={"xatol": 1e-2})
     return NoiseModel("ar1", math.exp(best.x)), -float(best.fun)
 
 
-def _fit_ar1_white(e, t, design, lo, hi, start_tau):
+def _fit_ar1_white(e, t, design, lo, hi, start_tau, like=None):
     """AR(1) plus white noise by restricted likelihood over (log tau_c, log ratio), Nelder-Mead.
 
     It starts from the AR(1) fit's correlation time and from the variance split that the lag-1
@@ -310,9 +408,11 @@ def _fit_ar1_white(e, t, design, lo, hi, start_tau):
     """
     from scipy.optimize import minimize
 
+    like = _Likelihood(e, t, design) if like is None else like
+
     def cost(u):
         tau, rho = math.exp(min(max(u[0], lo), hi)), math.exp(min(max(u[1], -12.0), 12.0))
-        return -loglikelihood(e, t, NoiseModel("ar1+white", tau, rho), design)
+        return -like("ar1+white", tau, rho)
 
     white = 0.5 * float(np.mean(np.diff(e) ** 2))
     total = float(np.mean(e * e))
@@ -329,10 +429,11 @@ def _fit_ar1_white(e, t, design, lo, hi, start_tau):
     return NoiseModel("ar1+white", tau, rho), -float(best.fun)
 
 
-def _fit_rw_white(e, t, design):
+def _fit_rw_white(e, t, design, like=None):
     span = float(t[-1] - t[0])
     lo, hi = math.log(1e-8 / span), math.log(1e4 / float(np.diff(t).min()))
-    best = minimize_scalar(lambda u: -loglikelihood(e, t, NoiseModel("rw+white", 0.0, math.exp(u)), design),
+    like = _Likelihood(e, t, design) if like is None else like
+    best = minimize_scalar(lambda u: -like("rw+white", 0.0, math.exp(u)),
                            bounds=(lo, hi), method="bounded", options={"xatol": 1e-2})
     return NoiseModel("rw+white", 0.0, math.exp(best.x)), -float(best.fun)
 
@@ -366,10 +467,11 @@ def estimate_noise(residuals, t, *, dof: int | None = None, design=None, kinds=K
         if design.ndim != 2 or design.shape[0] != n or not 0 < design.shape[1] < n or not np.all(np.isfinite(design)):
             raise ValueError(f"design must be a finite ({n}, p) array with 0 < p < {n}, got shape {design.shape}")
     lo, hi = math.log(0.1 * float(np.diff(t).min())), math.log(10.0 * float(t[-1] - t[0]))
-    ll = {"white": loglikelihood(e, t, WHITE, design)}
+    like = _Likelihood(e, t, design)  # the searches below evaluate it about a hundred times
+    ll = {"white": like("white")}
     models = {"white": WHITE}
     if "ar1" in kinds:
-        models["ar1"], ll["ar1"] = _fit_ar1(e, t, design, lo, hi)
+        models["ar1"], ll["ar1"] = _fit_ar1(e, t, design, lo, hi, like)
     bic = {k: -2.0 * ll[k] + _EXTRA_PARAMETERS[k] * math.log(n) for k in ll}
     candidates = [k for k in ll if k in kinds] or ["white"]
     chosen = min(candidates, key=lambda k: bic[k])
@@ -383,10 +485,10 @@ def estimate_noise(residuals, t, *, dof: int | None = None, design=None, kinds=K
     # at the start of a record, and the criterion decides
     if forced or still_correlated(chosen):
         if "rw+white" in kinds:
-            models["rw+white"], ll["rw+white"] = _fit_rw_white(e, t, design)
+            models["rw+white"], ll["rw+white"] = _fit_rw_white(e, t, design, like)
         if "ar1+white" in kinds:
             start = models["ar1"].correlation_time if "ar1" in models else math.exp(0.5 * (lo + hi))
-            models["ar1+white"], ll["ar1+white"] = _fit_ar1_white(e, t, design, lo, hi, start)
+            models["ar1+white"], ll["ar1+white"] = _fit_ar1_white(e, t, design, lo, hi, start, like)
         for kind in ("rw+white", "ar1+white"):
             if kind in ll:
                 bic[kind] = -2.0 * ll[kind] + _EXTRA_PARAMETERS[kind] * math.log(n)

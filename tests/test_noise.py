@@ -33,24 +33,56 @@ def test_whitener_is_the_inverse_cholesky_factor(model, uniform):
     assert np.max(np.abs(model.whitener(t)(x) - np.linalg.solve(L, x.T).T)) < 1e-10
 
 
-@pytest.mark.parametrize("model", MODELS, ids=lambda m: f"{m.kind}-{m.correlation_time}-{m.ratio}")
-def test_profile_and_restricted_likelihoods_equal_the_dense_formulas(model):
-    t = uneven_grid()
+def dense_likelihoods(e, t, model, J):
+    """The profile and restricted log-likelihoods from the dense covariance (sd = 1: unit scale)."""
     n = t.size
-    rng = np.random.default_rng(2)
-    e = rng.normal(size=n)
-    S = model.covariance(t)  # sd = 1: the unit-scale covariance
+    S = model.covariance(t)
     Si = np.linalg.inv(S)
     _, logdet = np.linalg.slogdet(S)
     dense = -0.5 * n * math.log(e @ Si @ e / n) - 0.5 * logdet
-    assert noise.loglikelihood(e, t, model) == pytest.approx(dense, rel=1e-10)
-    J = np.column_stack([np.ones(n), np.sin(0.02 * t), np.cos(0.02 * t), t / t[-1]])
     p = J.shape[1]
     beta = np.linalg.solve(J.T @ Si @ J, J.T @ Si @ e)
     r = e - J @ beta
     _, logdet_J = np.linalg.slogdet(J.T @ Si @ J)
     reml = -0.5 * (n - p) * math.log(r @ Si @ r / (n - p)) - 0.5 * logdet - 0.5 * logdet_J
+    return dense, reml
+
+
+@pytest.mark.parametrize("uniform", [False, True], ids=["uneven", "uniform"])
+@pytest.mark.parametrize("model", MODELS, ids=lambda m: f"{m.kind}-{m.correlation_time}-{m.ratio}")
+def test_profile_and_restricted_likelihoods_equal_the_dense_formulas(model, uniform):
+    """loglikelihood (the kernel estimate_noise's searches evaluate: the Gram matrix of the whitened
+    [design, residuals] and its Cholesky factor) against the dense Gaussian formulas, on an uneven
+    grid with a gap and on a uniform one (steps equal to the bit, where the AR(1) terms are one number each)."""
+    t = np.arange(300.0) * 0.5 if uniform else uneven_grid()  # 0.5: steps equal to the bit
+    n = t.size
+    e = np.random.default_rng(2).normal(size=n)
+    J = np.column_stack([np.ones(n), np.sin(0.02 * t), np.cos(0.02 * t), t / t[-1]])
+    dense, reml = dense_likelihoods(e, t, model, J)
+    assert noise.loglikelihood(e, t, model) == pytest.approx(dense, rel=1e-10)
     assert noise.loglikelihood(e, t, model, design=J) == pytest.approx(reml, rel=1e-9)
+
+
+@pytest.mark.parametrize("uniform", [False, True], ids=["uneven", "uniform"])
+def test_one_likelihood_evaluated_at_many_models_equals_the_dense_formulas(uniform):
+    """The searches evaluate one _Likelihood (its stacked columns and work arrays made once) at many
+    parameters and kinds in turn: each evaluation is the dense formula of its own model."""
+    t = np.arange(300.0) * 0.5 if uniform else uneven_grid()  # 0.5: steps equal to the bit
+    n = t.size
+    e = np.random.default_rng(3).normal(size=n)
+    J = np.column_stack([np.ones(n), np.sin(0.02 * t), np.cos(0.02 * t), t / t[-1]])
+    like, plain = noise._Likelihood(e, t, J), noise._Likelihood(e, t)
+    for model in [NoiseModel("white", sd=1.0)] + MODELS + [
+            NoiseModel("ar1", 0.3, 0.0, 1.0), NoiseModel("ar1+white", 2.0, 1e-5, 1.0), NoiseModel("rw+white", 0.0, 30.0, 1.0),
+            NoiseModel("ar1", 3e3, 0.0, 1.0)]:
+        dense, reml = dense_likelihoods(e, t, model, J)
+        args = (model.kind, model.correlation_time, model.ratio)
+        assert like(*args) == pytest.approx(reml, rel=1e-9), model
+        assert plain(*args) == pytest.approx(dense, rel=1e-10), model
+    with pytest.raises(ValueError, match="correlation_time"):
+        like("ar1+white", float("nan"), 1.0)
+    with pytest.raises(ValueError, match="ratio"):
+        like("rw+white", 0.0, 0.0)
 
 
 def ar1(t, sd, tau, rng):
