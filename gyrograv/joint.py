@@ -23,6 +23,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.linalg import lapack as _lapack
 from scipy.optimize import least_squares
 
 from . import _validation as v
@@ -191,8 +192,9 @@ class VariableProjection:
     ``whiten``), ``t`` its times from the first sample, ``omega_start`` the frequency z[0] = 0 stands for.
 
     theta = (omega, xi[, 1/tau]) is scaled to z (see :func:`_theta`) so that every z is of order
-    one. The evaluation is :func:`_batch_projection` on a batch of one; the last one is kept,
-    since least_squares asks for r and J at the same z.
+    one. The evaluation is :func:`_single_projection` (:func:`_batch_projection`'s arithmetic on one
+    record, in 2-D LAPACK calls); the last one is kept, since least_squares asks for r and J at the
+    same z.
     """
 
     def __init__(self, psi, t, omega_start, damping, disturbance, whiten=None, drift=False, harmonic=False):
@@ -210,10 +212,10 @@ class VariableProjection:
         if self._z is not None and np.array_equal(z, self._z):
             return
         z = np.array(z, dtype=float)
-        res, coef, jac = _batch_projection(self.psi[None], self.t, self.omega_start, self.damping, self.disturbance, z[None],
-                                           whiten=self.whiten, drift=self.drift, harmonic=self.harmonic,
-                                           delta=self.delta)
-        self._z, self.res, self.coef, self.jac = z, res[0], coef[0], jac[0]
+        res, coef, jac = _single_projection(self.psi, self.t, self.omega_start, self.damping, self.disturbance, z,
+                                            whiten=self.whiten, drift=self.drift, harmonic=self.harmonic,
+                                            delta=self.delta)
+        self._z, self.res, self.coef, self.jac = z, res, coef, jac
 
     def residual(self, z):
         self._evaluate(z)
@@ -666,6 +668,88 @@ def _batch_projection(psi, t, omega_start, damping, disturbance, Z, whiten=None,
         w = np.linalg.solve(rT, g[..., None])
         jac[..., k] = -(a - (q @ qa)[..., 0]) - (q @ w)[..., 0]
     return res, coef, jac / T
+
+
+def _single_projection(psi, t, omega_start, damping, disturbance, z, whiten=None, drift=False, harmonic=False,
+                       delta=0.0):
+    """:func:`_batch_projection` of one record: the projected residuals (n,), linear parameters (p,) and
+    exact Jacobian (n, q) at the search variables ``z`` (q,), ``psi`` already whitened with ``whiten``.
+
+    The same arithmetic on 2-D arrays: the basis and its derivatives as the rows of one array
+    (whitened in one call), one Householder QR (LAPACK geqrf/orgqr), triangular solves with R and R^T
+    (trtrs) in place of the general solves, and every derivative column of the Jacobian in one
+    product, J = -(A - Q Q^T A) - Q R^-T G. The least-squares search evaluates it once per step;
+    on a batch of one, :func:`_batch_projection`'s batched calls cost several times as much
+    (tests/test_joint.py holds the two equal).
+    """
+    T = t[-1]
+    omega = omega_start + z[0] / T
+    xi = z[1] / T if damping else 0.0
+    n = t.size
+    at = 5 + 2 * int(disturbance) + int(drift)
+    rows = np.empty((at + (4 if harmonic else 0), n))
+    wt = omega * t + delta
+    decay = np.exp(-xi * t)
+    rows[0] = 1.0
+    np.multiply(decay, np.sin(wt), out=rows[1])
+    np.multiply(decay, np.cos(wt), out=rows[2])
+    np.multiply(t, rows[1], out=rows[3])
+    np.multiply(t, rows[2], out=rows[4])
+    if disturbance:
+        rows[5] = np.exp(-(z[-1] / T) * t)
+        np.multiply(t, rows[5], out=rows[6])
+    if drift:  # the drift's column r t is linear and depends on no searched variable
+        rows[at - 1] = t
+    if harmonic:  # the pendulum's third harmonic, e^{-3 xi t} (H3s sin 3 omega t + H3c cos 3 omega t)
+        decay3 = decay**3
+        np.multiply(decay3, np.sin(3 * wt), out=rows[at])
+        np.multiply(decay3, np.cos(3 * wt), out=rows[at + 1])
+        np.multiply(3 * t, rows[at], out=rows[at + 2])
+        np.multiply(3 * t, rows[at + 1], out=rows[at + 3])
+    if whiten is not None:  # one call for every column: a whitening filter's set-up is paid once
+        rows = np.asarray(whiten(rows), dtype=float)
+    basis = [0, 1, 2] + ([5] if disturbance else []) + ([at - 1] if drift else []) + ([at, at + 1] if harmonic else [])
+    p = len(basis)
+    qr, tau, _, info = _lapack.dgeqrf(rows[basis].T)               # (n, p), Fortran order
+    if info != 0:
+        raise np.linalg.LinAlgError(f"QR factorisation failed (LAPACK geqrf info {info})")
+    r = np.triu(qr[:p])
+    q, _, info = _lapack.dorgqr(qr, tau)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"QR factorisation failed (LAPACK orgqr info {info})")
+    qpsi = psi @ q
+    coef = _triangular_solve(r, qpsi, trans=0)
+    res = psi - q @ qpsi
+    Ac, As = coef[1], coef[2]
+    ts, tc = rows[3], rows[4]
+    zero = [0.0] * (int(disturbance) + int(drift))
+    derivs = [Ac * tc - As * ts]
+    h_omega, h_xi, after_d = [], [], [0.0] * (int(drift) + 2 * int(harmonic))
+    if harmonic:
+        H3s, H3c = coef[-2], coef[-1]
+        ts3, tc3 = rows[at + 2], rows[at + 3]      # 3 t s3, 3 t c3
+        derivs[0] = derivs[0] + H3s * tc3 - H3c * ts3
+        h_omega, h_xi = [float(tc3 @ res), -float(ts3 @ res)], [-float(ts3 @ res), -float(tc3 @ res)]
+    dts, dtc = float(ts @ res), float(tc @ res)
+    g = [[0.0, dtc, -dts] + zero + h_omega]
+    if damping:
+        derivs.append(-(Ac * ts + As * tc) - ((H3s * ts3 + H3c * tc3) if harmonic else 0.0))
+        g.append([0.0, -dts, -dtc] + zero + h_xi)
+    if disturbance:
+        derivs.append(-coef[3] * rows[6])
+        g.append([0.0, 0.0, 0.0, -float(rows[6] @ res)] + after_d)
+    A = np.array(derivs).T                                          # (n, q)
+    w = _triangular_solve(r, np.array(g).T, trans=1)                # R^-T G, (p, q)
+    jac = -(A - q @ (q.T @ A)) - q @ w
+    return res, coef, jac / T
+
+
+def _triangular_solve(r, b, trans):
+    """R^-1 b (``trans`` 0) or R^-T b (1) for the upper triangular p x p R of a QR factor (LAPACK trtrs)."""
+    x, info = _lapack.dtrtrs(r, b, lower=0, trans=trans)
+    if info != 0:  # a zero on R's diagonal: the basis is singular there, which the general solve refused too
+        raise np.linalg.LinAlgError("Singular matrix")
+    return x
 
 
 def _batch_levenberg_marquardt(psi, t, omega_start, damping, disturbance, z0, lower, upper, max_iterations=100):

@@ -323,3 +323,34 @@ def test_a_chirp_that_is_not_a_pair_of_finite_numbers_is_refused(chirp, message)
     t, clean, omega = S.simulate_record(3.0)
     with pytest.raises(ValueError, match=f"chirp must be.*{message}"):
         fit_joint(clean, t=t, omega_guess=omega, chirp=chirp)
+
+
+@pytest.mark.parametrize("whitened", [False, True], ids=["white", "whitened"])
+def test_single_record_projection_equals_the_batch_projection(whitened):
+    """_single_projection (what the least-squares search of fit_joint evaluates: 2-D LAPACK calls) gives
+    _batch_projection's residuals, linear parameters and Jacobian on a batch of one, for every
+    combination of the model's parts, on uneven stamps, plain and through a whitening filter."""
+    from gyrograv import joint
+    from gyrograv.noise import NoiseModel
+
+    t, psi, om = S.simulate_record(3.0)
+    rng = np.random.default_rng(8)
+    t = np.sort(t + rng.uniform(-0.2, 0.2, t.size))
+    t -= t[0]
+    psi = psi + rng.normal(0, S.noise_sd, t.size)
+    psi = psi / np.max(np.abs(psi))
+    whiten = NoiseModel("ar1+white", 30.0, 4.0).whitener(t) if whitened else None
+    target = psi if whiten is None else whiten(psi)
+    delta = joint.chirp_phase(t, -1e-4, 2e-4)
+    for damping, disturbance, drift, harmonic in [(False, False, False, False), (True, False, False, False),
+                                                  (True, True, False, False), (False, True, True, False),
+                                                  (True, False, True, True), (True, True, True, True)]:
+        z = np.array([0.3] + ([0.02] if damping else []) + ([2.0] if disturbance else []))
+        batch = joint._batch_projection(target[None], t, om, damping, disturbance, z[None], whiten=whiten, drift=drift,
+                                        harmonic=harmonic, delta=delta)
+        single = joint._single_projection(target, t, om, damping, disturbance, z, whiten=whiten, drift=drift,
+                                          harmonic=harmonic, delta=delta)
+        for b, s in zip(batch, single):
+            # two summation orders of the same QR and products: equal to a few hundred ulps of the largest entry
+            assert s.shape == b[0].shape
+            assert np.max(np.abs(s - b[0])) <= 1e-12 * np.max(np.abs(b[0]))
