@@ -293,8 +293,21 @@ class _Likelihood:
     pivot squared is the GLS residual sum of squares w^T w - y^T y. No NoiseModel is built per
     evaluation (nor validated), and no whitening closure.
 
+    Each value is kept (``_values``, by kind and parameters): Nelder-Mead's trials beyond the
+    clamps of :func:`_fit_ar1_white` land on one clamped model again, and :func:`_cached_likelihood`
+    hands the same object to the searches of one record's residuals when they run again (the
+    default route tries the one-component models, then all four, on the same residuals; then the
+    walk alone). A kept value is the value the evaluation gives, to the bit.
+
     The tests hold every evaluation to the dense Gaussian formulas (tests/test_noise.py).
     """
+
+    def __call__(self, kind, correlation_time=0.0, ratio=0.0) -> float:
+        key = (kind, correlation_time, ratio)
+        value = self._values.get(key)
+        if value is None:
+            value = self._values[key] = self._evaluate(kind, correlation_time, ratio)
+        return value
 
     def __init__(self, residuals, t, design=None):
         e = np.asarray(residuals, dtype=float)
@@ -312,6 +325,7 @@ class _Likelihood:
         self.step = float(self.steps[0]) if n > 1 and bool(np.all(self.steps == self.steps[0])) else None
         self._differences = None
         self._Z = np.empty((p + 1, n))
+        self._values = {}
 
     def _ar1_terms(self, tau):
         """phi_k and 1 - phi_k^2 (floored at 1e-300) of the AR(1) on the steps, as in :func:`_filter`."""
@@ -324,7 +338,7 @@ class _Likelihood:
             one_minus = max(-math.expm1(-2.0 * h / tau), 1e-300)
         return phi, one_minus
 
-    def __call__(self, kind, correlation_time=0.0, ratio=0.0) -> float:
+    def _evaluate(self, kind, correlation_time, ratio) -> float:
         X, n, p = self.X, self.n, self.p
         if kind == "white":
             G = X @ X.T
@@ -391,6 +405,27 @@ class _Likelihood:
         return -0.5 * (n - p) * math.log(rss / (n - p)) - half_logdet - 0.5 * logdet_J
 
 
+_CACHE_SIZE = 4
+_cache: dict = {}
+
+
+def _cached_likelihood(e, t, design) -> _Likelihood:
+    """The :class:`_Likelihood` of these residuals, times and design: one kept from a recent call
+    with the same arrays (to the bit), else a new one. The last :data:`_CACHE_SIZE` are kept (about
+    a third of a megabyte each at 1500 samples)."""
+    e = np.ascontiguousarray(e, dtype=float)
+    t = np.ascontiguousarray(t, dtype=float)
+    design = None if design is None else np.ascontiguousarray(design, dtype=float)
+    key = (e.shape, e.tobytes(), t.tobytes(), None if design is None else (design.shape, design.tobytes()))
+    like = _cache.pop(key, None)
+    if like is None:
+        like = _Likelihood(e, t, design)
+        while len(_cache) >= _CACHE_SIZE:
+            _cache.pop(next(iter(_cache)))
+    _cache[key] = like  # most recent last
+    return like
+
+
 def _fit_ar1(e, t, design, lo, hi, like=None):
     like = _Likelihood(e, t, design) if like is None else like
     best = minimize_scalar(lambda u: -like("ar1", math.exp(u)), bounds=(lo, hi),
@@ -432,7 +467,7 @@ def _fit_ar1_white(e, t, design, lo, hi, start_tau, like=None):
 def _fit_rw_white(e, t, design, like=None):
     span = float(t[-1] - t[0])
     lo, hi = math.log(1e-8 / span), math.log(1e4 / float(np.diff(t).min()))
-    like = _Likelihood(e, t, design) if like is None else like
+    like = _cached_likelihood(e, t, design) if like is None else like
     best = minimize_scalar(lambda u: -like("rw+white", 0.0, math.exp(u)),
                            bounds=(lo, hi), method="bounded", options={"xatol": 1e-2})
     return NoiseModel("rw+white", 0.0, math.exp(best.x)), -float(best.fun)
@@ -467,7 +502,7 @@ def estimate_noise(residuals, t, *, dof: int | None = None, design=None, kinds=K
         if design.ndim != 2 or design.shape[0] != n or not 0 < design.shape[1] < n or not np.all(np.isfinite(design)):
             raise ValueError(f"design must be a finite ({n}, p) array with 0 < p < {n}, got shape {design.shape}")
     lo, hi = math.log(0.1 * float(np.diff(t).min())), math.log(10.0 * float(t[-1] - t[0]))
-    like = _Likelihood(e, t, design)  # the searches below evaluate it about a hundred times
+    like = _cached_likelihood(e, t, design)  # the searches below evaluate it about a hundred times
     ll = {"white": like("white")}
     models = {"white": WHITE}
     if "ar1" in kinds:

@@ -214,3 +214,26 @@ def test_residuals_whose_squares_overflow_are_refused():
     e[0] = 1e300
     with pytest.raises(ValueError, match="residuals reach 1e\\+300"):
         noise.estimate_noise(e, t, kinds=("white", "ar1"))
+
+
+def test_a_repeated_search_on_the_same_residuals_is_answered_alike_and_kept_apart_from_others():
+    """estimate_noise keeps the likelihood of recent residuals (the default route searches one record's
+    residuals twice): the second search gives the first one's model and evidence to the bit, a fresh
+    one (cache emptied) gives them too, and residuals changed in place are not answered from the cache."""
+    t = np.arange(400.0)
+    rng = np.random.default_rng(7)
+    e = ar1(t, 1.0, 15.0, rng) + rng.normal(0, 0.5, t.size)
+    J = np.column_stack([np.ones(t.size), np.sin(0.02 * t), np.cos(0.02 * t)])
+    e = e - J @ np.linalg.lstsq(J, e, rcond=None)[0]
+    noise._cache.clear()
+    first = noise.estimate_noise(e, t, design=J)
+    again = noise.estimate_noise(e, t, design=J)
+    noise._cache.clear()
+    fresh = noise.estimate_noise(e, t, design=J)
+    assert first == again == fresh
+    assert first[1]["chosen"] == "ar1+white"  # the two-component search ran (the costly part the cache spares)
+    e[::2] *= -1.0  # another record in the same array
+    changed = noise.estimate_noise(e, t, design=J)
+    noise._cache.clear()
+    assert changed == noise.estimate_noise(e, t, design=J) and changed != first
+    assert len(noise._cache) <= noise._CACHE_SIZE
