@@ -53,12 +53,12 @@ _RUN = 3
 def _design(t, psi):
     """The candidate neighbours of each sample, nearest in time first, and the fixed parts of their fits.
 
-    Returns ``(nb, index_offset, usable, powers, moments_y)``: ``nb`` (n, K) the candidates'
+    Returns ``(nb, index_offset, usable, tau, dy)``: ``nb`` (n, K) the candidates'
     indices, their index distance from the sample, whether each lies within the time radius,
-    the powers tau^0 .. tau^(2 DEGREE) (on the first axis) of their scaled time lags (tau is
-    the lag over NEIGHBOURS / 2 median steps), and tau^p (psi_j - psi_i) for p = 0 .. DEGREE.
+    their scaled time lags tau (the lag over NEIGHBOURS / 2 median steps) and psi_j - psi_i.
     A weighted normal matrix of the local polynomial is then the Hankel matrix of the weighted
-    sums of the powers.
+    sums of the powers tau^0 .. tau^(2 DEGREE), and its right-hand side the weighted sums of
+    tau^p (psi_j - psi_i), p = 0 .. DEGREE (:func:`_studentized`).
     """
     n = t.size
     span = min(2 * NEIGHBOURS, n - 1)  # the pool: up to NEIGHBOURS on either side, shifted at the ends
@@ -73,18 +73,13 @@ def _design(t, psi):
     step = float(np.median(np.diff(t)))
     usable = np.abs(lag) <= (NEIGHBOURS + 0.5) * step
     tau = lag / (0.5 * NEIGHBOURS * step)
-    powers = np.empty((2 * DEGREE + 1, n, span))  # power first: each power a contiguous (n, K) block
-    powers[0] = 1.0
-    for r in range(1, 2 * DEGREE + 1):
-        np.multiply(powers[r - 1], tau, out=powers[r])
-    moments_y = powers[: DEGREE + 1] * (psi[nb] - psi[:, None])
-    return nb, np.abs(nb - idx[:, None]), usable, powers, moments_y
+    return nb, np.abs(nb - idx[:, None]), usable, tau, psi[nb] - psi[:, None]
 
 
 _HANKEL = np.add.outer(np.arange(DEGREE + 1), np.arange(DEGREE + 1))
 
 
-def _studentized(powers, moments_y, weights):
+def _studentized(tau, dy, weights):
     """Deviation of each sample from the local polynomial fitted to its weighted neighbours.
 
     Returns ``(d, h, judged)``: the deviation psi_i - prediction_i, the variance factor h_i (the
@@ -95,18 +90,65 @@ def _studentized(powers, moments_y, weights):
     n = weights.shape[0]
     p = DEGREE + 1
     judged = weights.sum(axis=1) >= DEGREE + 2
-    A = np.einsum("rnk,nk->nr", powers, weights)[:, _HANKEL]
-    b = np.einsum("rnk,nk->nr", moments_y, weights)
+    # the weighted power sums, one power at a time: the (2 DEGREE + 1, n, K) array of all the powers
+    # cost more to write (fresh pages, 2.5 MB at 1500 samples) than the sums themselves
+    ones = np.ones(tau.shape[1])
+    sums = np.empty((n, 2 * DEGREE + 1))
+    b = np.empty((n, p))
+    term = weights.copy()
+    rhs = weights * dy
+    for r in range(2 * DEGREE + 1):
+        sums[:, r] = term @ ones
+        if r < p:
+            b[:, r] = rhs @ ones
+            rhs *= tau
+        term *= tau
+    A = sums[:, _HANKEL]
     A[~judged] = np.eye(p)
-    e0 = np.zeros((n, p, 1))
-    e0[:, 0] = 1.0
-    g = np.linalg.solve(A, e0)[..., 0]  # first row of A^-1 (A is symmetric)
-    d = -np.einsum("np,np->n", g, b)
-    h = g[:, 0]
+    d, h = _first_row_solve(A, b)
     judged &= 1.0 + h <= MAX_VARIANCE_FACTOR
     d[~judged] = 0.0
     h[~judged] = 0.0
     return d, h, judged
+
+
+_LAST = list(range(1, DEGREE + 1)) + [0]  # the constant term ordered last
+
+
+def _first_row_solve(A, b):
+    """(-(A^-1 b)_0, (A^-1)_00) of n symmetric positive definite p x p matrices A (n, p, p) and b (n, p).
+
+    With the constant term ordered last, A = L L^T (Cholesky, vectorised over the n matrices with
+    the p x p loops in Python) gives both from the forward solve alone: (A^-1)_00 = 1 / L_pp^2 and
+    (A^-1 b)_0 = (L^-1 b)_p / L_pp. What numpy.linalg.solve computes for the first row of A^-1, in a
+    tenth of its time (its batched LU of 1500 5 x 5 matrices costs more than the fits' sums). A
+    matrix whose factorisation meets a pivot that is not positive and finite (not numerically
+    positive definite) is solved by numpy.linalg.solve instead.
+    """
+    P = A[:, _LAST][:, :, _LAST]
+    c = b[:, _LAST]
+    p = P.shape[1]
+    L = np.zeros_like(P)
+    y = np.empty_like(c)
+    ok = np.ones(P.shape[0], dtype=bool)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for j in range(p):
+            pivot = P[:, j, j] - np.einsum("nk,nk->n", L[:, j, :j], L[:, j, :j])
+            ok &= pivot > 0
+            L[:, j, j] = np.sqrt(np.where(pivot > 0, pivot, 1.0))
+            for i in range(j + 1, p):
+                L[:, i, j] = (P[:, i, j] - np.einsum("nk,nk->n", L[:, i, :j], L[:, j, :j])) / L[:, j, j]
+            y[:, j] = (c[:, j] - np.einsum("nk,nk->n", L[:, j, :j], y[:, :j])) / L[:, j, j]
+        last = L[:, -1, -1]
+        d, h = -y[:, -1] / last, 1.0 / (last * last)
+    ok &= np.isfinite(d) & np.isfinite(h)
+    if not ok.all():
+        bad = ~ok
+        e0 = np.zeros((int(bad.sum()), p, 1))
+        e0[:, 0] = 1.0
+        g = np.linalg.solve(A[bad], e0)[..., 0]  # first row of A^-1 (A is symmetric)
+        d[bad], h[bad] = -np.einsum("np,np->n", g, b[bad]), g[:, 0]
+    return d, h
 
 
 def _scale(u, tiny):
@@ -249,12 +291,12 @@ def _blocked_scores(psi, t):
 def _scores(psi, t):
     """The decision's studentized deviations z, which samples it judged (a mask), and the passes run."""
     n = psi.size
-    nb, offset, usable, powers, moments_y = _design(t, psi)
+    nb, offset, usable, tau, dy = _design(t, psi)
     tiny = 1e-10 * float(np.max(np.abs(psi)))
 
     def fit(available):
         weights = (available & (np.cumsum(available, axis=1) <= NEIGHBOURS)).astype(float)
-        d, h, judged = _studentized(powers, moments_y, weights)
+        d, h, judged = _studentized(tau, dy, weights)
         u = d / np.sqrt(1.0 + h)
         s = _scale(u[judged], tiny)
         if s == 0:

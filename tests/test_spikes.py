@@ -144,3 +144,41 @@ def test_a_long_record_is_judged_in_blocks_as_it_would_be_whole(monkeypatch):
     whole = find_spikes(psi, t)
     np.testing.assert_array_equal(blocked, whole)
     np.testing.assert_array_equal(np.flatnonzero(blocked), np.sort(where))
+
+
+def test_the_local_fits_equal_the_dense_least_squares_of_each_sample():
+    """_studentized (power sums one power at a time, the first row of A^-1 from a Cholesky forward solve)
+    against the plain route it replaces: for each sample, the weighted least-squares quartic through its
+    neighbours by numpy.linalg.lstsq, its prediction's deviation d and variance factor h = [(X'WX)^-1]_00;
+    on jittered stamps with random neighbour weights (some samples left with too few to be judged)."""
+    from gyrograv import spikes
+
+    rng = np.random.default_rng(3)
+    n = 200
+    t = np.cumsum(rng.uniform(0.7, 1.3, n))
+    psi = np.sin(0.05 * t) + rng.normal(0, 0.01, n)
+    nb, _, usable, tau, dy = spikes._design(t - t[0], psi)
+    weights = (usable & (rng.uniform(size=usable.shape) < 0.6)).astype(float)
+    weights[:5] = 0.0  # never judged
+    d, h, judged = spikes._studentized(tau, dy, weights)
+    assert not judged[:5].any() and judged.sum() > 150
+    for i in np.flatnonzero(judged):
+        w = weights[i] > 0
+        X = tau[i, w][:, None] ** np.arange(spikes.DEGREE + 1)
+        coef = np.linalg.lstsq(X, dy[i, w], rcond=None)[0]   # psi_j - psi_i = poly(tau_j): prediction - psi_i = coef[0]
+        assert d[i] == pytest.approx(-coef[0], rel=1e-9, abs=1e-12)
+        assert h[i] == pytest.approx(np.linalg.inv(X.T @ X)[0, 0], rel=1e-9)
+
+
+def test_the_first_row_solve_equals_numpy_solve_and_falls_back_where_not_positive_definite():
+    from gyrograv import spikes
+
+    rng = np.random.default_rng(4)
+    M = rng.normal(size=(50, 5, 8))
+    A = M @ np.swapaxes(M, 1, 2)
+    A[7] = np.diag([1.0, -2.0, 3.0, 1.0, 1.0]) + 0.1  # symmetric, indefinite: Cholesky fails, the LU solve does not
+    b = rng.normal(size=(50, 5))
+    d, h = spikes._first_row_solve(A, b)
+    g = np.linalg.solve(A, np.eye(5)[None, :, :1].repeat(50, axis=0))[..., 0]
+    assert np.allclose(d, -np.einsum("np,np->n", g, b), rtol=1e-10, atol=0)
+    assert np.allclose(h, g[:, 0], rtol=1e-10, atol=0)
