@@ -302,13 +302,6 @@ class _Likelihood:
     The tests hold every evaluation to the dense Gaussian formulas (tests/test_noise.py).
     """
 
-    def __call__(self, kind, correlation_time=0.0, ratio=0.0) -> float:
-        key = (kind, correlation_time, ratio)
-        value = self._values.get(key)
-        if value is None:
-            value = self._values[key] = self._evaluate(kind, correlation_time, ratio)
-        return value
-
     def __init__(self, residuals, t, design=None):
         e = np.asarray(residuals, dtype=float)
         t = np.asarray(t, dtype=float)
@@ -326,6 +319,13 @@ class _Likelihood:
         self._differences = None
         self._Z = np.empty((p + 1, n))
         self._values = {}
+
+    def __call__(self, kind, correlation_time=0.0, ratio=0.0) -> float:
+        key = (kind, correlation_time, ratio)
+        value = self._values.get(key)
+        if value is None:
+            value = self._values[key] = self._evaluate(kind, correlation_time, ratio)
+        return value
 
     def _ar1_terms(self, tau):
         """phi_k and 1 - phi_k^2 (floored at 1e-300) of the AR(1) on the steps, as in :func:`_filter`."""
