@@ -77,3 +77,24 @@ def test_interleaved_best_times_each_function_in_turn():
     assert set(best) == {"a", "b"} and all(0 < x < 1 for x in best.values())
     timed = calls[2:]   # after one calibrating call each, the rounds alternate a, b
     assert timed == ["a", "b"] * 3
+
+
+def test_recording_kernels_benchmark_runs_and_its_kernels_agree_with_the_plain_ones():
+    """tests/benchmarks/recording_costs.py part 1, each kernel timed once: every fast kernel is timed
+    against the plain formulation it replaced, and gives its answer. Log-likelihoods (of order 1e3-1e4 at
+    the record's 1471 samples) to 1e-8 absolute: two summation orders of one Gram matrix, whose rounding
+    the Cholesky factor multiplies by the scaled design's condition number (about 1e4; the differences
+    measured are 1e-11 and below); the projection and the spike fits to 1e-9 relative (measured 1e-11)."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent / "benchmarks"))
+    try:
+        import recording_costs
+    finally:
+        sys.path.pop(0)
+    rows = recording_costs.kernel_costs(repeat=1, min_seconds=1e-4)
+    assert len(rows) == 12
+    for r in rows:
+        assert r["plain"] > 0 and r["fast"] > 0
+        assert r["difference"] < (1e-8 if r["kernel"].startswith("REML") else 1e-9), r
