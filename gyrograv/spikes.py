@@ -119,32 +119,40 @@ def _first_row_solve(A, b):
     """(-(A^-1 b)_0, (A^-1)_00) of n symmetric positive definite p x p matrices A (n, p, p) and b (n, p).
 
     With the constant term ordered last, A = L L^T (Cholesky, vectorised over the n matrices with
-    the p x p loops in Python) gives both from the forward solve alone: (A^-1)_00 = 1 / L_pp^2 and
-    (A^-1 b)_0 = (L^-1 b)_p / L_pp. What numpy.linalg.solve computes for the first row of A^-1, in a
-    tenth of its time (its batched LU of 1500 5 x 5 matrices costs more than the fits' sums). A
-    matrix whose factorisation meets a pivot that is not positive and finite (not numerically
-    positive definite) is solved by numpy.linalg.solve instead.
+    the p x p loops in Python, each entry a contiguous array over the matrices) gives both from the
+    forward solve alone: (A^-1)_00 = 1 / L_pp^2 and (A^-1 b)_0 = (L^-1 b)_p / L_pp. What
+    numpy.linalg.solve computes for the first row of A^-1, in a fraction of its time (its batched LU
+    of 1500 5 x 5 matrices costs more than the fits' sums). A matrix whose factorisation meets a
+    pivot that is not positive and finite (not numerically positive definite) is solved by
+    numpy.linalg.solve instead.
     """
-    P = A[:, _LAST][:, :, _LAST]
-    c = b[:, _LAST]
-    p = P.shape[1]
-    L = np.zeros_like(P)
-    y = np.empty_like(c)
-    ok = np.ones(P.shape[0], dtype=bool)
-    with np.errstate(invalid="ignore", divide="ignore"):
+    P = np.ascontiguousarray(A[:, _LAST][:, :, _LAST].transpose(1, 2, 0))  # P[i, j]: entry (i, j) of every matrix
+    c = np.ascontiguousarray(b[:, _LAST].T)
+    p = P.shape[0]
+    L = [[None] * p for _ in range(p)]
+    y = [None] * p
+    ok = np.ones(P.shape[2], dtype=bool)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         for j in range(p):
-            pivot = P[:, j, j] - np.einsum("nk,nk->n", L[:, j, :j], L[:, j, :j])
+            pivot = P[j, j].copy()
+            rhs = c[j].copy()
+            for k in range(j):
+                pivot -= L[j][k] * L[j][k]
+                rhs -= L[j][k] * y[k]
             ok &= pivot > 0
-            L[:, j, j] = np.sqrt(np.where(pivot > 0, pivot, 1.0))
+            L[j][j] = np.sqrt(np.where(pivot > 0, pivot, 1.0))
+            y[j] = rhs / L[j][j]
             for i in range(j + 1, p):
-                L[:, i, j] = (P[:, i, j] - np.einsum("nk,nk->n", L[:, i, :j], L[:, j, :j])) / L[:, j, j]
-            y[:, j] = (c[:, j] - np.einsum("nk,nk->n", L[:, j, :j], y[:, :j])) / L[:, j, j]
-        last = L[:, -1, -1]
-        d, h = -y[:, -1] / last, 1.0 / (last * last)
+                entry = P[i, j].copy()
+                for k in range(j):
+                    entry -= L[i][k] * L[j][k]
+                L[i][j] = entry / L[j][j]
+        last = L[-1][-1]
+        d, h = -y[-1] / last, 1.0 / (last * last)
     ok &= np.isfinite(d) & np.isfinite(h)
     if not ok.all():
         bad = ~ok
-        e0 = np.zeros((int(bad.sum()), p, 1))
+        e0 = np.zeros((int(bad.sum()), A.shape[1], 1))
         e0[:, 0] = 1.0
         g = np.linalg.solve(A[bad], e0)[..., 0]  # first row of A^-1 (A is symmetric)
         d[bad], h[bad] = -np.einsum("np,np->n", g, b[bad]), g[:, 0]
