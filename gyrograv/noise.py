@@ -317,8 +317,32 @@ class _Likelihood:
         # equal steps (a uniform grid): phi and the innovation terms are one number each
         self.step = float(self.steps[0]) if n > 1 and bool(np.all(self.steps == self.steps[0])) else None
         self._differences = None
+        self._moments = None
         self._Z = np.empty((p + 1, n))
         self._values = {}
+
+    def _uniform_ar1(self, tau):
+        """(G, half log det Sigma) of the AR(1) on equal steps h, from moments made once.
+
+        With a = 1 - phi = -expm1(-h / tau), the whitened rows are (D + a X_0) / sqrt(1 - phi^2),
+        D = X_1 - X_0 the differenced columns and X_0, X_1 the columns without their last and first
+        sample, so that G = x_0 x_0^T + (D D^T + a (D X_0^T + X_0 D^T) + a^2 X_0 X_0^T) / (1 - phi^2):
+        three p + 1 square matrices, made on the first evaluation, replace an (p + 1, n) pass per
+        trial. The terms do not cancel (D and a X_0 would have to be opposite to many digits, a
+        column decaying as the noise does to the bit), so G keeps the direct product's accuracy; the
+        tests hold it to the dense formulas.
+        """
+        if self._moments is None:
+            X = self.X
+            D = np.diff(X, axis=1)
+            X0 = X[:, :-1]
+            cross = D @ X0.T
+            self._moments = (np.outer(X[:, 0], X[:, 0]), D @ D.T, cross + cross.T, X0 @ X0.T)
+        first, DD, DX, XX = self._moments
+        a = -math.expm1(-self.step / tau)
+        one_minus = max(-math.expm1(-2.0 * self.step / tau), 1e-300)
+        G = first + (DD + a * DX + (a * a) * XX) * (1.0 / one_minus)
+        return G, 0.5 * (self.n - 1) * math.log(one_minus)
 
     def __call__(self, kind, correlation_time=0.0, ratio=0.0) -> float:
         key = (kind, correlation_time, ratio)
@@ -346,18 +370,17 @@ class _Likelihood:
         elif kind == "ar1":
             if not (correlation_time > 0 and math.isfinite(correlation_time)):
                 v.positive_finite(correlation_time, "correlation_time")
-            phi, one_minus = self._ar1_terms(correlation_time)
-            Xw = self._Z
-            Xw[:, 0] = X[:, 0]
-            np.multiply(phi, X[:, :-1], out=Xw[:, 1:])
-            np.subtract(X[:, 1:], Xw[:, 1:], out=Xw[:, 1:])
             if self.step is None:
+                phi, one_minus = self._ar1_terms(correlation_time)
+                Xw = self._Z
+                Xw[:, 0] = X[:, 0]
+                np.multiply(phi, X[:, :-1], out=Xw[:, 1:])
+                np.subtract(X[:, 1:], Xw[:, 1:], out=Xw[:, 1:])
                 Xw[:, 1:] *= 1.0 / np.sqrt(one_minus)
                 half_logdet = 0.5 * float(np.sum(np.log(one_minus)))
+                G = Xw @ Xw.T
             else:
-                Xw[:, 1:] *= 1.0 / math.sqrt(one_minus)
-                half_logdet = 0.5 * (n - 1) * math.log(one_minus)
-            G = Xw @ Xw.T
+                G, half_logdet = self._uniform_ar1(correlation_time)
         elif kind in ("rw+white", "ar1+white"):
             if not (ratio > 0 and math.isfinite(ratio)):
                 v.positive_finite(ratio, "ratio")

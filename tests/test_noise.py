@@ -237,3 +237,23 @@ def test_a_repeated_search_on_the_same_residuals_is_answered_alike_and_kept_apar
     noise._cache.clear()
     assert changed == noise.estimate_noise(e, t, design=J) and changed != first
     assert len(noise._cache) <= noise._CACHE_SIZE
+
+
+def test_the_uniform_grid_ar1_moments_equal_the_direct_whitening_over_the_whole_search_range():
+    """On equal steps the AR(1) likelihood comes from moments made once (D D', D X0' + X0 D', X0 X0'): over
+    the whole range estimate_noise searches (a tenth of a step to ten record lengths), and where a design
+    column decays as fast as the noise (a transient of tau = 150 s), it is the direct whitening's value
+    to 1e-9 absolute (measured 4e-12: rounding, against log-likelihoods of order 500)."""
+    n = 1471
+    t = np.arange(n, dtype=float)
+    w = 2 * np.pi / 420
+    rng = np.random.default_rng(1)
+    J = np.column_stack([np.ones(n), np.sin(w * t), np.cos(w * t), t * np.sin(w * t), t * np.cos(w * t),
+                         np.exp(-t / 150), t * np.exp(-t / 150)])
+    e = np.cumsum(rng.normal(size=n)) * 0.1 + rng.normal(size=n)
+    e -= J @ np.linalg.lstsq(J, e, rcond=None)[0]
+    moments, direct = noise._Likelihood(e, t, J), noise._Likelihood(e, t, J)
+    assert moments.step == 1.0
+    direct.step = None  # the route of uneven steps: whiten every column, then their product
+    for tau in list(np.geomspace(0.1, 10 * t[-1], 60)) + [149.9, 150.0, 150.1]:
+        assert moments("ar1", tau) == pytest.approx(direct("ar1", tau), rel=0, abs=1e-9)
