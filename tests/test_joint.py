@@ -330,9 +330,9 @@ def test_single_record_projection_equals_the_batch_projection(whitened):
     """_single_projection (what the least-squares search of fit_joint evaluates: 2-D LAPACK calls) gives
     _batch_projection's residuals, linear parameters and Jacobian on a batch of one, for every
     combination of the model's parts, on uneven stamps, plain and through a whitening filter."""
-    from gyrograv import joint
-    from gyrograv.noise import NoiseModel
+    from gyrograv import joint, noise
 
+    NoiseModel = noise.NoiseModel
     t, psi, om = S.simulate_record(3.0)
     rng = np.random.default_rng(8)
     t = np.sort(t + rng.uniform(-0.2, 0.2, t.size))

@@ -39,12 +39,12 @@ def plain_loglikelihood(residuals, t, model, design=None) -> float:
     """The restricted likelihood as gyrograv.noise computed it before the _Likelihood kernel: the
     model's whitening closure applied to the residuals and the design (stacked), unit-scaled columns,
     numpy's Cholesky and solve. The reference the fast kernel is timed and compared against."""
-    from gyrograv.noise import _filter
+    from gyrograv import noise
 
     e = np.asarray(residuals, dtype=float)
     t = np.asarray(t, dtype=float)
     n = e.size
-    whiten, log_s = _filter(model, t)
+    whiten, log_s = noise._filter(model, t)
     half_logdet = 0.5 * float(np.sum(log_s))
     if design is None:
         w = whiten(e)
@@ -65,8 +65,9 @@ def plain_loglikelihood(residuals, t, model, design=None) -> float:
 def plain_studentized(tau, dy, weights):
     """spikes._studentized as it was: every power tau^r (r <= 2 DEGREE) materialised as one (9, n, K)
     array, einsum sums, and numpy's batched LU solve for the first row of each A^-1."""
-    from gyrograv.spikes import _HANKEL, DEGREE, MAX_VARIANCE_FACTOR
+    from gyrograv import spikes
 
+    _HANKEL, DEGREE, MAX_VARIANCE_FACTOR = spikes._HANKEL, spikes.DEGREE, spikes.MAX_VARIANCE_FACTOR
     n = weights.shape[0]
     p = DEGREE + 1
     powers = np.empty((2 * DEGREE + 1,) + tau.shape)
@@ -107,9 +108,9 @@ def best_cpu(fn, repeat: int = 5, min_seconds: float = 0.05) -> float:
 
 def kernel_costs(n: int = 1471, repeat: int = 5, min_seconds: float = 0.05) -> list:
     """Part 1: one row per kernel, {"kernel", "plain", "fast" (s per call), "ratio", "difference"}."""
-    from gyrograv import joint, noise, spikes
-    from gyrograv.noise import NoiseModel
+    from gyrograv import joint, noise, spikes  # module names that hold in either layout of the package
 
+    NoiseModel = noise.NoiseModel
     rows = []
     rng = np.random.default_rng(5)
     for grid in ("uniform", "jittered"):
@@ -148,8 +149,7 @@ def kernel_costs(n: int = 1471, repeat: int = 5, min_seconds: float = 0.05) -> l
         rows.append({"kernel": "variable projection of one record" + (", transient" if disturbance else "")
                      + (", whitened (AR(1)+white)" if whitener is not None else ""),
                      "plain": plain, "fast": fast, "ratio": plain / fast, "difference": diff})
-    from gyrograv.spikes import NEIGHBOURS
-
+    NEIGHBOURS = spikes.NEIGHBOURS
     _, _, usable, tau, dy = spikes._design(t, psi)
     weights = (usable & (np.cumsum(usable, axis=1) <= NEIGHBOURS)).astype(float)
     plain = best_cpu(lambda: plain_studentized(tau, dy, weights), repeat, min_seconds)
@@ -163,8 +163,7 @@ def kernel_costs(n: int = 1471, repeat: int = 5, min_seconds: float = 0.05) -> l
 
 def case_costs(records: int = 10, seed: int = 5, cases=None) -> dict:
     """Part 2: CPU ms per fit_recording of each case (warm-started from the case's mean record)."""
-    from gyrograv import departures as dp
-    from gyrograv.recording import fit_recording
+    from gyrograv import departures as dp, fit_recording
 
     out = {}
     for case in cases or list(dp.CASES) + list(dp.OUTSIDE_CASES):

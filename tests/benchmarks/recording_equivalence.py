@@ -20,18 +20,18 @@ import warnings
 
 
 def _fits(records: int = 10, seed: int = 5) -> dict:
-    import gyrograv.recording as rc
-    from gyrograv import departures as dp
+    from gyrograv import departures as dp, recording as rc  # module names that hold in either layout
 
     chosen = {}
-    real = rc._fit_joint
+    real = getattr(rc, "_fit_joint", None)  # where the model choice lives in recording.py (as at 8c3745a)
 
     def capture(*args, **kwargs):  # the chosen noise model's parameters, which the Fit gives only in words
         out = real(*args, **kwargs)
         chosen["model"] = [out[1].kind, out[1].correlation_time, out[1].ratio]
         return out
 
-    rc._fit_joint = capture
+    if real is not None:
+        rc._fit_joint = capture
 
     def row(fit):
         return [fit.R, fit.standard_error, fit.noise_model.split(",")[0].split(":")[0], fit.converged, len(fit.warnings),
@@ -48,15 +48,18 @@ def _fits(records: int = 10, seed: int = 5) -> dict:
                     rows.append(row(rc.fit_recording(record, t, period=period, start=mean)))
                 except ValueError as exc:
                     rows.append(["refused", str(exc)[:60]])
-            tolerance = rc.SOLVER_TOLERANCE
-            rc.SOLVER_TOLERANCE = 1e-14
-            try:
-                tight = row(rc.fit_recording(psi.mean(axis=0), t, period=period))
-            finally:
-                rc.SOLVER_TOLERANCE = tolerance
+            tight = None
+            if hasattr(rc, "SOLVER_TOLERANCE"):
+                tolerance = rc.SOLVER_TOLERANCE
+                rc.SOLVER_TOLERANCE = 1e-14
+                try:
+                    tight = row(rc.fit_recording(psi.mean(axis=0), t, period=period))
+                finally:
+                    rc.SOLVER_TOLERANCE = tolerance
             out[case] = {"rows": rows, "tight mean": tight}
     finally:
-        rc._fit_joint = real
+        if real is not None:
+            rc._fit_joint = real
     return out
 
 
@@ -79,7 +82,7 @@ def _compare(ref: dict, new: dict) -> int:
                 what = "the mean record (cold start)" if i == 0 else f"record {i}"
                 print(f"DIFFERS {case!r} {what}: dR {dR:.2e} SE, dSE {dS:.2e} SE; noise {ma} -> {mb}; "
                       f"converged {a[3]} -> {b[3]}; warnings {a[4]} -> {b[4]}")
-                if i == 0:
+                if i == 0 and ref[case]["tight mean"] and new[case]["tight mean"]:
                     ta, tb = ref[case]["tight mean"], new[case]["tight mean"]
                     print(f"        at solver tolerance 1e-14 the two give R {ta[0]!r} and {tb[0]!r}: "
                           f"dR {abs(ta[0] - tb[0]) / ta[1]:.2e} SE, dSE {abs(ta[1] - tb[1]) / ta[1]:.2e} SE")
