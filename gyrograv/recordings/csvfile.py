@@ -208,6 +208,49 @@ def read_recording(path, *, time_column: str | int = "time", angle_column: str |
     >>> import shutil
     >>> shutil.rmtree(path.parent)
     """
+    skip_rows, has_header, sep, max_rows = _check_options(
+        units, time_units, decimal, thousands, skip_rows, header, date, time_format, valid_column, valid_value,
+        delimiter, max_rows, progress)
+    name, text = _read_text(path, encoding, skip_rows)
+    untidy = []  # notes on what was read on purpose
+    header_line, header_end, names, sep = _find_header(text, name, sep, has_header, time_column, angle_column, untidy)
+    body = text[header_end:]
+    decimal, thousands = _decide_marks(body, sep, decimal, thousands, name, header_line)
+    columns = _pick_columns(names, name, header_line, text, sep, time_column, angle_column, valid_column, untidy)
+    if skip_bad_rows:  # rows of the wrong width become blank lines, counted
+        body, wrong_width = _blank_wrong_widths(body, sep, len(names), header_line)
+    else:
+        wrong_width = []
+    layout = _Layout(name, sep, decimal, thousands, names, header_line, *columns, _line_numbers(body, header_line))
+    parsed = _parse_rows(body, layout, valid_value=valid_value, time_units=time_units, date=date,
+                         time_format=time_format, lenient=skip_bad_rows, max_rows=max_rows, progress=progress)
+    logged, psi, rows = _joined(parsed, layout, valid_value, untidy)
+    psi = psi * ANGLE_UNITS[units]
+    if parsed.clock:
+        logged, days = _unwrap_midnight(logged)
+        if days:
+            untidy.append(f"the time of day passes midnight {days} time(s): read as the next day")
+    backwards = []
+    if skip_bad_rows and logged.size:
+        logged, psi, rows, backwards = _drop_backwards(logged, psi, rows)
+    skipped = _skipped_note(wrong_width, parsed.unreadable, backwards, layout.line_of)
+    if skipped:
+        untidy.append(skipped)
+    t, start, origin, time_note = _seconds(logged, parsed.iso, parsed.clock, time_format, time_units)
+    if t.size < 3:
+        raise RecordingFileError(f"{name} has {t.size} samples; at least 3 are needed (the model has three unknowns)")
+    _check_stamps(logged, rows, parsed.iso, name, layout.line_of)
+    notes = [_dialect_note(sep, decimal, thousands, units, time_units, start), *untidy]
+    if time_note:
+        notes.append(time_note)
+    return Recording(t=t, psi=psi, notes=tuple(notes), start=start, origin=origin)
+
+
+# --- the stages of read_recording, in the order they run
+
+def _check_options(units, time_units, decimal, thousands, skip_rows, header, date, time_format, valid_column,
+                   valid_value, delimiter, max_rows, progress):
+    """Check the options before the file is read; returns (skip_rows, has_header, sep or None, max_rows)."""
     if units not in ANGLE_UNITS:
         raise RecordingFileError(f"units must be one of {list(ANGLE_UNITS)}, got {units!r}")
     if time_units not in TIME_UNITS:
@@ -227,15 +270,27 @@ def read_recording(path, *, time_column: str | int = "time", angle_column: str |
         max_rows = integer(max_rows, "max_rows", 3, 10**12)
     if progress is not None and not callable(progress):
         raise RecordingFileError(f"progress must be a callable (rows_read, rows_expected), got {progress!r:.80}")
+    return skip_rows, has_header, sep, max_rows
+
+
+def _read_text(path, encoding, skip_rows):
+    """(the file's name in messages, its text); the first ``skip_rows`` lines are blanked."""
     name = "standard input" if str(path) == "-" else str(path)
     text = _decode(_read_bytes(path, name), encoding, name)
     if skip_rows:  # the skipped lines become blank, so that every line keeps its number
         text = _blank_first_lines(text, skip_rows, name)
+    return name, text
+
+
+def _find_header(text, name, sep, has_header, time_column, angle_column, untidy):
+    """(header line, where the data begin in ``text``, the column names, the delimiter, sniffed when None).
+
+    Without a header row (``has_header`` False, or a first line of numbers: a note goes to
+    ``untidy``), the first line is data and the columns are numbered from 1."""
     header_line, header_end, header = _header(text, name)
     if sep is None:
         sep = _sniff_delimiter(header)
     names = _split_header(header, sep, name, header_line)
-    untidy = []  # notes on what was read on purpose
     if has_header and _all_numbers(names) and not {str(time_column), str(angle_column)} & set(names):
         has_header = False  # a first line of numbers is data, not names
         untidy.append("the first line holds numbers, not column names: read as data (no header row)")
@@ -243,7 +298,11 @@ def read_recording(path, *, time_column: str | int = "time", angle_column: str |
         header_end -= len(text[:header_end].splitlines(keepends=True)[-1])
         header_line -= 1
         names = [str(k + 1) for k in range(len(names))]
-    body = text[header_end:]
+    return header_line, header_end, names, sep
+
+
+def _decide_marks(body, sep, decimal, thousands, name, header_line):
+    """(decimal, thousands): as given, or sniffed from the data; refused where they clash with the delimiter."""
     if thousands is not None and thousands == sep:
         raise RecordingFileError(f"{name}: {thousands!r} cannot be both the delimiter and the thousands separator")
     if decimal is None:
@@ -251,6 +310,12 @@ def read_recording(path, *, time_column: str | int = "time", angle_column: str |
     if decimal == "," and sep == ",":
         raise RecordingFileError(f"{name}: a comma cannot be both the delimiter and the decimal mark; "
                                  "give the delimiter with --delimiter")
+    return decimal, thousands
+
+
+def _pick_columns(names, name, header_line, text, sep, time_column, angle_column, valid_column, untidy):
+    """(time, angle, status or None): the columns' indices. A two-column file with a default name
+    missing is read as time, then angle (a note goes to ``untidy``)."""
     columns = {}
     for wanted, role in ((time_column, "time"), (angle_column, "angle")):
         columns[role] = _column_index(wanted, role, names, name, header_line, text, sep, time_column, angle_column)
@@ -263,112 +328,168 @@ def read_recording(path, *, time_column: str | int = "time", angle_column: str |
     valid = None
     if valid_column is not None:
         valid = _column_index(valid_column, "valid", names, name, header_line, text, sep, time_column, angle_column)
-    width = len(names)
-    if skip_bad_rows:  # rows of the wrong width become blank lines, counted
-        body, wrong_width = _blank_wrong_widths(body, sep, width, header_line)
-    else:
-        wrong_width = []
-    line_of = _line_numbers(body, header_line)
+    return columns["time"], columns["angle"], valid
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """What the header and the options settled: how the data rows are split and read."""
+
+    name: str  # the file, in messages
+    sep: str
+    decimal: str
+    thousands: str | None
+    names: list  # the column names (numbers from 1 without a header row)
+    header_line: int
+    time: int  # the columns' indices
+    angle: int
+    valid: int | None
+    line_of: object  # data row index -> its line in the file
+
+
+@dataclass
+class _Parsed:
+    """The numbers read from the data rows, chunk by chunk (data row indices count from 0)."""
+
+    times: list = field(default_factory=list)  # the stamps as logged: numbers, or int64 ns for date-times
+    angles: list = field(default_factory=list)  # in the file's unit
+    rows: list = field(default_factory=list)  # the data row index of each kept value
+    unreadable: list = field(default_factory=list)  # rows skipped as unreadable (skip_bad_rows)
+    filtered: int = 0  # rows dropped by the status filter
+    iso: bool | None = None  # date-times? (None until the first row is read)
+    clock: bool | None = None  # times of day?
+
+
+def _parse_rows(body, layout, *, valid_value, time_units, date, time_format, lenient, max_rows, progress):
+    """The numbers of the data rows, CHUNK_ROWS at a time, with the row limit and the progress reports."""
+    parsed = _Parsed()
     expected = body.count("\n") + (not body.endswith("\n")) if progress is not None else 0
-    ti, ai = columns["time"], columns["angle"]
-    time_label, angle_label = names[ti], names[ai]
-    times, angles, rows, iso, offset = [], [], [], None, 0
-    unreadable, filtered = [], 0
-    clock = None
-    for frame in _chunks(body, sep, name, header_line, width, line_of):
-        keep = np.ones(len(frame), bool)
-        if valid is not None:
-            keep &= (frame[valid].str.strip().str.strip("\"'") == str(valid_value)).to_numpy()
-            filtered += int((~keep).sum())
+    offset = 0
+    for frame in _chunks(body, layout.sep, layout.name, layout.header_line, len(layout.names), layout.line_of):
+        keep = _status_keep(frame, layout.valid, valid_value)
+        parsed.filtered += int((~keep).sum())
         if not keep.any():
             offset += len(frame)
             continue
-        sub = frame[keep] if not keep.all() else frame
-        index = offset + np.flatnonzero(keep)
-        lines_of_sub = _sub_line_numbers(line_of, index)
-        a = _numbers(sub[ai], decimal, name, angle_label, lines_of_sub, width, 0, lenient=skip_bad_rows,
-                     thousands=thousands)
-        if iso is None:
-            first = sub[ti].iloc[0].strip()
-            iso, clock = _time_kind(first, time_format, date, decimal, name, time_label, line_of(int(index[0])))
-            if iso and time_units != "s":
-                raise RecordingFileError(f"{name}: the time column holds date-times; --time-units applies to a "
-                                         "numeric one (leave it out)")
-        if iso:
-            tt = _datetimes(sub[ti], name, time_label, lines_of_sub, 0, date=date, time_format=time_format,
-                            clock=clock, lenient=skip_bad_rows)
-            good = tt != _NAT
-        else:
-            tt = _numbers(sub[ti], decimal, name, time_label, lines_of_sub, width, 0, lenient=skip_bad_rows,
-                          time=True, thousands=thousands)
-            good = np.isfinite(tt)
-        good &= np.isfinite(a)
-        if not good.all():
-            unreadable.extend(int(x) for x in index[~good])
-        times.append(tt[good])
-        angles.append(a[good])
-        rows.append(index[good])
+        _parse_chunk(frame, keep, offset, layout, parsed, time_units=time_units, date=date, time_format=time_format,
+                     lenient=lenient)
         offset += len(frame)
         if max_rows is not None and offset > max_rows:
-            raise RecordingFileError(f"{name} has more than {max_rows:,} data rows (the limit; give a larger --max-rows "
-                                     "if this is right, or split the file)")
+            raise RecordingFileError(f"{layout.name} has more than {max_rows:,} data rows (the limit; give a larger "
+                                     "--max-rows if this is right, or split the file)")
         if progress is not None:
             progress(offset, expected)
-    if valid is not None:
-        untidy.append(f"{filtered} row(s) dropped by the status filter {names[valid]!r} == {valid_value!r} "
-                      "(--valid-column, --valid-value)")
-        if not rows:
-            raise RecordingFileError(f"{name}: no row has {names[valid]!r} == {valid_value!r}; "
-                                     f"check --valid-value")
-    psi = np.concatenate(angles) * ANGLE_UNITS[units]
-    logged = np.concatenate(times)
-    rows = np.concatenate(rows)
-    if clock:
-        logged, days = _unwrap_midnight(logged)
-        if days:
-            untidy.append(f"the time of day passes midnight {days} time(s): read as the next day")
-    backwards = []
-    if skip_bad_rows and logged.size:
-        ahead = np.concatenate([[True], logged[1:] > np.maximum.accumulate(logged)[:-1]])
-        if not ahead.all():
-            backwards = [int(x) for x in rows[~ahead]]
-            logged, psi, rows = logged[ahead], psi[ahead], rows[ahead]
-    skipped = len(wrong_width) + len(unreadable) + len(backwards)
-    if skipped:
-        parts = [f"{what}: {_line_list(lines)}" for what, lines in (
-            ("a wrong number of fields", wrong_width), ("a value that is not a number", [line_of(k) for k in unreadable]),
-            ("a time stamp that repeats or goes back", [line_of(k) for k in backwards])) if lines]
-        untidy.append(f"{skipped} bad row(s) skipped (--skip-bad-rows), with " + "; ".join(parts))
-    notes = []
-    start = origin = None
-    if iso:
-        start = str(np.datetime_as_string(logged[0].astype("datetime64[ns]"), unit="auto")) + "+00:00"
-        origin = int(logged[0]) / 1e9
-        t = (logged - logged[0]).astype(float) / 1e9  # int64 nanoseconds: the differences are exact
-        what = "times of day" if clock else ("date-times in the layout " + repr(time_format) if time_format
-                                            else "ISO 8601 date-times")
-        notes.append(f"time column read as {what}; t = 0 s at {start}")
-    else:
-        t = logged * TIME_UNITS[time_units]
-    if t.size < 3:
-        raise RecordingFileError(f"{name} has {t.size} samples; at least 3 are needed (the model has three unknowns)")
-    steps = np.diff(logged)
-    if not np.all(steps > 0):
-        k = int(np.argmax(~(steps > 0)))
-        what = "repeats" if steps[k] == 0 else "goes back from"
+    return parsed
 
-        def shown(x):
-            return str(np.datetime_as_string(x.astype("datetime64[ns]"), unit="auto")) if iso else f"{x:.10g}"
-        raise RecordingFileError(
-            f"{name}, line {line_of(int(rows[k + 1]))}: the time stamp {shown(logged[k + 1])} {what} "
-            f"{shown(logged[k])} on line {line_of(int(rows[k]))}; time stamps must be strictly increasing "
-            "(duplicated or decreasing times cannot be fitted; --skip-bad-rows skips such rows)")
+
+def _status_keep(frame, valid, valid_value):
+    """The rows of a chunk that the status filter keeps (all of them without a filter)."""
+    keep = np.ones(len(frame), bool)
+    if valid is not None:
+        keep &= (frame[valid].str.strip().str.strip("\"'") == str(valid_value)).to_numpy()
+    return keep
+
+
+def _parse_chunk(frame, keep, offset, layout, parsed, *, time_units, date, time_format, lenient):
+    """Read the kept rows of one chunk into ``parsed``: the angles, then the stamps (their kind
+    found from the first stamp of the file)."""
+    sub = frame[keep] if not keep.all() else frame
+    index = offset + np.flatnonzero(keep)
+    lines_of_sub = _sub_line_numbers(layout.line_of, index)
+    width = len(layout.names)
+    time_label, angle_label = layout.names[layout.time], layout.names[layout.angle]
+    a = _numbers(sub[layout.angle], layout.decimal, layout.name, angle_label, lines_of_sub, width, 0, lenient=lenient,
+                 thousands=layout.thousands)
+    if parsed.iso is None:
+        first = sub[layout.time].iloc[0].strip()
+        parsed.iso, parsed.clock = _time_kind(first, time_format, date, layout.decimal, layout.name, time_label,
+                                              layout.line_of(int(index[0])))
+        if parsed.iso and time_units != "s":
+            raise RecordingFileError(f"{layout.name}: the time column holds date-times; --time-units applies to a "
+                                     "numeric one (leave it out)")
+    if parsed.iso:
+        tt = _datetimes(sub[layout.time], layout.name, time_label, lines_of_sub, 0, date=date, time_format=time_format,
+                        clock=parsed.clock, lenient=lenient)
+        good = tt != _NAT
+    else:
+        tt = _numbers(sub[layout.time], layout.decimal, layout.name, time_label, lines_of_sub, width, 0,
+                      lenient=lenient, time=True, thousands=layout.thousands)
+        good = np.isfinite(tt)
+    good &= np.isfinite(a)
+    if not good.all():
+        parsed.unreadable.extend(int(x) for x in index[~good])
+    parsed.times.append(tt[good])
+    parsed.angles.append(a[good])
+    parsed.rows.append(index[good])
+
+
+def _joined(parsed, layout, valid_value, untidy):
+    """(stamps, angles, rows) of the whole file; the status filter's count goes to ``untidy``, and
+    a filter that keeps no row is refused."""
+    if layout.valid is not None:
+        label = layout.names[layout.valid]
+        untidy.append(f"{parsed.filtered} row(s) dropped by the status filter {label!r} == {valid_value!r} "
+                      "(--valid-column, --valid-value)")
+        if not parsed.rows:
+            raise RecordingFileError(f"{layout.name}: no row has {label!r} == {valid_value!r}; "
+                                     f"check --valid-value")
+    return np.concatenate(parsed.times), np.concatenate(parsed.angles), np.concatenate(parsed.rows)
+
+
+def _drop_backwards(logged, psi, rows):
+    """Drop each stamp that does not pass every stamp before it; returns them and the rows dropped."""
+    ahead = np.concatenate([[True], logged[1:] > np.maximum.accumulate(logged)[:-1]])
+    if ahead.all():
+        return logged, psi, rows, []
+    return logged[ahead], psi[ahead], rows[ahead], [int(x) for x in rows[~ahead]]
+
+
+def _skipped_note(wrong_width, unreadable, backwards, line_of):
+    """The note on the rows skipped by skip_bad_rows (lines of the file), or None when there were none."""
+    skipped = len(wrong_width) + len(unreadable) + len(backwards)
+    if not skipped:
+        return None
+    parts = [f"{what}: {_line_list(lines)}" for what, lines in (
+        ("a wrong number of fields", wrong_width), ("a value that is not a number", [line_of(k) for k in unreadable]),
+        ("a time stamp that repeats or goes back", [line_of(k) for k in backwards])) if lines]
+    return f"{skipped} bad row(s) skipped (--skip-bad-rows), with " + "; ".join(parts)
+
+
+def _seconds(logged, iso, clock, time_format, time_units):
+    """(t in s, the first stamp in ISO 8601, its Unix seconds, a note): date-times count from the first stamp."""
+    if not iso:
+        return logged * TIME_UNITS[time_units], None, None, None
+    start = str(np.datetime_as_string(logged[0].astype("datetime64[ns]"), unit="auto")) + "+00:00"
+    origin = int(logged[0]) / 1e9
+    t = (logged - logged[0]).astype(float) / 1e9  # int64 nanoseconds: the differences are exact
+    what = "times of day" if clock else ("date-times in the layout " + repr(time_format) if time_format
+                                        else "ISO 8601 date-times")
+    return t, start, origin, f"time column read as {what}; t = 0 s at {start}"
+
+
+def _check_stamps(logged, rows, iso, name, line_of):
+    """Refuse stamps that repeat or go back, naming both lines."""
+    steps = np.diff(logged)
+    if np.all(steps > 0):
+        return
+    k = int(np.argmax(~(steps > 0)))
+    what = "repeats" if steps[k] == 0 else "goes back from"
+    raise RecordingFileError(
+        f"{name}, line {line_of(int(rows[k + 1]))}: the time stamp {_shown_stamp(logged[k + 1], iso)} {what} "
+        f"{_shown_stamp(logged[k], iso)} on line {line_of(int(rows[k]))}; time stamps must be strictly increasing "
+        "(duplicated or decreasing times cannot be fitted; --skip-bad-rows skips such rows)")
+
+
+def _shown_stamp(x, iso):
+    return str(np.datetime_as_string(x.astype("datetime64[ns]"), unit="auto")) if iso else f"{x:.10g}"
+
+
+def _dialect_note(sep, decimal, thousands, units, time_units, start):
+    """The first note: how the file was read."""
     shown_sep = {",": "comma", ";": "semicolon", "\t": "tab", r"\s+": "whitespace"}.get(sep, repr(sep))
-    notes.insert(0, f"read as {shown_sep}-delimited with decimal {'commas' if decimal == ',' else 'points'}"
-                    + (f" and {thousands!r} as the thousands separator" if thousands else "")
-                    + f", angles in {units}" + ("" if start else f", times in {time_units}"))
-    notes[1:1] = untidy
-    return Recording(t=t, psi=psi, notes=tuple(notes), start=start, origin=origin)
+    return (f"read as {shown_sep}-delimited with decimal {'commas' if decimal == ',' else 'points'}"
+            + (f" and {thousands!r} as the thousands separator" if thousands else "")
+            + f", angles in {units}" + ("" if start else f", times in {time_units}"))
 
 
 def _delimiter(delimiter):
