@@ -259,67 +259,112 @@ def read_turning_points(source, *, units: str | None = None, encoding: str = "ut
     """
     text, found = _text(source, encoding)
     name = found if name is None else str(name)
+    rows = _data_rows(text, name)
+    delimiter = next((d for d in (",", ";", "\t") if d in rows[0][1]), None)
+    header = _header_roles(rows[0], delimiter, name)
+    if header is not None:
+        rows = rows[1:]
+    readings, sides, times, lines = _columns(rows, delimiter, header, units, name)
+    if len(readings) < 3:
+        raise ValueError(f"{name}: {len(readings)} reading(s); the reversal-point method needs at least three")
+    a = np.unwrap(np.array(readings), period=2 * math.pi)
+    _check_swing(a, lines, name)
+    _check_sides(sides, lines, name)
+    t = _increasing_times(times, lines, name)
+    return TurningPointReadings(a, tuple(sides) if sides else None, t, tuple(lines), name)
+
+
+def _data_rows(text, name):
+    """(line number, stripped line) of each line that is not empty or a ``#`` comment; refused when none is."""
     rows = [(i, raw.strip()) for i, raw in enumerate(text.splitlines(), start=1)]
     rows = [(i, s) for i, s in rows if s and not s.startswith("#")]
     if not rows:
         raise ValueError(f"{name}: no readings (every line is empty or a comment)")
-    first = rows[0][1]
-    delimiter = next((d for d in (",", ";", "\t") if d in first), None)
+    return rows
+
+
+def _header_roles(row, delimiter, name):
+    """The roles the header row names (reading, side, time, index), or None when the first data
+    line ``row`` holds a reading and so is no header."""
+    number, first = row
     fields0 = _split(first, delimiter)
-    header = None
-    if not any(_is_reading(f) for f in fields0):
-        names = [f.lower() for f in fields0]
-        unknown = [f for f in names if f not in _HEADERS]
-        if unknown:
-            raise ValueError(f"{name}: line {rows[0][0]}: unknown column(s) {unknown} (a header names reading, side, "
-                             "time, index), or the line holds no reading")
-        header = [_HEADERS[f] for f in names]
-        if header.count("reading") != 1 or header.count("side") > 1 or header.count("time") > 1:
-            raise ValueError(f"{name}: line {rows[0][0]}: the header must name one reading column, at most one side "
-                             "and one time column")
-        rows = rows[1:]
+    if any(_is_reading(f) for f in fields0):
+        return None
+    names = [f.lower() for f in fields0]
+    unknown = [f for f in names if f not in _HEADERS]
+    if unknown:
+        raise ValueError(f"{name}: line {number}: unknown column(s) {unknown} (a header names reading, side, "
+                         "time, index), or the line holds no reading")
+    header = [_HEADERS[f] for f in names]
+    if header.count("reading") != 1 or header.count("side") > 1 or header.count("time") > 1:
+        raise ValueError(f"{name}: line {number}: the header must name one reading column, at most one side "
+                         "and one time column")
+    return header
+
+
+def _columns(rows, delimiter, header, units, name):
+    """(readings in rad, sides, times in s, line numbers) of the data rows, every row as wide as the first."""
     readings, sides, times, lines = [], [], [], []
     width = None
     for line, s in rows:
         fields = _split(s, delimiter)
         if width is None:
             width = len(fields)
-            if header is not None and width != len(header):
-                raise ValueError(f"{name}: line {line}: {width} fields, the header names {len(header)}")
-            roles = header if header is not None else _roles(fields, line)
+            roles = _first_roles(fields, header, line, name)
         elif len(fields) != width:
             raise ValueError(f"{name}: line {line}: {len(fields)} fields, the lines before have {width}")
         for role, f in zip(roles, fields):
             if role == "reading":
-                try:
-                    readings.append(parse_angle(f, units))
-                except ValueError as exc:
-                    raise ValueError(f"{name}: line {line}: {exc}") from None
+                readings.append(_reading(f, units, name, line))
             elif role == "side":
-                side = _SIDES.get(f.lower())
-                if side is None:
-                    raise ValueError(f"{name}: line {line}: side {f!r} is not L or R")
-                sides.append(side)
+                sides.append(_side(f, name, line))
             elif role == "time":
                 times.append(_time(f, line))
         lines.append(line)
-    if len(readings) < 3:
-        raise ValueError(f"{name}: {len(readings)} reading(s); the reversal-point method needs at least three")
-    a = np.unwrap(np.array(readings), period=2 * math.pi)
-    _check_swing(a, lines, name)
-    if sides:
-        for k in range(1, len(sides)):
-            if sides[k] == sides[k - 1]:
-                raise ValueError(f"{name}: line {lines[k]}: side {sides[k]} follows {sides[k - 1]}: the sides must alternate "
-                                 "(a missed turning point would pair the wrong readings)")
-        # (alternating sides on a zigzag of readings put every L on the same extreme)
-    t = None
-    if times:
-        t = np.array(times, dtype=float)
-        bad = np.flatnonzero(np.diff(t) <= 0)
-        if bad.size:
-            raise ValueError(f"{name}: line {lines[bad[0] + 1]}: time does not increase")
-    return TurningPointReadings(a, tuple(sides) if sides else None, t, tuple(lines), name)
+    return readings, sides, times, lines
+
+
+def _first_roles(fields, header, line, name):
+    """The role of each column: the header's (the first data line as wide as it), or told from the line's form."""
+    if header is None:
+        return _roles(fields, line)
+    if len(fields) != len(header):
+        raise ValueError(f"{name}: line {line}: {len(fields)} fields, the header names {len(header)}")
+    return header
+
+
+def _reading(f, units, name, line):
+    try:
+        return parse_angle(f, units)
+    except ValueError as exc:
+        raise ValueError(f"{name}: line {line}: {exc}") from None
+
+
+def _side(f, name, line):
+    side = _SIDES.get(f.lower())
+    if side is None:
+        raise ValueError(f"{name}: line {line}: side {f!r} is not L or R")
+    return side
+
+
+def _check_sides(sides, lines, name):
+    """Refuse sides (when written) that do not alternate."""
+    for k in range(1, len(sides)):
+        if sides[k] == sides[k - 1]:
+            raise ValueError(f"{name}: line {lines[k]}: side {sides[k]} follows {sides[k - 1]}: the sides must alternate "
+                             "(a missed turning point would pair the wrong readings)")
+    # (alternating sides on a zigzag of readings put every L on the same extreme)
+
+
+def _increasing_times(times, lines, name):
+    """The times (s) as an array, refused where they do not increase; None when none were written."""
+    if not times:
+        return None
+    t = np.array(times, dtype=float)
+    bad = np.flatnonzero(np.diff(t) <= 0)
+    if bad.size:
+        raise ValueError(f"{name}: line {lines[bad[0] + 1]}: time does not increase")
+    return t
 
 
 def _text(source, encoding):
