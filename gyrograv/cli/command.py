@@ -369,6 +369,16 @@ def _is_terminal(stream) -> bool:
 
 def _check_arguments(args) -> dict:
     """Every argument that can be checked before reading a file: returns {(kind, name): Target} of the outputs."""
+    _check_fit_options(args)
+    outputs = _named_outputs(args)
+    if "plot" in outputs:
+        _check_plot(outputs["plot"], len(args.recordings) > 1)
+    return _output_targets(outputs, args.recordings)
+
+
+def _check_fit_options(args):
+    """The options of the reading and the fit, each against the others; sets the defaults of
+    --disturbance and --noise."""
     if args.period is not None and not (math.isfinite(args.period) and args.period > 0):
         raise InputError(f"--period must be a positive number of seconds, got {args.period!r}")
     _check_day_arguments(args)
@@ -384,7 +394,10 @@ def _check_arguments(args) -> dict:
         raise InputError(f"--max-rows must be at least 3 (the model has three unknowns), got {args.max_rows}")
     if args.recordings.count("-") > 1:
         raise InputError("standard input ('-') can be read once")
-    many = len(args.recordings) > 1
+
+
+def _named_outputs(args) -> dict:
+    """{kind: name} of the outputs asked for (--json, --plot, --table, --summary-plot); an empty name is refused."""
     outputs = {}
     for kind in ("json", "plot", "table", "summary-plot"):
         value = getattr(args, kind.replace("-", "_"))
@@ -393,26 +406,35 @@ def _check_arguments(args) -> dict:
         if value == "":
             raise InputError(f"--{kind} needs a file name")
         outputs[kind] = value
-    if "plot" in outputs:
-        if many and "{stem}" not in outputs["plot"]:
-            raise InputError("--plot with several files needs {stem} in its name (e.g. --plot 'fits/{stem}.png'), "
-                             "so that each file gets its own figure")
-        suffix = Path(outputs["plot"]).suffix.lower().lstrip(".")
-        if suffix not in _PLOT_FORMATS:
-            raise InputError(f"--plot: cannot tell the figure format from {outputs['plot']!r}; end the name with one of "
-                             + ", ".join("." + f for f in _PLOT_FORMATS))
-        try:
-            import matplotlib  # noqa: F401
-        except ImportError:
-            raise InputError("--plot needs matplotlib, which is not installed: pip install 'gyrograv[plots]' "
-                             "(or run without --plot)") from None
+    return outputs
+
+
+def _check_plot(name, many):
+    """--plot: a {stem} in its name for several files, a format matplotlib writes, and matplotlib itself."""
+    if many and "{stem}" not in name:
+        raise InputError("--plot with several files needs {stem} in its name (e.g. --plot 'fits/{stem}.png'), "
+                         "so that each file gets its own figure")
+    suffix = Path(name).suffix.lower().lstrip(".")
+    if suffix not in _PLOT_FORMATS:
+        raise InputError(f"--plot: cannot tell the figure format from {name!r}; end the name with one of "
+                         + ", ".join("." + f for f in _PLOT_FORMATS))
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise InputError("--plot needs matplotlib, which is not installed: pip install 'gyrograv[plots]' "
+                         "(or run without --plot)") from None
+
+
+def _output_targets(outputs, recordings) -> dict:
+    """{(kind, name): Target}: each output file planned (:func:`gyrograv.cli.outputs.plan`), none of them
+    an input or another output."""
     from .outputs import OutputError, plan
 
-    inputs = list(args.recordings)  # "-" stands for the file behind standard input
+    inputs = list(recordings)  # "-" stands for the file behind standard input
     targets, seen = {}, {}
     try:
         for kind, value in outputs.items():
-            names = [value.replace("{stem}", Path(r).stem) for r in args.recordings] if kind == "plot" else [value]
+            names = [value.replace("{stem}", Path(r).stem) for r in recordings] if kind == "plot" else [value]
             for name in names:
                 target = plan(name, f"--{kind}", inputs)
                 if target.key in seen:  # by inode: two hard links of one file are one file
