@@ -290,6 +290,22 @@ def _main(argv) -> int:
     except InputError as exc:
         _error(str(exc))
         return 2
+    results = _fit_all(args)
+    many = len(args.recordings) > 1
+    failed = sum(r["error"] is not None for r in results)
+    unconverged = sum(r["error"] is None and not r["fit"].converged for r in results)
+    if not _print_results(results, args, outputs, failed, unconverged):
+        return 2
+    # A batch writes its outputs with a row for each file that failed; a single file that failed
+    # writes nothing, so that an earlier result is not replaced by an empty one.
+    if outputs and (many or not (failed or unconverged)) and not _write_outputs(outputs, results, args):
+        return 2
+    return 2 if failed or unconverged else 0
+
+
+def _fit_all(args) -> list:
+    """Read and fit each file in turn (a progress bar on a terminal): a result row each, every joint fit
+    warm-started from the last one that converged."""
     from .. import __version__
 
     results = []
@@ -298,38 +314,44 @@ def _main(argv) -> int:
     for path in progress:
         results.append(_one(path, args, __version__, start=start))
         start = _warm_start(results[-1], start)
-    many = len(args.recordings) > 1
-    failed = sum(r["error"] is not None for r in results)
-    unconverged = sum(r["error"] is None and not r["fit"].converged for r in results)
+    return results
+
+
+def _print_results(results, args, outputs, failed, unconverged) -> bool:
+    """Print the results and the errors; False when standard output cannot take them (a message says
+    why). A reader that leaves (``gyrograv ... | head``) is not a failure: the outputs are still written."""
     try:
-        if many:
-            print(_lines(results, args.output_units))
-        elif results[0]["error"] is None:
-            print(_report(results[0]["fit"], args.output_units, results[0]))
-        if args.summary:
-            print(_day_text(results, args.output_units))
-        for r in results:
-            if r["error"] is not None:
-                named = r["error"].startswith((r["file"], "no such file"))
-                _error(f"{r['file']}: {r['error']}" if many and not named else r["error"])
-        if not many and unconverged:
-            _error("the fit did not converge: its R is not an estimate" + ("; no output was written" if outputs else ""))
-        if many:
-            fitted = len(results) - failed - unconverged
-            print(f"{fitted} of {len(results)} files fitted" + (f", {failed} failed" if failed else "")
-                  + (f", {unconverged} did not converge" if unconverged else ""))
+        _print_report(results, args, outputs, failed, unconverged)
         sys.stdout.flush()
     except BrokenPipeError:  # `gyrograv ... | head`: the reader left; the outputs are still written
         _silence_stdout()
     except OSError as exc:  # e.g. a full disk behind stdout: say so, and nothing more at exit
         _silence_stdout()
         _error(f"cannot print the results: {exc.strerror or exc}")
-        return 2
-    # A batch writes its outputs with a row for each file that failed; a single file that failed
-    # writes nothing, so that an earlier result is not replaced by an empty one.
-    if outputs and (many or not (failed or unconverged)) and not _write_outputs(outputs, results, args):
-        return 2
-    return 2 if failed or unconverged else 0
+        return False
+    return True
+
+
+def _print_report(results, args, outputs, failed, unconverged):
+    """The full report of one file or a line for each of several, the day's summary, each file's error,
+    and the count of files fitted."""
+    many = len(args.recordings) > 1
+    if many:
+        print(_lines(results, args.output_units))
+    elif results[0]["error"] is None:
+        print(_report(results[0]["fit"], args.output_units, results[0]))
+    if args.summary:
+        print(_day_text(results, args.output_units))
+    for r in results:
+        if r["error"] is not None:
+            named = r["error"].startswith((r["file"], "no such file"))
+            _error(f"{r['file']}: {r['error']}" if many and not named else r["error"])
+    if not many and unconverged:
+        _error("the fit did not converge: its R is not an estimate" + ("; no output was written" if outputs else ""))
+    if many:
+        fitted = len(results) - failed - unconverged
+        print(f"{fitted} of {len(results)} files fitted" + (f", {failed} failed" if failed else "")
+              + (f", {unconverged} did not converge" if unconverged else ""))
 
 
 def _silence_stdout():
