@@ -98,46 +98,72 @@ def plan(name, label: str, inputs=()) -> Target:
         raise OutputError(f"{label} needs a file name")
     try:
         real = os.path.realpath(name)
-        try:
-            st = os.stat(name)  # follows symlinks, including /proc/self/fd/N, which realpath cannot name
-        except FileNotFoundError:
-            st = None
+        st = _stat_or_none(name)
         identity = (st.st_dev, st.st_ino) if st is not None else None
-        for source in inputs:
-            if _is_input(source, name, real, identity):
-                which = "standard input, one of the inputs" if source == "-" else "one of the input recordings"
-                raise OutputError(f"{label} {name!r} is {which}; it would be overwritten")
+        _refuse_inputs(label, name, real, identity, inputs)
         fd = _descriptor(name)
         if fd is not None:
-            if st is None:
-                raise OutputError(f"{label} {name!r} names file descriptor {fd}, which is not open")
-            if fd == 0:
-                raise OutputError(f"{label} {name!r} is standard input, which is read, not written")
-            return Target(name, name, "stream", None, identity, fd)
+            return _stream_target(label, name, fd, st, identity)
         if st is None:
-            parent = os.path.dirname(real) or "."
-            if not os.path.isdir(parent):
-                raise OutputError(f"{label}: the directory {os.path.dirname(name) or '.'!r} does not exist")
-            if not os.access(parent, os.W_OK):
-                raise OutputError(f"{label}: cannot create files in {os.path.dirname(name) or '.'!r} (no permission)")
-            return Target(name, real, "replace", None)
-        if stat.S_ISDIR(st.st_mode):
-            raise OutputError(f"{label} {name!r} is a directory")
-        if not stat.S_ISREG(st.st_mode):
-            return Target(name, name, "through", None, identity)  # opened by its own name: the link is followed
-        if not st.st_mode & 0o222:
-            raise OutputError(f"{label} {name!r} is read-only (mode {stat.S_IMODE(st.st_mode):04o}); "
-                              "make it writable or choose another name")
-        if st.st_nlink > 1:
-            return Target(name, real, "in place", stat.S_IMODE(st.st_mode), identity)
-        parent = os.path.dirname(real) or "."
-        if not os.access(parent, os.W_OK):
-            raise OutputError(f"{label}: cannot replace {name!r}: its directory is not writable")
-        return Target(name, real, "replace", stat.S_IMODE(st.st_mode), identity)
+            return _new_target(label, name, real)
+        return _existing_target(label, name, real, st, identity)
     except OutputError:
         raise
     except OSError as exc:  # a name too long, a loop of symlinks, ...
         raise OutputError(f"{label} {name!r}: {exc.strerror or exc}") from None
+
+
+def _stat_or_none(name):
+    """The status of what ``name`` names, None when nothing is there."""
+    try:
+        return os.stat(name)  # follows symlinks, including /proc/self/fd/N, which realpath cannot name
+    except FileNotFoundError:
+        return None
+
+
+def _refuse_inputs(label, name, real, identity, inputs):
+    """Refuse an output that is one of the inputs (by name, symlink, hard link, or behind standard input)."""
+    for source in inputs:
+        if _is_input(source, name, real, identity):
+            which = "standard input, one of the inputs" if source == "-" else "one of the input recordings"
+            raise OutputError(f"{label} {name!r} is {which}; it would be overwritten")
+
+
+def _stream_target(label, name, fd, st, identity) -> Target:
+    """A name that goes through an open file descriptor other than standard input: written to it as it is."""
+    if st is None:
+        raise OutputError(f"{label} {name!r} names file descriptor {fd}, which is not open")
+    if fd == 0:
+        raise OutputError(f"{label} {name!r} is standard input, which is read, not written")
+    return Target(name, name, "stream", None, identity, fd)
+
+
+def _new_target(label, name, real) -> Target:
+    """A file to create: its directory must exist and take new files."""
+    parent = os.path.dirname(real) or "."
+    if not os.path.isdir(parent):
+        raise OutputError(f"{label}: the directory {os.path.dirname(name) or '.'!r} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise OutputError(f"{label}: cannot create files in {os.path.dirname(name) or '.'!r} (no permission)")
+    return Target(name, real, "replace", None)
+
+
+def _existing_target(label, name, real, st, identity) -> Target:
+    """Something already there: a device or FIFO is written through, a file with several links in
+    place, another file replaced; a directory, a read-only file or an unwritable directory refused."""
+    if stat.S_ISDIR(st.st_mode):
+        raise OutputError(f"{label} {name!r} is a directory")
+    if not stat.S_ISREG(st.st_mode):
+        return Target(name, name, "through", None, identity)  # opened by its own name: the link is followed
+    if not st.st_mode & 0o222:
+        raise OutputError(f"{label} {name!r} is read-only (mode {stat.S_IMODE(st.st_mode):04o}); "
+                          "make it writable or choose another name")
+    if st.st_nlink > 1:
+        return Target(name, real, "in place", stat.S_IMODE(st.st_mode), identity)
+    parent = os.path.dirname(real) or "."
+    if not os.access(parent, os.W_OK):
+        raise OutputError(f"{label}: cannot replace {name!r}: its directory is not writable")
+    return Target(name, real, "replace", stat.S_IMODE(st.st_mode), identity)
 
 
 def _is_input(source, name, real, identity) -> bool:
