@@ -226,6 +226,33 @@ class _Batch:
         self.in_place = {}     # target -> (fd, old bytes)
         self.rewritten = []    # targets rewritten in place
         self.changed = []      # outputs that cannot be taken back
+        self.current = None    # the output being written: a failure names it
+
+    def apply(self, outputs):
+        """Stage every replaced file and reserve every one rewritten in place, then rename the staged
+        files and rewrite the others: all of it can be undone (:meth:`rollback`)."""
+        for target, data in outputs:
+            self.current = target
+            if target.how == "replace":
+                self.stage(target, data)
+            elif target.how == "in place":
+                self.prepare_in_place(target, data)
+        for target, _ in outputs:
+            self.current = target
+            if target.how == "replace":
+                self.rename(target)
+        for target, data in outputs:
+            self.current = target
+            if target.how == "in place":
+                self.rewrite(target, data)
+
+    def write_through(self, outputs):
+        """Write the devices, FIFOs and streams, which cannot be taken back (so they come last)."""
+        for target, data in outputs:
+            self.current = target
+            if target.how in ("through", "stream"):
+                _write_through(target, data)
+                self.changed.append(target.name)
 
     def stage(self, target, data):
         directory = os.path.dirname(target.real) or "."
@@ -351,37 +378,32 @@ def write_all(outputs) -> None:
     """
     outputs = list(outputs)
     batch = _Batch()
-    current = None
     try:
         try:
             with _held_signals():
-                for current, data in outputs:
-                    if current.how == "replace":
-                        batch.stage(current, data)
-                    elif current.how == "in place":
-                        batch.prepare_in_place(current, data)
-                for current, _ in outputs:
-                    if current.how == "replace":
-                        batch.rename(current)
-                for current, data in outputs:
-                    if current.how == "in place":
-                        batch.rewrite(current, data)
-            for current, data in outputs:  # last: these cannot be taken back (a signal may interrupt them)
-                if current.how in ("through", "stream"):
-                    _write_through(current, data)
-                    batch.changed.append(current.name)
+                batch.apply(outputs)
+            batch.write_through(outputs)  # last: these cannot be taken back (a signal may interrupt them)
             batch.renamed, batch.rewritten = [], []  # committed: the backups are deleted below
         except BaseException as exc:
-            if current is not None and current.how in ("through", "stream") and getattr(exc, "written", 1):
-                batch.changed.append(f"{current.name} (in part)")  # interrupted after some bytes went out
-            with _held_signals():
-                batch.rollback()
-            if isinstance(exc, OSError):
-                raise WriteFailure(exc, batch.changed, current.name if current is not None else None) from None
-            raise
+            failure = _rolled_back(batch, exc)
+            if failure is None:
+                raise
+            raise failure from None
     finally:
         with _held_signals():
             batch.close()
+
+
+def _rolled_back(batch, exc):
+    """Undo the batch after ``exc``: the WriteFailure to raise for an OSError, else None (``exc`` goes on)."""
+    current = batch.current
+    if current is not None and current.how in ("through", "stream") and getattr(exc, "written", 1):
+        batch.changed.append(f"{current.name} (in part)")  # interrupted after some bytes went out
+    with _held_signals():
+        batch.rollback()
+    if isinstance(exc, OSError):
+        return WriteFailure(exc, batch.changed, current.name if current is not None else None)
+    return None
 
 
 def _write_through(target: Target, data: bytes) -> None:
