@@ -604,7 +604,7 @@ def fit_kalman(psi, dt: float | None = None, omega: float | None = None, *, t=No
     psi = v.checked_record(psi)
     single = psi.ndim == 1
     batch = np.atleast_2d(psi)
-    m, n = batch.shape
+    n = batch.shape[1]
     times, epoch, step = v.time_grid(n, dt, t)
     if omega is None:
         raise ValueError("omega, the frequency the filter assumes (rad/s), must be given")
@@ -616,19 +616,7 @@ def fit_kalman(psi, dt: float | None = None, omega: float | None = None, *, t=No
     engine = v.choice(engine, ("numpy", "filterpy"), "engine")
     if xi >= omega:
         raise ValueError(f"xi must be < omega for an oscillation, got xi={xi!r}, omega={omega!r}")
-    # The filter is linear in the record's scale: run it on the record in units of its largest value,
-    # so that its information matrices (1/noise_sd^2 times psi) neither overflow nor underflow.
-    level = float(np.max(np.abs(batch)))
-    level = level if level > 0.0 else 1.0
-    batch = batch / level
-    noise_sd = noise_sd / level
-    prior_sd = None if prior_sd is None else prior_sd / level
-    r = noise_sd * noise_sd  # products, not **: 1e300**2 raises OverflowError, 1e300*1e300 is inf
-    p2 = None if prior_sd is None else prior_sd * prior_sd
-    if not (math.isfinite(r) and r > 0.0) or (p2 is not None and not (math.isfinite(p2) and p2 > 0.0
-                                                                       and math.isfinite(1.0 / p2))):
-        raise ValueError(f"noise_sd (or prior_sd) is {noise_sd * level!r} for a record whose largest |psi| is {level!r}: "
-                         "the filter's variances, in units of that, must be finite and > 0 in double precision")
+    level, batch, noise_sd, prior_sd, r = _scaled(batch, noise_sd, prior_sd)
     # the step the transitions span: the uniform one, or each step's own
     steps = step if step is not None else np.diff(times)
     H, F = _linear_setup("static" if variant == "static" else "oscillator", times, step, omega, xi)
@@ -636,13 +624,7 @@ def fit_kalman(psi, dt: float | None = None, omega: float | None = None, *, t=No
         if step is not None:
             check_gamma(n, step, omega)
         _require_static_conditioning(H, omega * (step if step is not None else times[-1] / (n - 1)))
-    x0 = np.zeros((m, 3))
-    if prior_sd is None:
-        P0inv = np.zeros((3, 3))
-    else:
-        scales = [prior_sd, prior_sd, prior_sd * (omega if variant != "static" else 1.0)]
-        P0inv = np.diag(1.0 / np.square(scales))
-        x0[:, 0] = batch[:, 0]
+    x0, P0inv = _prior(batch, prior_sd, omega, variant)
     # The exact start: information form over the first period, then the covariance filter; where
     # that start is ill-conditioned, square-root information form instead (module docstring).
     n0 = initial_samples(times, omega, step)
@@ -651,41 +633,8 @@ def fit_kalman(psi, dt: float | None = None, omega: float | None = None, *, t=No
     # a filter that overflows or divides by zero ends in non-finite values, refused below
     try:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            start_history, Lam = _information_start(batch, H, F, x0, P0inv, r, n0)
-            covariance_form = _well_conditioned(Lam, [1.0, 1.0, 1.0 if variant == "static" else omega])
-            if covariance_form:
-                P_start = np.linalg.inv(Lam)
-                x_start, P_start = start_history[:, -1].copy(), 0.5 * (P_start + P_start.T)
-            if variant in ("static", "oscillator"):
-                if not covariance_form:
-                    history, P = _square_root_information(batch, H, F, x0, P0inv, r, n)
-                    P = np.broadcast_to(P, (m, 3, 3)).copy()
-                elif engine == "numpy":
-                    rest, P = _linear_numpy(batch, H, F, x_start, P_start, r, n0)
-                    P = np.broadcast_to(P, (m, 3, 3)).copy()
-                else:
-                    runs = [_linear_filterpy(batch[j], H, F, x_start[j], P_start, r, n0) for j in range(m)]
-                    rest = np.stack([h for h, _ in runs]).reshape(m, n - n0, 3)
-                    P = np.stack([p for _, p in runs])
-                if covariance_form:
-                    history = np.concatenate([start_history, rest], axis=1)
-            else:
-                if not covariance_form:
-                    start_history, P_start = _square_root_information(batch, H, F, x0, P0inv, r, n0)
-                    x_start = start_history[:, -1].copy()
-                x5 = np.concatenate([x_start, np.tile([omega, xi], (m, 1))], axis=1)
-                P5 = np.zeros((m, _DIM_UKF, _DIM_UKF))
-                P5[:, :3, :3] = P_start
-                P5[:, 3, 3], P5[:, 4, 4] = omega_sd * omega_sd, xi_sd * xi_sd
-                Q = np.zeros((_DIM_UKF, _DIM_UKF))
-                if engine == "numpy":
-                    rest, P = _ukf_numpy(batch, steps, x5, P5, r, Q, n0)
-                else:
-                    runs = [_ukf_filterpy(batch[j], steps, x5[j], P5[j], r, Q, n0) for j in range(m)]
-                    rest = np.stack([h for h, _ in runs]).reshape(m, n - n0, _DIM_UKF)
-                    P = np.stack([p for _, p in runs])
-                start5 = np.concatenate([start_history, np.broadcast_to([omega, xi], (m, n0, 2))], axis=2)
-                history = np.concatenate([start5, rest], axis=1)
+            history, P = _run_filter(batch, H, F, x0, P0inv, r, n0, steps=steps, variant=variant, engine=engine,
+                                     omega=omega, xi=xi, omega_sd=omega_sd, xi_sd=xi_sd)
     except np.linalg.LinAlgError as exc:  # numpy's words ("Eigenvalues did not converge") say nothing of the cause
         raise ValueError(f"the filter's matrices are numerically degenerate ({exc}): check noise_sd = {noise_sd * level!r} "
                          f"and prior_sd against the record's scale (largest |psi| {level!r})") from None
@@ -701,3 +650,90 @@ def fit_kalman(psi, dt: float | None = None, omega: float | None = None, *, t=No
     if single:
         return KalmanResult(float(R[0]), history[0], P[0], variant, **told)
     return KalmanResult(R, history, P, variant, **told)
+
+
+def _scaled(batch, noise_sd, prior_sd):
+    """The filter is linear in the record's scale: (level, the record in units of its largest value,
+    noise_sd and prior_sd in those units, the measurement variance), so that its information
+    matrices (1/noise_sd^2 times psi) neither overflow nor underflow; variances that are not
+    finite and > 0 in those units are refused."""
+    level = float(np.max(np.abs(batch)))
+    level = level if level > 0.0 else 1.0
+    batch = batch / level
+    noise_sd = noise_sd / level
+    prior_sd = None if prior_sd is None else prior_sd / level
+    r = noise_sd * noise_sd  # products, not **: 1e300**2 raises OverflowError, 1e300*1e300 is inf
+    p2 = None if prior_sd is None else prior_sd * prior_sd
+    if not (math.isfinite(r) and r > 0.0) or (p2 is not None and not (math.isfinite(p2) and p2 > 0.0
+                                                                       and math.isfinite(1.0 / p2))):
+        raise ValueError(f"noise_sd (or prior_sd) is {noise_sd * level!r} for a record whose largest |psi| is {level!r}: "
+                         "the filter's variances, in units of that, must be finite and > 0 in double precision")
+    return level, batch, noise_sd, prior_sd, r
+
+
+def _prior(batch, prior_sd, omega, variant):
+    """(x0 of each record, the prior information P0^-1): the diffuse prior (no information), or
+    ``prior_sd`` on R and the oscillation's state around R = psi_0 and no oscillation."""
+    x0 = np.zeros((batch.shape[0], 3))
+    if prior_sd is None:
+        return x0, np.zeros((3, 3))
+    scales = [prior_sd, prior_sd, prior_sd * (omega if variant != "static" else 1.0)]
+    x0[:, 0] = batch[:, 0]
+    return x0, np.diag(1.0 / np.square(scales))
+
+
+def _run_filter(batch, H, F, x0, P0inv, r, n0, *, steps, variant, engine, omega, xi, omega_sd, xi_sd):
+    """(state history, covariance) of each record, in the scaled units: information form over the
+    first n0 samples, then the covariance filter (linear, or the UKF); where that start is
+    ill-conditioned, square-root information form (over the whole record for the linear filters,
+    over the start for the UKF)."""
+    m, n = batch.shape
+    start_history, Lam = _information_start(batch, H, F, x0, P0inv, r, n0)
+    covariance_form = _well_conditioned(Lam, [1.0, 1.0, 1.0 if variant == "static" else omega])
+    linear = variant in ("static", "oscillator")
+    if linear and not covariance_form:
+        history, P = _square_root_information(batch, H, F, x0, P0inv, r, n)
+        return history, np.broadcast_to(P, (m, 3, 3)).copy()
+    if covariance_form:
+        P_start = np.linalg.inv(Lam)
+        x_start, P_start = start_history[:, -1].copy(), 0.5 * (P_start + P_start.T)
+    else:
+        start_history, P_start = _square_root_information(batch, H, F, x0, P0inv, r, n0)
+        x_start = start_history[:, -1].copy()
+    if linear:
+        rest, P = _linear_rest(batch, H, F, x_start, P_start, r, n0, engine)
+    else:
+        x5, P5 = _ukf_prior(x_start, P_start, omega, xi, omega_sd, xi_sd)
+        rest, P = _ukf_rest(batch, steps, x5, P5, r, n0, engine)
+        start_history = np.concatenate([start_history, np.broadcast_to([omega, xi], (m, n0, 2))], axis=2)
+    return np.concatenate([start_history, rest], axis=1), P
+
+
+def _linear_rest(batch, H, F, x_start, P_start, r, n0, engine):
+    """The linear covariance filter from sample n0 on: (history, covariance of each record)."""
+    m, n = batch.shape
+    if engine == "numpy":
+        rest, P = _linear_numpy(batch, H, F, x_start, P_start, r, n0)
+        return rest, np.broadcast_to(P, (m, 3, 3)).copy()
+    runs = [_linear_filterpy(batch[j], H, F, x_start[j], P_start, r, n0) for j in range(m)]
+    return np.stack([h for h, _ in runs]).reshape(m, n - n0, 3), np.stack([p for _, p in runs])
+
+
+def _ukf_prior(x_start, P_start, omega, xi, omega_sd, xi_sd):
+    """The UKF's start (x, P): the linear start's state and covariance, and the priors on omega and xi."""
+    m = x_start.shape[0]
+    x5 = np.concatenate([x_start, np.tile([omega, xi], (m, 1))], axis=1)
+    P5 = np.zeros((m, _DIM_UKF, _DIM_UKF))
+    P5[:, :3, :3] = P_start
+    P5[:, 3, 3], P5[:, 4, 4] = omega_sd * omega_sd, xi_sd * xi_sd
+    return x5, P5
+
+
+def _ukf_rest(batch, steps, x5, P5, r, n0, engine):
+    """The UKF from sample n0 on (no process noise): (history, covariance of each record)."""
+    m, n = batch.shape
+    Q = np.zeros((_DIM_UKF, _DIM_UKF))
+    if engine == "numpy":
+        return _ukf_numpy(batch, steps, x5, P5, r, Q, n0)
+    runs = [_ukf_filterpy(batch[j], steps, x5[j], P5[j], r, Q, n0) for j in range(m)]
+    return np.stack([h for h, _ in runs]).reshape(m, n - n0, _DIM_UKF), np.stack([p for _, p in runs])
