@@ -290,6 +290,22 @@ def _main(argv) -> int:
     except InputError as exc:
         _error(str(exc))
         return 2
+    results = _fit_all(args)
+    many = len(args.recordings) > 1
+    failed = sum(r["error"] is not None for r in results)
+    unconverged = sum(r["error"] is None and not r["fit"].converged for r in results)
+    if not _print_results(results, args, outputs, failed, unconverged):
+        return 2
+    # A batch writes its outputs with a row for each file that failed; a single file that failed
+    # writes nothing, so that an earlier result is not replaced by an empty one.
+    if outputs and (many or not (failed or unconverged)) and not _write_outputs(outputs, results, args):
+        return 2
+    return 2 if failed or unconverged else 0
+
+
+def _fit_all(args) -> list:
+    """Read and fit each file in turn (a progress bar on a terminal): a result row each, every joint fit
+    warm-started from the last one that converged."""
     from .. import __version__
 
     results = []
@@ -298,38 +314,44 @@ def _main(argv) -> int:
     for path in progress:
         results.append(_one(path, args, __version__, start=start))
         start = _warm_start(results[-1], start)
-    many = len(args.recordings) > 1
-    failed = sum(r["error"] is not None for r in results)
-    unconverged = sum(r["error"] is None and not r["fit"].converged for r in results)
+    return results
+
+
+def _print_results(results, args, outputs, failed, unconverged) -> bool:
+    """Print the results and the errors; False when standard output cannot take them (a message says
+    why). A reader that leaves (``gyrograv ... | head``) is not a failure: the outputs are still written."""
     try:
-        if many:
-            print(_lines(results, args.output_units))
-        elif results[0]["error"] is None:
-            print(_report(results[0]["fit"], args.output_units, results[0]))
-        if args.summary:
-            print(_day_text(results, args.output_units))
-        for r in results:
-            if r["error"] is not None:
-                named = r["error"].startswith((r["file"], "no such file"))
-                _error(f"{r['file']}: {r['error']}" if many and not named else r["error"])
-        if not many and unconverged:
-            _error("the fit did not converge: its R is not an estimate" + ("; no output was written" if outputs else ""))
-        if many:
-            fitted = len(results) - failed - unconverged
-            print(f"{fitted} of {len(results)} files fitted" + (f", {failed} failed" if failed else "")
-                  + (f", {unconverged} did not converge" if unconverged else ""))
+        _print_report(results, args, outputs, failed, unconverged)
         sys.stdout.flush()
     except BrokenPipeError:  # `gyrograv ... | head`: the reader left; the outputs are still written
         _silence_stdout()
     except OSError as exc:  # e.g. a full disk behind stdout: say so, and nothing more at exit
         _silence_stdout()
         _error(f"cannot print the results: {exc.strerror or exc}")
-        return 2
-    # A batch writes its outputs with a row for each file that failed; a single file that failed
-    # writes nothing, so that an earlier result is not replaced by an empty one.
-    if outputs and (many or not (failed or unconverged)) and not _write_outputs(outputs, results, args):
-        return 2
-    return 2 if failed or unconverged else 0
+        return False
+    return True
+
+
+def _print_report(results, args, outputs, failed, unconverged):
+    """The full report of one file or a line for each of several, the day's summary, each file's error,
+    and the count of files fitted."""
+    many = len(args.recordings) > 1
+    if many:
+        print(_lines(results, args.output_units))
+    elif results[0]["error"] is None:
+        print(_report(results[0]["fit"], args.output_units, results[0]))
+    if args.summary:
+        print(_day_text(results, args.output_units))
+    for r in results:
+        if r["error"] is not None:
+            named = r["error"].startswith((r["file"], "no such file"))
+            _error(f"{r['file']}: {r['error']}" if many and not named else r["error"])
+    if not many and unconverged:
+        _error("the fit did not converge: its R is not an estimate" + ("; no output was written" if outputs else ""))
+    if many:
+        fitted = len(results) - failed - unconverged
+        print(f"{fitted} of {len(results)} files fitted" + (f", {failed} failed" if failed else "")
+              + (f", {unconverged} did not converge" if unconverged else ""))
 
 
 def _silence_stdout():
@@ -369,6 +391,16 @@ def _is_terminal(stream) -> bool:
 
 def _check_arguments(args) -> dict:
     """Every argument that can be checked before reading a file: returns {(kind, name): Target} of the outputs."""
+    _check_fit_options(args)
+    outputs = _named_outputs(args)
+    if "plot" in outputs:
+        _check_plot(outputs["plot"], len(args.recordings) > 1)
+    return _output_targets(outputs, args.recordings)
+
+
+def _check_fit_options(args):
+    """The options of the reading and the fit, each against the others; sets the defaults of
+    --disturbance and --noise."""
     if args.period is not None and not (math.isfinite(args.period) and args.period > 0):
         raise InputError(f"--period must be a positive number of seconds, got {args.period!r}")
     _check_day_arguments(args)
@@ -384,7 +416,10 @@ def _check_arguments(args) -> dict:
         raise InputError(f"--max-rows must be at least 3 (the model has three unknowns), got {args.max_rows}")
     if args.recordings.count("-") > 1:
         raise InputError("standard input ('-') can be read once")
-    many = len(args.recordings) > 1
+
+
+def _named_outputs(args) -> dict:
+    """{kind: name} of the outputs asked for (--json, --plot, --table, --summary-plot); an empty name is refused."""
     outputs = {}
     for kind in ("json", "plot", "table", "summary-plot"):
         value = getattr(args, kind.replace("-", "_"))
@@ -393,26 +428,35 @@ def _check_arguments(args) -> dict:
         if value == "":
             raise InputError(f"--{kind} needs a file name")
         outputs[kind] = value
-    if "plot" in outputs:
-        if many and "{stem}" not in outputs["plot"]:
-            raise InputError("--plot with several files needs {stem} in its name (e.g. --plot 'fits/{stem}.png'), "
-                             "so that each file gets its own figure")
-        suffix = Path(outputs["plot"]).suffix.lower().lstrip(".")
-        if suffix not in _PLOT_FORMATS:
-            raise InputError(f"--plot: cannot tell the figure format from {outputs['plot']!r}; end the name with one of "
-                             + ", ".join("." + f for f in _PLOT_FORMATS))
-        try:
-            import matplotlib  # noqa: F401
-        except ImportError:
-            raise InputError("--plot needs matplotlib, which is not installed: pip install 'gyrograv[plots]' "
-                             "(or run without --plot)") from None
+    return outputs
+
+
+def _check_plot(name, many):
+    """--plot: a {stem} in its name for several files, a format matplotlib writes, and matplotlib itself."""
+    if many and "{stem}" not in name:
+        raise InputError("--plot with several files needs {stem} in its name (e.g. --plot 'fits/{stem}.png'), "
+                         "so that each file gets its own figure")
+    suffix = Path(name).suffix.lower().lstrip(".")
+    if suffix not in _PLOT_FORMATS:
+        raise InputError(f"--plot: cannot tell the figure format from {name!r}; end the name with one of "
+                         + ", ".join("." + f for f in _PLOT_FORMATS))
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise InputError("--plot needs matplotlib, which is not installed: pip install 'gyrograv[plots]' "
+                         "(or run without --plot)") from None
+
+
+def _output_targets(outputs, recordings) -> dict:
+    """{(kind, name): Target}: each output file planned (:func:`gyrograv.cli.outputs.plan`), none of them
+    an input or another output."""
     from .outputs import OutputError, plan
 
-    inputs = list(args.recordings)  # "-" stands for the file behind standard input
+    inputs = list(recordings)  # "-" stands for the file behind standard input
     targets, seen = {}, {}
     try:
         for kind, value in outputs.items():
-            names = [value.replace("{stem}", Path(r).stem) for r in args.recordings] if kind == "plot" else [value]
+            names = [value.replace("{stem}", Path(r).stem) for r in recordings] if kind == "plot" else [value]
             for name in names:
                 target = plan(name, f"--{kind}", inputs)
                 if target.key in seen:  # by inode: two hard links of one file are one file
