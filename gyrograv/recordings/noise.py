@@ -490,56 +490,66 @@ class _Likelihood:
         return phi, one_minus
 
     def _evaluate(self, kind, correlation_time, ratio) -> float:
-        X, n, p = self.X, self.n, self.p
         if kind == "white":
-            G = X @ X.T
-            half_logdet = 0.0
+            G, half_logdet = self.X @ self.X.T, 0.0
         elif kind == "ar1":
-            if not (correlation_time > 0 and math.isfinite(correlation_time)):
-                v.positive_finite(correlation_time, "correlation_time")
-            if self.step is None:
-                phi, one_minus = self._ar1_terms(correlation_time)
-                Xw = self._Z
-                Xw[:, 0] = X[:, 0]
-                np.multiply(phi, X[:, :-1], out=Xw[:, 1:])
-                np.subtract(X[:, 1:], Xw[:, 1:], out=Xw[:, 1:])
-                Xw[:, 1:] *= 1.0 / np.sqrt(one_minus)
-                half_logdet = 0.5 * float(np.sum(np.log(one_minus)))
-                G = Xw @ Xw.T
-            else:
-                G, half_logdet = self._uniform_ar1(correlation_time)
+            G, half_logdet = self._gram_ar1(correlation_time)
         elif kind in ("rw+white", "ar1+white"):
-            if not (ratio > 0 and math.isfinite(ratio)):
-                v.positive_finite(ratio, "ratio")
-            Z = self._Z
-            Z[:, 0] = X[:, 0]
-            d = np.empty(n)
-            if kind == "rw+white":
-                if self._differences is None:
-                    self._differences = np.diff(X, axis=1)
-                Z[:, 1:] = self._differences
-                d[0] = 1.0                                    # p0 = 0: the walk starts at zero
-                d[1:] = ratio * self.steps + 2.0              # increment + 1 + phi^2, phi = 1
-                off = np.full(n - 1, -1.0)
-            else:
-                if not (correlation_time > 0 and math.isfinite(correlation_time)):
-                    v.positive_finite(correlation_time, "correlation_time")
-                phi, one_minus = self._ar1_terms(correlation_time)
-                np.multiply(phi, X[:, :-1], out=Z[:, 1:])
-                np.subtract(X[:, 1:], Z[:, 1:], out=Z[:, 1:])
-                d[0] = ratio + 1.0                            # p0 = ratio: the stationary AR(1) part
-                d[1:] = ratio * one_minus + 1.0 + phi * phi
-                off = np.broadcast_to(-phi, (n - 1,)).copy() if self.step is not None else -phi
-            dd, ee, info = _lapack.dpttrf(d, off)
-            if info != 0:  # T is positive definite by construction; only a non-finite model gets here
-                raise ValueError(f"the noise model's covariance is not positive definite (LAPACK pttrf info {info})")
-            S, info = _lapack.dpttrs(dd, ee, Z.T)             # T^-1 Z^T, (n, p + 1)
-            if info != 0:
-                raise ValueError(f"the noise model's whitening failed (LAPACK pttrs info {info})")
-            G = Z @ S
-            half_logdet = 0.5 * float(np.sum(np.log(dd)))
+            G, half_logdet = self._gram_two_component(kind, correlation_time, ratio)
         else:
             raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+        return self._profile(G, half_logdet)
+
+    def _gram_ar1(self, correlation_time):
+        """The whitened Gram matrix of [design; residuals] under AR(1) noise, and half its log-determinant."""
+        if not (correlation_time > 0 and math.isfinite(correlation_time)):
+            v.positive_finite(correlation_time, "correlation_time")
+        if self.step is not None:
+            return self._uniform_ar1(correlation_time)
+        X = self.X
+        phi, one_minus = self._ar1_terms(correlation_time)
+        Xw = self._Z
+        Xw[:, 0] = X[:, 0]
+        np.multiply(phi, X[:, :-1], out=Xw[:, 1:])
+        np.subtract(X[:, 1:], Xw[:, 1:], out=Xw[:, 1:])
+        Xw[:, 1:] *= 1.0 / np.sqrt(one_minus)
+        return Xw @ Xw.T, 0.5 * float(np.sum(np.log(one_minus)))
+
+    def _gram_two_component(self, kind, correlation_time, ratio):
+        """The Gram matrix under the random walk or AR(1) plus white noise (a tridiagonal T, LAPACK pttrf/pttrs)."""
+        if not (ratio > 0 and math.isfinite(ratio)):
+            v.positive_finite(ratio, "ratio")
+        X, n = self.X, self.n
+        Z = self._Z
+        Z[:, 0] = X[:, 0]
+        d = np.empty(n)
+        if kind == "rw+white":
+            if self._differences is None:
+                self._differences = np.diff(X, axis=1)
+            Z[:, 1:] = self._differences
+            d[0] = 1.0                                    # p0 = 0: the walk starts at zero
+            d[1:] = ratio * self.steps + 2.0              # increment + 1 + phi^2, phi = 1
+            off = np.full(n - 1, -1.0)
+        else:
+            if not (correlation_time > 0 and math.isfinite(correlation_time)):
+                v.positive_finite(correlation_time, "correlation_time")
+            phi, one_minus = self._ar1_terms(correlation_time)
+            np.multiply(phi, X[:, :-1], out=Z[:, 1:])
+            np.subtract(X[:, 1:], Z[:, 1:], out=Z[:, 1:])
+            d[0] = ratio + 1.0                            # p0 = ratio: the stationary AR(1) part
+            d[1:] = ratio * one_minus + 1.0 + phi * phi
+            off = np.broadcast_to(-phi, (n - 1,)).copy() if self.step is not None else -phi
+        dd, ee, info = _lapack.dpttrf(d, off)
+        if info != 0:  # T is positive definite by construction; only a non-finite model gets here
+            raise ValueError(f"the noise model's covariance is not positive definite (LAPACK pttrf info {info})")
+        S, info = _lapack.dpttrs(dd, ee, Z.T)             # T^-1 Z^T, (n, p + 1)
+        if info != 0:
+            raise ValueError(f"the noise model's whitening failed (LAPACK pttrs info {info})")
+        return Z @ S, 0.5 * float(np.sum(np.log(dd)))
+
+    def _profile(self, G, half_logdet) -> float:
+        """The profile (restricted, with a design) log-likelihood from the whitened Gram matrix."""
+        n, p = self.n, self.p
         ww = float(G[p, p])
         if p == 0:
             return -0.5 * n * math.log(ww / n) - half_logdet
