@@ -437,3 +437,22 @@ def test_a_record_is_read_only_and_never_freezes_the_callers_array():
     with pytest.raises(ValueError, match="one record"):
         Record.checked(np.zeros((2, 4)), dt=1.0)
     assert r.kept(np.ones(4, bool)) is r
+
+
+@pytest.mark.parametrize("noise_over_swing", [1.2, 5.0])
+def test_a_record_whose_noise_is_above_its_swing_is_refused(noise_over_swing):
+    """Issue 23, item 5: a fitted noise above the swing is no record of a swinging pendulum. Such a record
+    crosses zero far more often than the told period implies, and the period check refuses it before any fit
+    (the refusal on the fitted noise, with its hint naming --units, stands behind it)."""
+    t = np.arange(0.0, 1470.0, 1.0)
+    A = 10 * ARCSEC
+    psi = _swing_with_noise(t, A, noise_over_swing * A)
+    with pytest.raises(ValueError, match="disagrees with the record|exceeds the swing"):
+        fit_recording(psi, t, period=424.0)
+
+
+def _swing_with_noise(t, A, noise_sd):
+    from gyrograv import simulate
+
+    return simulate(t, R=60 * ARCSEC, A=A, beta=0.6, omega0=2 * math.pi / 420, xi=2.5e-5, noise_sd=noise_sd,
+                    rng=np.random.default_rng(3))
