@@ -21,9 +21,9 @@ def section(title):
 @pytest.mark.parametrize("claim, quoted", [
     ("lsq-kf-adequate", ["11.9''"]),
     ("joint-estimator", ["11.9''", "3.8''", "0.10''", "1.09 times"]),
-    ("real-recordings", ["92%", "87%", "89%"]),
+    ("real-recordings", ["92%", "94%", "90%", "1.54 times", "2.24 times"]),
     ("twofold-gain", ["×1.77"]),
-    ("outside-the-family", ["95%", "98%", "88%", "68%", "28%"]),
+    ("outside-the-family", ["95%", "98%", "88%", "72%", "30%"]),
     ("real-gyro-run", ["within 0.5''"]),
 ])
 def test_findings_are_the_books_recorded_numbers(claim, quoted):
