@@ -55,12 +55,40 @@ _STD_NAME = {"/dev/stdin": 0, "/dev/stdout": 1, "/dev/stderr": 2}
 
 
 class OutputError(ValueError):
-    """An output that cannot, or must not, be written; the message names it."""
+    """An output that cannot, or must not, be written; the message names it.
+
+    Parameters
+    ----------
+    message : str
+
+    Examples
+    --------
+    >>> from gyrograv.cli.outputs import OutputError
+    >>> isinstance(OutputError("--json: is a directory"), ValueError)
+    True
+    """
 
 
 class WriteFailure(OSError):
     """Writing the outputs failed; ``changed`` names the outputs that were written anyway (devices,
-    FIFOs and streams written before the failure, or files that could not be restored)."""
+    FIFOs and streams written before the failure, or files that could not be restored).
+
+    Parameters
+    ----------
+    cause : OSError
+        The failure.
+    changed : sequence of str
+        The outputs changed anyway.
+    name : str, optional
+        The output that failed (default: the cause's file name).
+
+    Examples
+    --------
+    >>> import errno
+    >>> from gyrograv.cli.outputs import WriteFailure
+    >>> WriteFailure(OSError(errno.ENOSPC, "No space left on device", "fit.json")).changed
+    ()
+    """
 
     def __init__(self, cause: OSError, changed=(), name=None):
         super().__init__(cause.errno, cause.strerror or str(cause), name or cause.filename)
@@ -73,6 +101,26 @@ class Target:
 
     ``how`` is "replace", "in place", "through" (a device or FIFO) or "stream" (the open
     descriptor ``fd``); ``identity`` is ``(st_dev, st_ino)`` of an existing file, else None.
+
+    Attributes
+    ----------
+    name : str
+        The output as named.
+    real : str
+        Its resolved path.
+    how : str
+    mode : int or None
+        The permission bits of an existing file, else None.
+    identity : tuple of int or None
+    fd : int or None
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from gyrograv.cli.outputs import plan
+    >>> target = plan(os.path.join(tempfile.mkdtemp(), "table.csv"), "--table")
+    >>> target.how, target.identity
+    ('replace', None)
     """
 
     name: str
@@ -92,6 +140,37 @@ def plan(name, label: str, inputs=()) -> Target:
     """Check that ``name`` can be written as the output ``label`` (e.g. "--json"), and how.
 
     ``inputs`` are the input file names; ``"-"`` stands for standard input (the file behind it).
+
+    Parameters
+    ----------
+    name : str or os.PathLike
+        The output's path, or ``"-"`` for standard output.
+    label : str
+        The option that names it, for messages.
+    inputs : sequence of str
+        The inputs, which no output may replace.
+
+    Returns
+    -------
+    Target
+
+    Raises
+    ------
+    OutputError
+        An output that cannot or must not be written (an input, a directory, a missing folder...).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from gyrograv.cli.outputs import OutputError, plan
+    >>> folder = tempfile.mkdtemp()
+    >>> plan(os.path.join(folder, "fit.json"), "--json").how
+    'replace'
+    >>> try:
+    ...     plan(os.path.join(folder, "in.csv"), "--json", inputs=[os.path.join(folder, "in.csv")])
+    ... except OutputError as exc:
+    ...     print("refused")
+    refused
     """
     name = os.fspath(name)
     if name == "":
@@ -369,6 +448,21 @@ class _Batch:
 
 def write_all(outputs) -> None:
     """Write every ``(Target, bytes)``, all or nothing.
+
+    Parameters
+    ----------
+    outputs : sequence of (Target, bytes)
+        Each planned output (:func:`plan`) and what to write to it.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from gyrograv.cli.outputs import plan, write_all
+    >>> path = os.path.join(tempfile.mkdtemp(), "fit.json")
+    >>> write_all([(plan(path, "--json"), b"{}")])
+    >>> with open(path) as f:
+    ...     f.read()
+    '{}'
 
     Raises
     ------

@@ -226,7 +226,28 @@ class LSQEstimate(Result):
 def amplitude_phase_standard_errors(Ac, As, covariance):
     """The standard errors of A = hypot(Ac, As) and beta = atan2(As, Ac) from the covariance of (Ac, As),
     shape (2, 2) or (m, 2, 2), by the delta method: Var(A) = g_A C g_A^T with g_A = (Ac, As) / A, and
-    Var(beta) = g_b C g_b^T with g_b = (-As, Ac) / A^2. NaN where A = 0 (the phase is undefined there)."""
+    Var(beta) = g_b C g_b^T with g_b = (-As, Ac) / A^2. NaN where A = 0 (the phase is undefined there).
+
+    Parameters
+    ----------
+    Ac, As : float or array_like, (m,)
+        The sine and cosine components, rad.
+    covariance : array_like, (2, 2) or (m, 2, 2)
+        Their covariance, rad^2.
+
+    Returns
+    -------
+    se_A, se_beta : float or numpy.ndarray
+        rad, and rad.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.estimators.lsq import amplitude_phase_standard_errors
+    >>> se_A, se_beta = amplitude_phase_standard_errors(3.0, 4.0, np.eye(2) * 0.01)
+    >>> round(float(se_A), 6), round(float(se_beta), 6)
+    (0.1, 0.02)
+    """
     Ac, As = np.asarray(Ac, dtype=float), np.asarray(As, dtype=float)
     C = np.asarray(covariance, dtype=float)
     c11, c12, c22 = C[..., 0, 0], C[..., 0, 1], C[..., 1, 1]

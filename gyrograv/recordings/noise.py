@@ -119,8 +119,8 @@ class NoiseModel:
 
     @property
     def parameter_count(self) -> int:
-        """The parameters this model adds to a fit's (0 for white: its scale is profiled out in every model),
-        for a criterion (BIC) that weighs signal and noise models together."""
+        """The number of parameters this model adds to a fit's, for a criterion (BIC) that weighs signal
+        and noise models together; 0 for white noise, whose scale, as every model's, is profiled out."""
         return _EXTRA_PARAMETERS[self.kind]
 
     def whitener(self, t):

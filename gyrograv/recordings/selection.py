@@ -103,6 +103,17 @@ class Candidate:
         R and its standard error (the larger of the model's and the HAC sandwich's, ``hac``).
     hac : bool
         Whether the HAC sandwich set the standard error.
+
+    Examples
+    --------
+    >>> import numpy as np, gyrograv as gg
+    >>> from gyrograv.recordings.selection import select
+    >>> t = np.arange(0.0, 1470.0, 1.0)
+    >>> psi = gg.simulate(t, R=1e-4, A=0.02, beta=0.5, omega0=2 * np.pi / 420, xi=2e-5, noise_sd=1e-5,
+    ...                   rng=np.random.default_rng(1))
+    >>> best = select(psi, t, 2 * np.pi / 424).candidates[0]
+    >>> best.name, best.model.kind
+    ('no transient', 'white')
     """
 
     key: tuple
@@ -117,7 +128,7 @@ class Candidate:
     @property
     def name(self) -> str:
         """The signal model in words."""
-        return signal_name(self.key)
+        return _signal_name(self.key)
 
 
 @dataclass(frozen=True)
@@ -139,6 +150,17 @@ class Selection:
         Every candidate weighed, best first (empty where no joint fit converged).
     notes, warnings : tuple of str
         What the choice says about itself.
+
+    Examples
+    --------
+    >>> import numpy as np, gyrograv as gg
+    >>> from gyrograv.recordings.selection import select
+    >>> t = np.arange(0.0, 1470.0, 1.0)
+    >>> psi = gg.simulate(t, R=1e-4, A=0.02, beta=0.5, omega0=2 * np.pi / 420, xi=2e-5, noise_sd=1e-5,
+    ...                   rng=np.random.default_rng(1))
+    >>> s = select(psi, t, 2 * np.pi / 424)
+    >>> len(s.candidates) >= 2, s.warnings
+    (True, ())
     """
 
     fit: JointEstimate
@@ -151,14 +173,14 @@ class Selection:
     warnings: tuple
 
 
-def signal_name(key) -> str:
+def _signal_name(key) -> str:
     """A signal model (transient, drift) in words."""
     transient, drift = key
     return {(False, False): "no transient", (True, False): "transient D exp(-t/tau)",
             (False, True): "drift R + r t", (True, True): "transient and drift"}[key]
 
 
-def joint_jacobian(t, j: JointEstimate) -> np.ndarray:
+def _joint_jacobian(t, j: JointEstimate) -> np.ndarray:
     """The n x p Jacobian of a joint fit's signal at ``t`` (with the drift's column where it has one)."""
     disturbance = math.isfinite(j.tau)
     case = "frequency_damping_disturbance_unknown" if disturbance else "frequency_and_damping_unknown"
@@ -167,7 +189,7 @@ def joint_jacobian(t, j: JointEstimate) -> np.ndarray:
     return np.column_stack([J, t]) if "r" in j.names else J
 
 
-def whitened_rss(psi, t, j: JointEstimate, whiten):
+def _whitened_rss(psi, t, j: JointEstimate, whiten):
     """The whitened residual sum of squares of a fit, and the whitened residuals."""
     r = psi - j.curve(t)   # t checked: the trusted curve
     if whiten is not None:
@@ -179,7 +201,28 @@ def warm_starts(start, T: float) -> dict:
     """:class:`gyrograv.joint.Start` values for each signal model (keyed (transient, drift)), from a converged
     fit of a record of the same motion (anything with a ``parameters`` dict of omega, xi and, where it has the
     transient, tau: a :class:`gyrograv.recording.Fit`): its frequency and damping, and its time constant (or
-    T/3) held inside :data:`LONGEST_TAU`."""
+    T/3) held inside :data:`LONGEST_TAU`.
+
+    Parameters
+    ----------
+    start : Fit
+        The converged fit (checked by the caller).
+    T : float
+        The record's length, s.
+
+    Returns
+    -------
+    dict
+        (transient, drift) -> :class:`gyrograv.estimators.joint.Start`.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> from gyrograv.recordings.selection import warm_starts
+    >>> starts = warm_starts(SimpleNamespace(parameters={"omega": 0.015, "xi": 2e-5, "tau": 2000.0}), 1470.0)
+    >>> starts[(True, False)].tau, starts[(False, False)].tau
+    (441.0, inf)
+    """
     p = start.parameters
     tau = min(p.get("tau", T / 3), 0.9 * LONGEST_TAU * T)
     plain, slow = Start(p["omega"], p["xi"]), Start(p["omega"], p["xi"], tau)
@@ -187,7 +230,26 @@ def warm_starts(start, T: float) -> dict:
 
 
 def candidate_keys(disturbance, drift, periods: float):
-    """The signal models (transient, drift) to try, and the notes that say why some were not."""
+    """The signal models (transient, drift) to try, and the notes that say why some were not.
+
+    Parameters
+    ----------
+    disturbance, drift : "auto", True or False
+        As :func:`select`.
+    periods : float
+        The record's length in told periods.
+
+    Returns
+    -------
+    keys : list of tuple of bool
+    notes : list of str
+
+    Examples
+    --------
+    >>> from gyrograv.recordings.selection import candidate_keys
+    >>> candidate_keys("auto", "auto", 3.5)
+    ([(False, False), (False, True), (True, False)], [])
+    """
     notes = []
     long_enough = periods >= MIN_PERIODS_DISTURBANCE
     transients = [True] if disturbance is True else [False] if disturbance is False else \
@@ -202,7 +264,23 @@ def candidate_keys(disturbance, drift, periods: float):
 
 
 def kinds(noise) -> tuple:
-    """The noise models a ``noise=`` argument allows: "auto" all of them, else exactly the one named."""
+    """The noise models a ``noise=`` argument allows: "auto" all of them, else exactly the one named.
+
+    Parameters
+    ----------
+    noise : str
+        "auto" or a name of :data:`gyrograv.recordings.noise.KINDS`.
+
+    Returns
+    -------
+    tuple of str
+
+    Examples
+    --------
+    >>> from gyrograv.recordings.selection import kinds
+    >>> kinds("ar1"), len(kinds("auto"))
+    (('ar1',), 4)
+    """
     return KINDS if noise == "auto" else (noise,)
 
 
@@ -227,11 +305,11 @@ class _Fitter:
         """The fit of one signal model under the noise chosen among ``allowed`` from its white fit's residuals
         (feasible GLS in two steps), or under the walk plus white noise with ``walk``; None where it fails."""
         if walk:
-            _, r = whitened_rss(self.psi, self.t, j, None)
-            model, _ = _fit_rw_white(r, self.t, joint_jacobian(self.t, j))
+            _, r = _whitened_rss(self.psi, self.t, j, None)
+            model, _ = _fit_rw_white(r, self.t, _joint_jacobian(self.t, j))
         elif allowed != ("white",):
-            _, r = whitened_rss(self.psi, self.t, j, None)
-            model, _ = estimate_noise_checked(r, self.t, dof=self.n - len(j.names), design=joint_jacobian(self.t, j),
+            _, r = _whitened_rss(self.psi, self.t, j, None)
+            model, _ = estimate_noise_checked(r, self.t, dof=self.n - len(j.names), design=_joint_jacobian(self.t, j),
                                               kinds=allowed)
             if model.kind == "white":
                 return (None, None) if j.message.startswith("at the bound") else (j, WHITE)
@@ -256,7 +334,7 @@ class _Fitter:
         if math.isfinite(p) and p < ADEQUATE_P:
             # the whitened residuals are not white: the model's standard error may be too small, and the
             # HAC sandwich on them (gyrograv.noise.hac_standard_error) is taken where it is larger
-            J = joint_jacobian(t, j)
+            J = _joint_jacobian(t, j)
             se = max(se, hac_standard_error(w, J if whiten is None else whiten(J.T).T))
         # A zero that moves from the first sample needs WALK_EVIDENCE more than the rest: the walk (as in
         # gyrograv.noise: a settling transient on AR(1) noise reads as the first steps of a walk), and the drift
@@ -328,8 +406,8 @@ def _choice_notes(options, keys, disturbance) -> list:
     """What the notes say of the signal models tried and of the one chosen."""
     best, notes = options[0], []
     if len(keys) > 1:
-        tried = [signal_name(k) for k in keys]
-        dropped = [signal_name(k) for k in keys if not any(o.key == k for o in options)]
+        tried = [_signal_name(k) for k in keys]
+        dropped = [_signal_name(k) for k in keys if not any(o.key == k for o in options)]
         notes.append(f"signal models tried: {', '.join(tried)}" + (
             f" ({', '.join(dropped)}: not supported by this record, whose fit did not settle or whose tau ran to "
             f"the longest the record can tell from a drift, {LONGEST_TAU:g} record length)" if dropped else "")
@@ -495,7 +573,7 @@ def select(psi, t, omega: float, *, disturbance="auto", noise: str = "auto", sta
     options = _candidates(fitter, white_fits, noise)
     if not options:
         j = fitter.fit(keys[0], None, None)
-        _, wres = whitened_rss(psi, t, j, None)
+        _, wres = _whitened_rss(psi, t, j, None)
         return Selection(fit=j, model=WHITE, whitened=wres, R=float(j.R), standard_error=math.nan, candidates=(),
                          notes=tuple(notes), warnings=(f"the joint fit did not converge: {j.message}",))
     best = options[0]
@@ -507,7 +585,7 @@ def select(psi, t, omega: float, *, disturbance="auto", noise: str = "auto", sta
         notes.append("the whitened residuals fail the whiteness test (Ljung-Box p < "
                      f"{ADEQUATE_P:g}): the standard error is the larger of the noise model's and the HAC sandwich's")
     model = best.model
-    rss, wres = whitened_rss(psi, t, best.fit, model.whitener(t))
+    rss, wres = _whitened_rss(psi, t, best.fit, model.whitener(t))
     model = NoiseModel(model.kind, model.correlation_time, model.ratio,
                        math.sqrt(rss / max(psi.size - len(best.fit.names), 1)))
     if noise == "auto":
