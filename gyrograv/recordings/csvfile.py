@@ -201,10 +201,11 @@ def read_recording(path, *, time_column: str | int = "time", angle_column: str |
     A row that is not a number is refused with its line:
 
     >>> _ = path.write_text("time,angle\\n0,1\\n1,x\\n")
-    >>> gg.read_recording(path)
-    Traceback (most recent call last):
-        ...
-    gyrograv.recordings.csvfile.RecordingFileError: ...log.csv, line 3: 'angle' is not a number: 'x'; --skip-bad-rows skips such rows
+    >>> try:
+    ...     gg.read_recording(path)
+    ... except gg.RecordingFileError as exc:
+    ...     print(str(exc).split("log.csv, ")[1])
+    line 3: 'angle' is not a number: 'x'; --skip-bad-rows skips such rows
     >>> import shutil
     >>> shutil.rmtree(path.parent)
     """
