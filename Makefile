@@ -21,7 +21,7 @@ JB     := $(BIN)/jupyter-book build . --config book/_config.yml $(JB_OPTS)
 FRESH  := rm -rf book/_build/html book/_build/jupyter_execute book/_build/.doctrees
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
-.PHONY: book book-stored test venv lint unit nbval nbval-studies nbval-rest browser chromium bench notebooks portability clean
+.PHONY: book book-stored book-browsed test venv lint unit nbval nbval-studies nbval-rest browser chromium bench notebooks portability clean
 
 # uv (pinned in environment.txt, installed by pip) installs the pinned environment from its cache
 # in seconds where pip takes a minute, and byte-compiles it on every core.
@@ -88,11 +88,13 @@ bench: $(STAMP)
 
 # The unit tests, nbval (the one execution of every notebook, in two halves) and the book build of
 # the stored outputs are independent: they run side by side, each on one BLAS thread so that two cores are not
-# oversubscribed (--output-sync keeps each one's log in one piece); the browser check needs the
-# built book, so it runs after.
+# oversubscribed (--output-sync keeps each one's log in one piece); the browser check needs only the
+# built book, so it follows the book build in the same job, while the others still run.
 test: $(STAMP) chromium
-	OPENBLAS_NUM_THREADS=1 $(MAKE) --no-print-directory -j4 --output-sync=target unit nbval-studies nbval-rest book-stored
-	$(MAKE) --no-print-directory browser
+	OPENBLAS_NUM_THREADS=1 $(MAKE) --no-print-directory -j4 --output-sync=target unit nbval-studies nbval-rest book-browsed
+
+book-browsed: book-stored chromium
+	$(BIN)/python tests/browser_check.py book/_build/html
 
 # Another processor, simulated: OpenBLAS's other kernels (OPENBLAS_CORETYPE) and numpy without its
 # dispatched SIMD groups (NPY_DISABLE_CPU_FEATURES), each variant running the unit tests and nbval as
