@@ -362,3 +362,21 @@ def test_single_record_projection_equals_the_batch_projection(whitened):
             # two summation orders of the same QR and products: equal to a few hundred ulps of the largest entry
             assert s.shape == b[0].shape
             assert np.max(np.abs(s - b[0])) <= 1e-12 * np.max(np.abs(b[0]))
+
+
+# --- reproducers of the long fuzz profile (tests/test_fuzz.py, GYROGRAV_FUZZ=long) ----------------
+
+_FUZZ_W, _FUZZ_DT = 2 * np.pi / 420.0, 20.0
+_FUZZ_T = np.arange(60) * _FUZZ_DT
+_FUZZ_PSI = 60 * ARCSEC + 0.026 * np.sin(_FUZZ_W * _FUZZ_T + 0.6) + np.random.default_rng(0).normal(0, 1e-5, 60)
+
+
+@pytest.mark.filterwarnings("error")
+def test_a_tolerance_below_the_machine_epsilon_is_refused():
+    """least_squares warns, and disables its stopping tests, for a tolerance below the machine epsilon:
+    fit_joint refuses it, naming tolerance (the fuzz drew 1e-300); the epsilon itself is taken."""
+    with pytest.raises(ValueError, match=r"tolerance must be in \[2.22e-16, 1\)"):
+        fit_joint(_FUZZ_PSI, _FUZZ_DT, _FUZZ_W, tolerance=1e-300)
+    with pytest.raises(ValueError, match="tolerance must be in"):
+        fit_joint(_FUZZ_PSI, _FUZZ_DT, _FUZZ_W, tolerance=np.nextafter(np.finfo(float).eps, 0))
+    assert fit_joint(_FUZZ_PSI, _FUZZ_DT, _FUZZ_W, tolerance=np.finfo(float).eps).converged

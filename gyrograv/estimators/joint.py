@@ -440,6 +440,10 @@ MIN_PERIODS = 0.25
 MAX_SCAN = 100_000
 """Most trial frequencies of the joint fit's scan: omega_search = 5 % over about 1000 periods."""
 
+EPS = float(np.finfo(float).eps)
+"""Smallest ``tolerance`` :func:`fit_joint` takes: scipy's least_squares disables a stopping test whose
+tolerance is below the machine epsilon (and warns)."""
+
 SCAN_SAMPLES = 20_000
 """Records longer than this are scanned on a subsample (see :func:`_scan_omega`)."""
 
@@ -493,8 +497,8 @@ def fit_joint(psi, dt: float | None = None, omega_guess: float | None = None, *,
         then generalised least squares, and the covariance and ``residual_rms`` are those of
         that noise model (``residual_rms`` stays the RMS of the raw residuals).
     tolerance : float
-        The solver's xtol, ftol and gtol (default 1e-15, as tight as double precision allows).
-        1e-10 stops a warm start in about a third of the evaluations with R within 1e-5 of its
+        The solver's xtol, ftol and gtol (default 1e-15, as tight as double precision allows), in
+        [machine epsilon 2.2e-16, 1): a smaller one disables the solver's stopping tests. 1e-10 stops a warm start in about a third of the evaluations with R within 1e-5 of its
         standard error of the tight answer (tested); :func:`gyrograv.recording.fit_recording`
         uses that.
     drift : bool
@@ -555,8 +559,9 @@ def fit_joint(psi, dt: float | None = None, omega_guess: float | None = None, *,
                                                nonnegative_damping, drift + 2 * harmonic)
     v.boolean(raise_on_failure, "raise_on_failure")
     tolerance = v.positive_finite(tolerance, "tolerance")
-    if not tolerance < 1.0:
-        raise ValueError(f"tolerance must be < 1 (a relative change of the cost), got {tolerance!r}")
+    if not EPS <= tolerance < 1.0:
+        raise ValueError(f"tolerance must be in [{EPS:.3g}, 1) (a relative change of the cost, at least the machine "
+                         f"epsilon, below which the solver's stopping tests are disabled), got {tolerance!r}")
     t, epoch, _ = v.time_grid(psi.size, dt, t)
     tau0 = _tau_start(t, tau_guess)
     if whiten is not None:
