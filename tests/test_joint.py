@@ -380,3 +380,21 @@ def test_a_tolerance_below_the_machine_epsilon_is_refused():
     with pytest.raises(ValueError, match="tolerance must be in"):
         fit_joint(_FUZZ_PSI, _FUZZ_DT, _FUZZ_W, tolerance=np.nextafter(np.finfo(float).eps, 0))
     assert fit_joint(_FUZZ_PSI, _FUZZ_DT, _FUZZ_W, tolerance=np.finfo(float).eps).converged
+
+
+@pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize("index, value", [(1, 2.9980751e152), (40, 4.35661076e152)])
+def test_linearised_batch_refuses_records_whose_squares_overflow(index, value):
+    """Zeros with one sample near 3e152 (the fuzz's draws) overflowed the linearised step's products
+    (RuntimeWarning in matmul and norm): refused, naming records; at the bound, 1e100, the step's
+    numbers stay finite."""
+    from gyrograv.estimators.joint import MAX_RECORD, fit_joint_linearised
+
+    records = np.zeros((2, 60))
+    records[0, index] = value
+    with pytest.raises(ValueError, match=r"records must be in radians: their largest \|value\| is [34](\.\d+)?e\+152"):
+        fit_joint_linearised(records, _FUZZ_DT, _FUZZ_W)
+    records[0, index] = MAX_RECORD
+    assert np.all(np.isfinite(fit_joint_linearised(records, _FUZZ_DT, _FUZZ_W).values))
+    at_bound = np.stack([_FUZZ_PSI, _FUZZ_PSI[::-1]]) * (MAX_RECORD / np.max(np.abs(_FUZZ_PSI)))
+    assert np.all(np.isfinite(fit_joint_linearised(at_bound, _FUZZ_DT, _FUZZ_W).values))
