@@ -85,6 +85,22 @@ def checked_record(psi, name: str = "psi") -> np.ndarray:
     return arr
 
 
+MAX_ANGLE = 1e100
+"""Largest |value| of a record, rad, that the estimators which do not rescale it take (and
+:func:`gyrograv.recordings.recording.fit_recording`): far outside any angle, and where the squares
+and products of their sums (of readings times times, over the samples) stay finite."""
+
+
+def bounded_angles(arr: np.ndarray, name: str, where: str) -> np.ndarray:
+    """``arr``, a finite array already checked, refused with a ValueError naming ``name`` if its largest
+    |value| exceeds :data:`MAX_ANGLE` rad (``where``: what overflows beyond it)."""
+    largest = max(float(arr.max()), -float(arr.min())) if arr.size else 0.0
+    if largest > MAX_ANGLE:
+        raise ValueError(f"{name} must be in radians: the largest |value| is {largest:.3g}, beyond {MAX_ANGLE:g} rad, "
+                         f"where {where} (scale it, and the result, yourself if it is right)")
+    return arr
+
+
 def real_array(value, name: str, what: str) -> np.ndarray:
     """``value`` as a float array, refusing what would be silently misread as numbers.
 

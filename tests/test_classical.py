@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from gyrograv._validation import MAX_ANGLE
 from gyrograv.estimators import classical as C
 from gyrograv.model.motion import simulate
 from gyrograv.model.scenario import NOMINAL as S
@@ -263,3 +264,29 @@ def test_model_bias_is_zero_on_an_undamped_swing_and_found_on_a_damped_one():
     assert warned and "5.0% of the amplitude per period" in warned[0]
     with pytest.raises(ValueError, match="method must be"):
         model_bias("lsq", flat, t, 0.0)
+
+
+# --- reproducers of the long fuzz profile (tests/test_fuzz.py, GYROGRAV_FUZZ=long) ----------------
+
+@pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize("index, value", [(2, 1.7976931348623157e308), (0, 1e300)])
+def test_turning_points_refuse_a_record_beyond_the_angle_bound(index, value):
+    """The fuzz's record (2.9 periods, 60 samples at 20 s) with one sample of 1.8e308 overflowed the
+    quartic's derivative (RuntimeWarning in polyder): turning_points, which does not rescale the record,
+    refuses any beyond 1e100 rad naming psi; at the bound its turning points are those of the record
+    unscaled. fit_turning_points and fit_transit divide by the record's largest value first, and take
+    a record of 1e150 rad."""
+    w, dt = 2 * np.pi / 420.0, 20.0
+    t = np.arange(60) * dt
+    psi = 60 * ARCSEC + 0.026 * np.sin(w * t + 0.6) + np.random.default_rng(0).normal(0, 1e-5, 60)
+    spoiled = psi.copy()
+    spoiled[index] = value
+    with pytest.raises(ValueError, match=r"psi must be in radians: the largest \|value\| is 1(\.8)?e\+30\d, beyond 1e\+100"):
+        C.turning_points(spoiled, dt)
+    scale = MAX_ANGLE / np.max(np.abs(psi))
+    times, readings = C.turning_points(psi * scale, dt)
+    plain_times, plain_readings = C.turning_points(psi, dt)
+    np.testing.assert_allclose(times, plain_times, rtol=1e-12)
+    np.testing.assert_allclose(readings / scale, plain_readings, rtol=1e-12)
+    assert np.isfinite(C.fit_turning_points(psi * 1e150 / 0.03, dt).R)
+    assert np.isfinite(C.fit_transit((psi - psi.mean()) * 1e150 / 0.03, dt).R)

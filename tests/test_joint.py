@@ -392,7 +392,7 @@ def test_linearised_batch_refuses_records_whose_squares_overflow(index, value):
 
     records = np.zeros((2, 60))
     records[0, index] = value
-    with pytest.raises(ValueError, match=r"records must be in radians: their largest \|value\| is [34](\.\d+)?e\+152"):
+    with pytest.raises(ValueError, match=r"records must be in radians: the largest \|value\| is [34](\.\d+)?e\+152"):
         fit_joint_linearised(records, _FUZZ_DT, _FUZZ_W)
     records[0, index] = MAX_RECORD
     assert np.all(np.isfinite(fit_joint_linearised(records, _FUZZ_DT, _FUZZ_W).values))

@@ -229,7 +229,8 @@ def turning_points(psi, dt=None, *, t=None) -> tuple[np.ndarray, np.ndarray]:
     Raises
     ------
     ValueError
-        If the record has no complete half-swing, if a turning point's window holds fewer
+        If ``psi`` reaches beyond ``MAX_ANGLE`` (1e100 rad), where the quartics'
+        coefficients overflow; if the record has no complete half-swing, if a turning point's window holds fewer
         than five samples (a gap at a turning point: the quartic cannot be fitted), or if a
         turning point inside the record cannot be located (the sequence of turning points
         would otherwise skip one and the Schuler means pair the wrong readings).
@@ -248,6 +249,7 @@ def turning_points(psi, dt=None, *, t=None) -> tuple[np.ndarray, np.ndarray]:
     (8, [50, 50, 50])
     """
     psi, grid, epoch, step = _record(psi, dt, t, "turning_points")
+    v.bounded_angles(psi, "psi", "the quartics' coefficients overflow")  # fit_turning_points and fit_transit rescale
     times, u = _turning_points(psi, grid, step, epoch)
     return times + epoch, u
 

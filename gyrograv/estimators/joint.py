@@ -1191,10 +1191,10 @@ def fit_joint_batch(records, dt: float | None = None, omega_guess: float | None 
 
 # --- the linearised batch path ---------------------------------------------------------------
 
-MAX_RECORD = 1e100
-"""Largest |value| of the records :func:`fit_joint_linearised` takes, rad (as fit_recording's ``MAX_ANGLE``):
-far outside any angle, and where the products of its step (the Jacobian's columns, amplitude times time, squared
-and summed over the samples) stay finite; a record of 3e152 overflowed them."""
+MAX_RECORD = v.MAX_ANGLE
+"""Largest |value| of the records :func:`fit_joint_linearised` takes, rad (1e100, as fit_recording's): the
+products of its step (the Jacobian's columns, amplitude times time, squared and summed over the samples)
+stay finite; a record of 3e152 overflowed them."""
 
 LINEARISED_TOLERANCE = 0.05
 """Largest second-order correction, in standard errors of each parameter, with which a record's
@@ -1367,11 +1367,7 @@ def _linearised_batch(records, dt, t, tolerance):
     t, epoch, _ = v.time_grid(batch.shape[1], dt, t)
     if not np.all(np.isfinite(np.einsum("mn->m", batch))):  # one pass: a NaN or inf anywhere makes its row's sum one
         v.checked_record(batch, "records")                   # raises, naming the first NaN or infinite sample
-    largest = max(float(batch.max()), -float(batch.min()))
-    if largest > MAX_RECORD:
-        raise ValueError(f"records must be in radians: their largest |value| is {largest:.3g}, beyond {MAX_RECORD:g} rad, "
-                         "where the linearised step's sums of squares overflow (scale the records, and the results, "
-                         "yourself if they are right)")
+    v.bounded_angles(batch, "records", "the linearised step's sums of squares overflow")
     return batch, t, epoch, tolerance
 
 
@@ -1432,7 +1428,7 @@ def fit_joint_linearised(records, dt: float | None = None, omega_guess: float | 
     Raises
     ------
     ValueError
-        As :func:`fit_joint_batch`; ``tolerance`` not positive; records beyond :data:`MAX_RECORD` rad.
+        As :func:`fit_joint_batch`; ``tolerance`` not positive; records beyond ``MAX_RECORD`` (1e100) rad.
 
     Examples
     --------

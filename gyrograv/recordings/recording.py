@@ -533,7 +533,7 @@ MIN_SWING_SE = 5.0
 """Fewest standard errors of its own by which the joint fit's amplitude A must exceed zero for the fit
 to count as converged: below it the record shows no swing (a noisy ramp gave A = 1.2 SE, and an R)."""
 
-MAX_ANGLE, MIN_ANGLE = 1e100, 1e-100
+MAX_ANGLE, MIN_ANGLE = v.MAX_ANGLE, 1e-100
 """Largest and smallest (nonzero) max |psi| :func:`fit_recording` takes, rad: far outside any angle,
 and inside the range where squares and products of the residuals stay finite and normal."""
 
