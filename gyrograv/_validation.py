@@ -101,6 +101,15 @@ def bounded_angles(arr: np.ndarray, name: str, where: str) -> np.ndarray:
     return arr
 
 
+def angle(value, name: str) -> float:
+    """Return ``value`` as a float, requiring a finite angle of at most :data:`MAX_ANGLE` rad in magnitude
+    (an amplitude such as a disturbance's D: beyond it its products with the times overflow)."""
+    x = _real_scalar(value, name)
+    if not abs(x) <= MAX_ANGLE:
+        raise ValueError(f"{name} must be an angle in radians, |{name}| <= {MAX_ANGLE:g}, got {x!r}")
+    return x
+
+
 def real_array(value, name: str, what: str) -> np.ndarray:
     """``value`` as a float array, refusing what would be silently misread as numbers.
 

@@ -90,3 +90,22 @@ def test_the_cases_say_what_is_unknown():
     assert CASES["frequency_unknown"] == ("R", "Ac", "As", "omega")
     with pytest.raises(ValueError, match="case must be one of"):
         crlb.cramer_rao_bound(10, 1.0, W0, A=S.amplitude, beta=S.phase, noise_sd=S.noise_sd, case="frequency")
+
+
+# --- reproducers of the long fuzz profile (tests/test_fuzz.py, GYROGRAV_FUZZ=long) ----------------
+
+@pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize("function", [crlb.cramer_rao_bound, crlb.fisher_information])
+def test_a_disturbance_beyond_the_angle_bound_is_refused(function):
+    """D = 1.8e308 (the fuzz's draw) made D t / tau^2 in the Jacobian inf, and 0 * inf NaN (a
+    RuntimeWarning): |D| is bounded by 1e100 rad, and refused naming D; at the bound, with a time
+    constant of 1 s as in the fuzz's call and every case, the answer is finite."""
+    base = dict(A=0.02, beta=0.6, noise_sd=1e-5)
+    with pytest.raises(ValueError, match=r"D must be an angle in radians, \|D\| <= 1e\+100, got 1.797"):
+        function(60, 20.0, 2 * np.pi / 420.0, D=1.7976931348623157e308, **base)
+    with pytest.raises(ValueError, match=r"D must be an angle"):
+        function(60, 20.0, 2 * np.pi / 420.0, D=-1.0000000000000002e100, tau=1.0, **base)
+    for case in CASES:
+        for D in (1e100, -1e100):
+            out = function(60, 20.0, 2 * np.pi / 420.0, D=D, tau=1.0, case=case, **base)
+            assert np.all(np.isfinite(out))

@@ -209,3 +209,27 @@ def test_crossing_scale_is_where_the_two_lengths_change_places():
         assert (abs(E.summed_error(scaled, 3.0)) < abs(E.summed_error(scaled, 2.5))) == longer_wins
     with pytest.raises(ValueError, match="must beat"):
         E.crossing_scale(s, 3.5, 3.0)   # 3.5 periods beats 3 at every scale: no crossing
+
+
+# --- reproducers of the long fuzz profile (tests/test_fuzz.py, GYROGRAV_FUZZ=long) ----------------
+
+@pytest.mark.filterwarnings("error")
+def test_a_frequency_mismatch_as_large_as_the_frequency_is_refused():
+    """d_omega = 1.8e308 (the fuzz's draw) made the multiple-precision terms inf, and their convergence
+    test NaN (a RuntimeWarning): d_omega must be below the told frequency in magnitude, and is refused
+    naming d_omega; just inside the bound the terms are finite."""
+    w = 2 * np.pi / 420.0
+    base = dict(A=0.02, beta=0.6, xi=2e-5)
+    for d_omega in (1.7976931348623157e308, w, -w, 3.0):
+        with pytest.raises(ValueError, match=r"d_omega must be a frequency mismatch smaller than the told frequency"):
+            E.error_terms(60, 20.0, w, d_omega=d_omega, **base)
+    for d_omega in (0.999 * w, -0.999 * w):
+        assert all(np.isfinite(list(E.error_terms(60, 20.0, w, d_omega=d_omega, **base).values())))
+
+
+@pytest.mark.filterwarnings("error")
+def test_a_disturbance_beyond_the_angle_bound_is_refused_by_the_error_terms():
+    """The error terms share the bound on D, 1e100 rad, with the Cramer-Rao bound."""
+    with pytest.raises(ValueError, match=r"D must be an angle in radians, \|D\| <= 1e\+100"):
+        E.error_terms(60, 20.0, 2 * np.pi / 420.0, A=0.02, beta=0.6, D=1.7976931348623157e308, tau=100.0)
+    assert np.isfinite(E.error_terms(60, 20.0, 2 * np.pi / 420.0, A=0.02, beta=0.6, D=1e100, tau=100.0)["disturbance"])

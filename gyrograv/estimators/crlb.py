@@ -42,7 +42,7 @@ def _checked(n, dt, omega, A, beta, xi, noise_sd, D=0.0, tau=math.inf):
     beta = v.finite_real(beta, "beta")
     xi = v.nonnegative_finite(xi, "xi")
     noise_sd = v.positive_finite(noise_sd, "noise_sd")
-    v.finite_real(D, "D")
+    v.angle(D, "D")
     v.time_constant(tau, "tau")
     if not A < math.pi:
         raise ValueError(f"A must be an amplitude below pi rad (a swing about north), got A={A!r}")
@@ -75,7 +75,7 @@ def fisher_information(n: int, dt: float, omega: float, *, A: float, beta: float
     xi : float
         Damping, 1/s.
     D, tau : float
-        The disturbance D exp(-t / tau) (rad, s); ``tau = inf`` for none.
+        The disturbance D exp(-t / tau) (rad, |D| <= 1e100; s); ``tau = inf`` for none.
     case : str
         Which parameters are unknown, a key of ``gyrograv.model.CASES``.
 

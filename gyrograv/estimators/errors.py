@@ -80,7 +80,11 @@ def _parameters(n, dt, omega, A, beta, xi, d_omega, D, tau):
     if xi >= omega:
         raise ValueError(f"xi must be < omega for an oscillation (the error terms assume one), got xi={xi!r}, omega={omega!r}")
     d_omega = v.finite_real(d_omega, "d_omega")
-    D = v.finite_real(D, "D")
+    if not abs(d_omega) < omega:
+        raise ValueError(f"d_omega must be a frequency mismatch smaller than the told frequency, |d_omega| < omega = "
+                         f"{omega!r} rad/s (the true frequency omega + d_omega is positive, and the terms are first "
+                         f"order in d_omega), got d_omega={d_omega!r}")
+    D = v.angle(D, "D")
     tau = v.time_constant(tau, "tau")
     return n, dt, gamma, dict(A=A, beta=beta, xi=xi, d_omega=d_omega, D=D, tau=tau)
 
@@ -133,9 +137,9 @@ def error_states(n: int, dt: float, omega: float, *, A: float, beta: float, xi: 
     xi : float
         Damping parameter, 1/s (>= 0).
     d_omega : float
-        Frequency mismatch omega_true - omega, rad/s.
+        Frequency mismatch omega_true - omega, rad/s, |d_omega| < omega.
     D, tau : float
-        Exponential disturbance D exp(-t/tau): D in rad, tau in s (> 0; ``math.inf`` for none).
+        Exponential disturbance D exp(-t/tau): D in rad (|D| <= 1e100), tau in s (> 0; ``math.inf`` for none).
 
     Returns
     -------
