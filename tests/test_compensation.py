@@ -109,3 +109,24 @@ def test_phase_grid_and_bad_arguments():
         C.errors_over_phases(NOMINAL, 3.0, [])
     with pytest.raises(ValueError, match="xi_errors"):
         C.errors_over_phases(NOMINAL, 3.0, [0.6], xi_errors=(-1.0,))
+
+
+# --- reproducers of the long fuzz profile (tests/test_fuzz.py, GYROGRAV_FUZZ=long) ----------------
+
+@pytest.mark.filterwarnings("error")
+def test_a_record_whose_fitted_amplitude_is_not_below_pi_is_refused():
+    """The fuzz's record (2.9 periods, 60 samples at 20 s) with its first sample 1e300 fitted an amplitude
+    of 3.6e298 rad, whose cube overflowed the nonlinearity term (a RuntimeWarning): the error terms are
+    those of a swing about north, so an amplitude of pi rad or more is refused naming psi, for one record
+    and in a batch; the record itself is compensated as before."""
+    w, dt = 2 * np.pi / 420.0, 20.0
+    t = np.arange(60) * dt
+    psi = 60 * gg.ARCSEC + 0.026 * np.sin(w * t + 0.6) + np.random.default_rng(0).normal(0, 1e-5, 60)
+    spoiled = psi.copy()
+    spoiled[0] = 1e300
+    with pytest.raises(ValueError, match=r"psi must be in radians: its fitted amplitude reaches 3.55e\+298 rad"):
+        gg.fit_compensated(spoiled, dt, w, xi=2e-5)
+    with pytest.raises(ValueError, match=r"psi must be in radians: its fitted amplitude reaches"):
+        gg.fit_compensated(np.stack([psi, spoiled]), dt, w, xi=2e-5)
+    est, terms = gg.fit_compensated(psi, dt, w, xi=2e-5)
+    assert np.isfinite(est.R) and all(np.isfinite(list(terms.values())))

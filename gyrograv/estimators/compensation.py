@@ -66,6 +66,18 @@ MAX_ITERATIONS = 100
 more is a mistake that would otherwise run without end (10**400)."""
 
 
+def _swing(amplitude) -> np.ndarray:
+    """The amplitude(s) fitted to the record(s), refused naming psi where one is pi rad or more: the error
+    terms are those of a swing about north, first order in A (:func:`gyrograv.error_terms` refuses such
+    an A too), and A^3 of a record of 1e300 rad overflowed."""
+    amplitude = np.asarray(amplitude, dtype=float)
+    if not np.all(amplitude < math.pi):
+        largest = float(np.max(np.where(np.isnan(amplitude), np.inf, amplitude)))
+        raise ValueError(f"psi must be in radians: its fitted amplitude reaches {largest:.3g} rad, not below pi, where "
+                         "the error terms (first order in the amplitude of a swing about north) do not apply")
+    return amplitude
+
+
 def fit_compensated(psi, dt: float, omega: float, *, xi: float = 0.0, d_omega: float = 0.0,
                     D: float = 0.0, tau: float = math.inf, sources=SOURCES, iterations: int = 2):
     """LSQ with the paper's compensation psi_tilde = psi - sum_j Delta R_j, as an instrument must run it.
@@ -105,7 +117,8 @@ def fit_compensated(psi, dt: float, omega: float, *, xi: float = 0.0, d_omega: f
     Raises
     ------
     ValueError
-        Unknown or no sources, or as :func:`gyrograv.fit_lsq <gyrograv.lsq.fit_lsq>`.
+        Unknown or no sources, a record whose fitted amplitude is pi rad or more, or as
+        :func:`gyrograv.fit_lsq <gyrograv.lsq.fit_lsq>`.
 
     Examples
     --------
@@ -137,11 +150,12 @@ def fit_compensated(psi, dt: float, omega: float, *, xi: float = 0.0, d_omega: f
     iterations = v.integer(iterations, "iterations", 1, MAX_ITERATIONS)
     raw = fit_lsq(psi, dt, omega)
     states_at = error_state_map(psi.shape[-1], dt, omega, xi=xi, d_omega=d_omega, D=D, tau=tau)
-    amplitude, phase = np.asarray(raw.amplitude), np.asarray(raw.phase)
+    amplitude, phase = _swing(raw.amplitude), np.asarray(raw.phase)
     for _ in range(iterations):
         states = states_at(amplitude, phase)
         total = sum(states[name] for name in sources)
         amplitude, phase = amplitude_phase(raw.Ac - total[..., 1], raw.As - total[..., 2])
+        amplitude = _swing(amplitude)
     states = states_at(amplitude, phase)
     terms = {name: states[name][..., 0] for name in sources}
     if psi.ndim == 1:
