@@ -398,3 +398,15 @@ def test_linearised_batch_refuses_records_whose_squares_overflow(index, value):
     assert np.all(np.isfinite(fit_joint_linearised(records, _FUZZ_DT, _FUZZ_W).values))
     at_bound = np.stack([_FUZZ_PSI, _FUZZ_PSI[::-1]]) * (MAX_RECORD / np.max(np.abs(_FUZZ_PSI)))
     assert np.all(np.isfinite(fit_joint_linearised(at_bound, _FUZZ_DT, _FUZZ_W).values))
+
+
+@pytest.mark.filterwarnings("error")
+def test_fitted_far_before_the_record_is_refused_naming_t():
+    """At t = -3.45e26 s (the fuzz's draw) exp(-xi t) of the fitted damping overflowed with a
+    RuntimeWarning: the curve is computed with overflow ignored and its non-finite values refused,
+    naming t; at the record's own times it is the curve as before."""
+    fit = fit_joint(_FUZZ_PSI, _FUZZ_DT, _FUZZ_W)
+    assert fit.xi > 0
+    with pytest.raises(ValueError, match="the fitted curve overflows at some of the times t"):
+        fit.fitted(np.full(60, -3.45180527e26))
+    assert np.array_equal(fit.fitted(_FUZZ_T), fit.curve(_FUZZ_T))

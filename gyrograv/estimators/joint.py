@@ -133,7 +133,10 @@ class JointEstimate(Result):
         """The fitted signal R + exp(-xi t) (Ac sin(omega t) + As cos(omega t)) [+ D exp(-t/tau)] [+ r t],
         t counted from the first sample, at times ``t`` (s, on the input's clock: the stamps the fit was given,
         else from the first sample)."""
-        return v.finite_curve(self.curve(v.evaluation_times(t) - self.epoch))
+        t = v.evaluation_times(t) - self.epoch
+        with np.errstate(over="ignore", invalid="ignore"):  # far from the record the damped swing overflows:
+            out = self.curve(t)                             # finite_curve refuses it, naming t
+        return v.finite_curve(out)
 
     def curve(self, t: np.ndarray) -> np.ndarray:
         """:meth:`fitted` at times ``t`` from the first sample (s), for a kernel that has checked ``t``: the
