@@ -117,16 +117,21 @@ def test_phase_grid_and_bad_arguments():
 def test_a_record_whose_fitted_amplitude_is_not_below_pi_is_refused():
     """The fuzz's record (2.9 periods, 60 samples at 20 s) with its first sample 1e300 fitted an amplitude
     of 3.6e298 rad, whose cube overflowed the nonlinearity term (a RuntimeWarning): the error terms are
-    those of a swing about north, so an amplitude of pi rad or more is refused naming psi, for one record
-    and in a batch; the record itself is compensated as before."""
+    those of a swing about north, so an amplitude of pi rad or more is refused naming psi, dt and omega,
+    for one record and in a batch; so is the amplitude the terms correct it to (a step that aliases the
+    swing, dt = 154322 s, the fuzz's next draw: 3.27 rad after the first correction). The record itself is
+    compensated as before."""
     w, dt = 2 * np.pi / 420.0, 20.0
     t = np.arange(60) * dt
     psi = 60 * gg.ARCSEC + 0.026 * np.sin(w * t + 0.6) + np.random.default_rng(0).normal(0, 1e-5, 60)
     spoiled = psi.copy()
     spoiled[0] = 1e300
-    with pytest.raises(ValueError, match=r"psi must be in radians: its fitted amplitude reaches 3.55e\+298 rad"):
+    with pytest.raises(ValueError, match=r"the fit of psi at this dt and omega has an amplitude that reaches 3.55e\+298 rad"):
         gg.fit_compensated(spoiled, dt, w, xi=2e-5)
-    with pytest.raises(ValueError, match=r"psi must be in radians: its fitted amplitude reaches"):
+    with pytest.raises(ValueError, match=r"the fit of psi at this dt and omega has an amplitude that reaches"):
         gg.fit_compensated(np.stack([psi, spoiled]), dt, w, xi=2e-5)
+    with pytest.raises(ValueError, match=r"the amplitude corrected by the error terms .* reaches 3.\d+ rad, not below pi.*"
+                                         r"are dt and omega the record's"):
+        gg.fit_compensated(psi, 154322.0, w, xi=2e-5)
     est, terms = gg.fit_compensated(psi, dt, w, xi=2e-5)
     assert np.isfinite(est.R) and all(np.isfinite(list(terms.values())))

@@ -66,15 +66,19 @@ MAX_ITERATIONS = 100
 more is a mistake that would otherwise run without end (10**400)."""
 
 
-def _swing(amplitude) -> np.ndarray:
-    """The amplitude(s) fitted to the record(s), refused naming psi where one is pi rad or more: the error
+def _swing(amplitude, corrected: bool = False) -> np.ndarray:
+    """The amplitude(s) fitted to the record(s), refused naming psi, dt and omega (a wrong step or frequency
+    also fits a large amplitude) where one is pi rad or more: the error
     terms are those of a swing about north, first order in A (:func:`gyrograv.error_terms` refuses such
     an A too), and A^3 of a record of 1e300 rad overflowed."""
     amplitude = np.asarray(amplitude, dtype=float)
     if not np.all(amplitude < math.pi):
         largest = float(np.max(np.where(np.isnan(amplitude), np.inf, amplitude)))
-        raise ValueError(f"psi must be in radians: its fitted amplitude reaches {largest:.3g} rad, not below pi, where "
-                         "the error terms (first order in the amplitude of a swing about north) do not apply")
+        what = ("the amplitude corrected by the error terms of the xi, d_omega, D and tau told" if corrected
+                else "the fit of psi at this dt and omega has an amplitude that")
+        raise ValueError(f"{what} reaches {largest:.3g} rad, not below pi, where the error terms (first order in the "
+                         "amplitude of a swing about north) do not apply: is psi in radians, and are dt and omega the "
+                         "record's?")
     return amplitude
 
 
@@ -155,7 +159,7 @@ def fit_compensated(psi, dt: float, omega: float, *, xi: float = 0.0, d_omega: f
         states = states_at(amplitude, phase)
         total = sum(states[name] for name in sources)
         amplitude, phase = amplitude_phase(raw.Ac - total[..., 1], raw.As - total[..., 2])
-        amplitude = _swing(amplitude)
+        amplitude = _swing(amplitude, corrected=True)
     states = states_at(amplitude, phase)
     terms = {name: states[name][..., 0] for name in sources}
     if psi.ndim == 1:
