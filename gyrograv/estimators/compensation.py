@@ -67,10 +67,10 @@ more is a mistake that would otherwise run without end (10**400)."""
 
 
 def _swing(amplitude, corrected: bool = False) -> np.ndarray:
-    """The amplitude(s) fitted to the record(s), refused naming psi, dt and omega (a wrong step or frequency
-    also fits a large amplitude) where one is pi rad or more: the error
-    terms are those of a swing about north, first order in A (:func:`gyrograv.error_terms` refuses such
-    an A too), and A^3 of a record of 1e300 rad overflowed."""
+    """The amplitude(s) fitted to the record(s), or corrected by the error terms, refused where one is pi rad
+    or more, naming psi, dt and omega (a wrong step or frequency also fits a large amplitude): the error terms
+    are a swing's about north, first order in A (:func:`gyrograv.error_terms` refuses such an A too), and
+    A^3 of a record of 1e300 rad overflowed."""
     amplitude = np.asarray(amplitude, dtype=float)
     if not np.all(amplitude < math.pi):
         largest = float(np.max(np.where(np.isnan(amplitude), np.inf, amplitude)))

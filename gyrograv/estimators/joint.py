@@ -501,9 +501,9 @@ def fit_joint(psi, dt: float | None = None, omega_guess: float | None = None, *,
         that noise model (``residual_rms`` stays the RMS of the raw residuals).
     tolerance : float
         The solver's xtol, ftol and gtol (default 1e-15, as tight as double precision allows), in
-        [machine epsilon 2.2e-16, 1): a smaller one disables the solver's stopping tests. 1e-10 stops a warm start in about a third of the evaluations with R within 1e-5 of its
-        standard error of the tight answer (tested); :func:`gyrograv.recording.fit_recording`
-        uses that.
+        [machine epsilon 2.2e-16, 1): a smaller one disables the solver's stopping tests. 1e-10
+        stops a warm start in about a third of the evaluations with R within 1e-5 of its standard
+        error of the tight answer (tested); :func:`gyrograv.recording.fit_recording` uses that.
     drift : bool
         Also estimate a linear drift of the zero, R + r t: R is then the zero at the first sample
         (the only level a drifting zero leaves a record to define) and ``r`` its rate, rad/s.
