@@ -362,3 +362,51 @@ def test_single_record_projection_equals_the_batch_projection(whitened):
             # two summation orders of the same QR and products: equal to a few hundred ulps of the largest entry
             assert s.shape == b[0].shape
             assert np.max(np.abs(s - b[0])) <= 1e-12 * np.max(np.abs(b[0]))
+
+
+# --- reproducers of the long fuzz profile (tests/test_fuzz.py, GYROGRAV_FUZZ=long) ----------------
+
+_FUZZ_W, _FUZZ_DT = 2 * np.pi / 420.0, 20.0
+_FUZZ_T = np.arange(60) * _FUZZ_DT
+_FUZZ_PSI = 60 * ARCSEC + 0.026 * np.sin(_FUZZ_W * _FUZZ_T + 0.6) + np.random.default_rng(0).normal(0, 1e-5, 60)
+
+
+@pytest.mark.filterwarnings("error")
+def test_a_tolerance_below_the_machine_epsilon_is_refused():
+    """least_squares warns, and disables its stopping tests, for a tolerance below the machine epsilon:
+    fit_joint refuses it, naming tolerance (the fuzz drew 1e-300); the epsilon itself is taken."""
+    with pytest.raises(ValueError, match=r"tolerance must be in \[2.22e-16, 1\)"):
+        fit_joint(_FUZZ_PSI, _FUZZ_DT, _FUZZ_W, tolerance=1e-300)
+    with pytest.raises(ValueError, match="tolerance must be in"):
+        fit_joint(_FUZZ_PSI, _FUZZ_DT, _FUZZ_W, tolerance=np.nextafter(np.finfo(float).eps, 0))
+    assert fit_joint(_FUZZ_PSI, _FUZZ_DT, _FUZZ_W, tolerance=np.finfo(float).eps).converged
+
+
+@pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize("index, value", [(1, 2.9980751e152), (40, 4.35661076e152)])
+def test_linearised_batch_refuses_records_whose_squares_overflow(index, value):
+    """Zeros with one sample near 3e152 (the fuzz's draws) overflowed the linearised step's products
+    (RuntimeWarning in matmul and norm): refused, naming records; at the bound, 1e100, the step's
+    numbers stay finite."""
+    from gyrograv.estimators.joint import MAX_RECORD, fit_joint_linearised
+
+    records = np.zeros((2, 60))
+    records[0, index] = value
+    with pytest.raises(ValueError, match=r"records must be in radians: the largest \|value\| is [34](\.\d+)?e\+152"):
+        fit_joint_linearised(records, _FUZZ_DT, _FUZZ_W)
+    records[0, index] = MAX_RECORD
+    assert np.all(np.isfinite(fit_joint_linearised(records, _FUZZ_DT, _FUZZ_W).values))
+    at_bound = np.stack([_FUZZ_PSI, _FUZZ_PSI[::-1]]) * (MAX_RECORD / np.max(np.abs(_FUZZ_PSI)))
+    assert np.all(np.isfinite(fit_joint_linearised(at_bound, _FUZZ_DT, _FUZZ_W).values))
+
+
+@pytest.mark.filterwarnings("error")
+def test_fitted_far_before_the_record_is_refused_naming_t():
+    """At t = -3.45e26 s (the fuzz's draw) exp(-xi t) of the fitted damping overflowed with a
+    RuntimeWarning: the curve is computed with overflow ignored and its non-finite values refused,
+    naming t; at the record's own times it is the curve as before."""
+    fit = fit_joint(_FUZZ_PSI, _FUZZ_DT, _FUZZ_W)
+    assert fit.xi > 0
+    with pytest.raises(ValueError, match="the fitted curve overflows at some of the times t"):
+        fit.fitted(np.full(60, -3.45180527e26))
+    assert np.array_equal(fit.fitted(_FUZZ_T), fit.curve(_FUZZ_T))

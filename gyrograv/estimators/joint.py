@@ -133,7 +133,10 @@ class JointEstimate(Result):
         """The fitted signal R + exp(-xi t) (Ac sin(omega t) + As cos(omega t)) [+ D exp(-t/tau)] [+ r t],
         t counted from the first sample, at times ``t`` (s, on the input's clock: the stamps the fit was given,
         else from the first sample)."""
-        return v.finite_curve(self.curve(v.evaluation_times(t) - self.epoch))
+        t = v.evaluation_times(t) - self.epoch
+        with np.errstate(over="ignore", invalid="ignore"):  # far from the record the damped swing overflows:
+            out = self.curve(t)                             # finite_curve refuses it, naming t
+        return v.finite_curve(out)
 
     def curve(self, t: np.ndarray) -> np.ndarray:
         """:meth:`fitted` at times ``t`` from the first sample (s), for a kernel that has checked ``t``: the
@@ -440,6 +443,10 @@ MIN_PERIODS = 0.25
 MAX_SCAN = 100_000
 """Most trial frequencies of the joint fit's scan: omega_search = 5 % over about 1000 periods."""
 
+EPS = float(np.finfo(float).eps)
+"""Smallest ``tolerance`` :func:`fit_joint` takes: scipy's least_squares disables a stopping test whose
+tolerance is below the machine epsilon (and warns)."""
+
 SCAN_SAMPLES = 20_000
 """Records longer than this are scanned on a subsample (see :func:`_scan_omega`)."""
 
@@ -493,10 +500,10 @@ def fit_joint(psi, dt: float | None = None, omega_guess: float | None = None, *,
         then generalised least squares, and the covariance and ``residual_rms`` are those of
         that noise model (``residual_rms`` stays the RMS of the raw residuals).
     tolerance : float
-        The solver's xtol, ftol and gtol (default 1e-15, as tight as double precision allows).
-        1e-10 stops a warm start in about a third of the evaluations with R within 1e-5 of its
-        standard error of the tight answer (tested); :func:`gyrograv.recording.fit_recording`
-        uses that.
+        The solver's xtol, ftol and gtol (default 1e-15, as tight as double precision allows), in
+        [machine epsilon 2.2e-16, 1): a smaller one disables the solver's stopping tests. 1e-10
+        stops a warm start in about a third of the evaluations with R within 1e-5 of its standard
+        error of the tight answer (tested); :func:`gyrograv.recording.fit_recording` uses that.
     drift : bool
         Also estimate a linear drift of the zero, R + r t: R is then the zero at the first sample
         (the only level a drifting zero leaves a record to define) and ``r`` its rate, rad/s.
@@ -555,8 +562,9 @@ def fit_joint(psi, dt: float | None = None, omega_guess: float | None = None, *,
                                                nonnegative_damping, drift + 2 * harmonic)
     v.boolean(raise_on_failure, "raise_on_failure")
     tolerance = v.positive_finite(tolerance, "tolerance")
-    if not tolerance < 1.0:
-        raise ValueError(f"tolerance must be < 1 (a relative change of the cost), got {tolerance!r}")
+    if not EPS <= tolerance < 1.0:
+        raise ValueError(f"tolerance must be in [{EPS:.3g}, 1) (a relative change of the cost, at least the machine "
+                         f"epsilon, below which the solver's stopping tests are disabled), got {tolerance!r}")
     t, epoch, _ = v.time_grid(psi.size, dt, t)
     tau0 = _tau_start(t, tau_guess)
     if whiten is not None:
@@ -1186,6 +1194,11 @@ def fit_joint_batch(records, dt: float | None = None, omega_guess: float | None 
 
 # --- the linearised batch path ---------------------------------------------------------------
 
+MAX_RECORD = v.MAX_ANGLE
+"""Largest |value| of the records :func:`fit_joint_linearised` takes, rad (1e100, as fit_recording's): the
+products of its step (the Jacobian's columns, amplitude times time, squared and summed over the samples)
+stay finite; a record of 3e152 overflowed them."""
+
 LINEARISED_TOLERANCE = 0.05
 """Largest second-order correction, in standard errors of each parameter, with which a record's
 linearised answer is kept; above it the record is fitted on its own (:func:`fit_joint_linearised`)."""
@@ -1357,6 +1370,7 @@ def _linearised_batch(records, dt, t, tolerance):
     t, epoch, _ = v.time_grid(batch.shape[1], dt, t)
     if not np.all(np.isfinite(np.einsum("mn->m", batch))):  # one pass: a NaN or inf anywhere makes its row's sum one
         v.checked_record(batch, "records")                   # raises, naming the first NaN or infinite sample
+    v.bounded_angles(batch, "records", "the linearised step's sums of squares overflow")
     return batch, t, epoch, tolerance
 
 
@@ -1417,7 +1431,7 @@ def fit_joint_linearised(records, dt: float | None = None, omega_guess: float | 
     Raises
     ------
     ValueError
-        As :func:`fit_joint_batch`; ``tolerance`` not positive.
+        As :func:`fit_joint_batch`; ``tolerance`` not positive; records beyond ``MAX_RECORD`` (1e100) rad.
 
     Examples
     --------
