@@ -86,14 +86,14 @@ def checked_record(psi, name: str = "psi") -> np.ndarray:
 
 
 MAX_ANGLE = 1e100
-"""Largest |value| of a record, rad, that the estimators which do not rescale it take (and
+"""Largest absolute value of a record, rad, that the estimators which do not rescale it take (and
 :func:`gyrograv.recordings.recording.fit_recording`): far outside any angle, and where the squares
 and products of their sums (of readings times times, over the samples) stay finite."""
 
 
 def bounded_angles(arr: np.ndarray, name: str, where: str) -> np.ndarray:
     """``arr``, a finite array already checked, refused with a ValueError naming ``name`` if its largest
-    |value| exceeds :data:`MAX_ANGLE` rad (``where``: what overflows beyond it)."""
+    absolute value exceeds :data:`MAX_ANGLE` rad (``where``: what overflows beyond it)."""
     largest = max(float(arr.max()), -float(arr.min())) if arr.size else 0.0
     if largest > MAX_ANGLE:
         raise ValueError(f"{name} must be in radians: the largest |value| is {largest:.3g}, beyond {MAX_ANGLE:g} rad, "

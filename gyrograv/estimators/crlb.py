@@ -75,7 +75,7 @@ def fisher_information(n: int, dt: float, omega: float, *, A: float, beta: float
     xi : float
         Damping, 1/s.
     D, tau : float
-        The disturbance D exp(-t / tau) (rad, |D| <= 1e100; s); ``tau = inf`` for none.
+        The disturbance D exp(-t / tau) (rad, ``abs(D) <= 1e100``; s); ``tau = inf`` for none.
     case : str
         Which parameters are unknown, a key of ``gyrograv.model.CASES``.
 

@@ -137,9 +137,9 @@ def error_states(n: int, dt: float, omega: float, *, A: float, beta: float, xi: 
     xi : float
         Damping parameter, 1/s (>= 0).
     d_omega : float
-        Frequency mismatch omega_true - omega, rad/s, |d_omega| < omega.
+        Frequency mismatch omega_true - omega, rad/s, ``abs(d_omega) < omega``.
     D, tau : float
-        Exponential disturbance D exp(-t/tau): D in rad (|D| <= 1e100), tau in s (> 0; ``math.inf`` for none).
+        Exponential disturbance D exp(-t/tau): D in rad (``abs(D) <= 1e100``), tau in s (> 0; ``math.inf`` for none).
 
     Returns
     -------

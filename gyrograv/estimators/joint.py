@@ -1195,7 +1195,7 @@ def fit_joint_batch(records, dt: float | None = None, omega_guess: float | None 
 # --- the linearised batch path ---------------------------------------------------------------
 
 MAX_RECORD = v.MAX_ANGLE
-"""Largest |value| of the records :func:`fit_joint_linearised` takes, rad (1e100, as fit_recording's): the
+"""Largest absolute value of the records :func:`fit_joint_linearised` takes, rad (1e100, as fit_recording's): the
 products of its step (the Jacobian's columns, amplitude times time, squared and summed over the samples)
 stay finite; a record of 3e152 overflowed them."""
 
