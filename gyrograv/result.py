@@ -59,6 +59,21 @@ class Result:
 
     Subclasses define all of them (as fields or properties); this class holds no data.
 
+    Attributes
+    ----------
+    R : float or ndarray
+        The estimate of R, radians: a float for one record, shape (m,) for a batch of m.
+    standard_error : float or ndarray
+        Its standard error, radians, shaped like ``R``, under the assumption of the estimator
+        that made the result (module docstring); NaN or inf where none can be given.
+    parameters : dict
+        Name -> value of every parameter the result reports, R first (radians, seconds, rad/s,
+        1/s; arrays (m,) for a batch).
+    standard_errors : dict
+        The same keys: each parameter's standard error, in its units (NaN where none exists).
+    converged : bool or ndarray of bool
+        Whether the estimator met its own checks (True for one with nothing to iterate).
+
     Examples
     --------
     >>> import numpy as np, gyrograv as gg

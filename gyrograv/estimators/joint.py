@@ -48,6 +48,44 @@ class JointEstimate(Result):
     is R's. ``converged`` says whether the solver met its tolerances. ``epoch`` is the first stamp
     the fit was given (0 for ``dt``): ``fitted(t)`` takes times on that clock (``gyrograv.result``).
 
+    Attributes
+    ----------
+    R : float
+        The zero, radians (with ``drift``: the zero at the first sample).
+    A, beta : float
+        Amplitude (radians) and phase (radians, in (-pi, pi]) of the swing at the first sample;
+        ``Ac`` = A cos(beta) and ``As`` = A sin(beta) are properties.
+    omega : float
+        Angular frequency of the swing, rad/s.
+    xi : float
+        Damping, 1/s (0 where it was not fitted).
+    D, tau : float
+        The disturbance D exp(-t/tau): radians and seconds (0 and inf where it was not fitted).
+    covariance : ndarray, shape (p, p)
+        Covariance of the fitted parameters over ``names``, in their units (radians, rad/s, 1/s,
+        s): white noise of the residuals' variance, or the noise model of ``whiten``. All inf
+        where the fit did not converge.
+    names : tuple of str
+        The p fitted parameters, in the order of ``covariance``.
+    standard_errors : dict
+        Name -> standard error, over the keys of ``parameters`` (``names``, and A, beta and the
+        period, derived as above).
+    residual_rms : float
+        Root mean square of the raw residuals, radians.
+    converged : bool
+        Whether the solver met its tolerances and the parameters are identifiable.
+    message : str
+        The solver's message, or why the fit is not converged.
+    r : float
+        Drift rate of the zero, rad/s (0 unless ``drift``).
+    h3s, h3c : float
+        The third harmonic's sine and cosine amplitudes at the first sample, radians (0 unless
+        ``harmonic``).
+    chirp : tuple of float
+        The fixed phase bend (c, xi_c) of :func:`chirp_phase`, rad/s and 1/s ((0, 0): none).
+    epoch : float
+        The first stamp the fit was given, s (0 for ``dt``).
+
     Examples
     --------
     >>> import numpy as np, gyrograv as gg
@@ -1134,8 +1172,8 @@ def fit_joint_batch(records, dt: float | None = None, omega_guess: float | None 
     ----------
     records : array_like, shape (m, n)
         m records of n samples at step dt (or at the shared times ``t``), radians.
-    dt, omega_guess, damping, disturbance, tau_guess, omega_search, raise_on_failure, nonnegative_damping
-        As :func:`fit_joint`.
+    dt, omega_guess, t, damping, disturbance, tau_guess, omega_search, raise_on_failure, nonnegative_damping
+        As :func:`fit_joint` (``t``: the times shared by every record).
     chunk : int
         Records refined together.
 
@@ -1219,6 +1257,27 @@ class JointBatch(Result):
     (``epoch``, the first stamp given, 0 for ``dt``). :meth:`estimate` gives one record as a
     :class:`JointEstimate`.
 
+    Attributes
+    ----------
+    names : tuple of str
+        The p fitted parameters, in the order of the columns of ``values``.
+    values : ndarray, shape (m, p)
+        Each record's parameters over ``names``: radians (R, Ac, As, D), rad/s (omega), 1/s (xi),
+        s (tau).
+    value_errors : ndarray, shape (m, p)
+        Their standard errors, same units (white noise of each record's residual variance).
+    residual_rms : ndarray, shape (m,)
+        Root mean square of each record's residuals, radians.
+    linearised : ndarray of bool, shape (m,)
+        True where the batch step answered the record, False where it was fitted on its own.
+    converged : ndarray of bool, shape (m,)
+        Whether each record's fit converged.
+    covariance_unit : ndarray, shape (m, p, p)
+        Each record's covariance over ``names`` divided by its noise variance sigma^2 (the
+        residuals' variance, estimated from that record).
+    epoch : float
+        The first stamp the fit was given, s (0 for ``dt``).
+
     Examples
     --------
     >>> import numpy as np, gyrograv as gg
@@ -1240,7 +1299,7 @@ class JointBatch(Result):
     epoch: float = 0.0
 
     def column(self, name: str) -> np.ndarray:
-        """One parameter over the records."""
+        """The parameter ``name`` (one of ``names``) over the records, shape (m,)."""
         return self.values[:, self.names.index(name)]
 
     @property
@@ -1422,7 +1481,15 @@ def fit_joint_linearised(records, dt: float | None = None, omega_guess: float | 
     against :func:`fit_joint`, with outlying records in the batch). Standard errors assume white
     noise, as :func:`fit_joint`'s, with J'J taken at each record's own parameters to first order.
 
-    Parameters as :func:`fit_joint_batch`; ``tolerance`` > 0 (default ``LINEARISED_TOLERANCE`` = 0.05).
+    Parameters
+    ----------
+    records : array_like, shape (m, n)
+        m records of one motion, n samples each at step dt (or at the shared times ``t``), radians.
+    dt, omega_guess, t, damping, disturbance, tau_guess, omega_search, nonnegative_damping
+        As :func:`fit_joint_batch`.
+    tolerance : float
+        The largest second-order correction, in standard errors, that a record answered by the
+        batch step may have, > 0 (default ``LINEARISED_TOLERANCE`` = 0.05).
 
     Returns
     -------
