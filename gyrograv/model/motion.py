@@ -418,6 +418,25 @@ def symbolic_signal():
     (t, R, Ac, As, omega, xi, D, tau). The symbols are t, R, A_c, A_s, omega, xi, D, tau. The
     independent route the tests hold :func:`signal_gradient` and :func:`signal_hessian` to; sympy
     is imported here only, so that a fit never pays for it.
+
+    Returns
+    -------
+    tuple
+        (s, a sympy expression; gradient, a dict of sympy expressions; functions, a dict of
+        numpy functions), computed once and memoised.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.model.motion import signal_gradient, symbolic_signal
+    >>> s, gradient, functions = symbolic_signal()
+    >>> gradient["D"]
+    exp(-t/tau)
+    >>> t = np.linspace(0.0, 300.0, 7)
+    >>> x = (1e-4, 0.01, 0.005, 2 * np.pi / 100, 1e-3, 2e-4, 50.0)   # R, Ac, As, omega, xi, D, tau
+    >>> g = signal_gradient(t, *x)
+    >>> all(np.allclose(functions[k](t, *x), g[k], rtol=1e-12, atol=1e-15) for k in g)
+    True
     """
     import sympy as sp
 

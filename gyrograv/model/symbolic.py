@@ -450,6 +450,16 @@ def determinant_factors(ns=(3, 4, 5, 6), seed: int = 3):
     Returns
     -------
     dict
+
+    Examples
+    --------
+    The factors and their checks, without the limits (sympy takes about a second for each n;
+    tests/test_symbolic.py checks those of n = 3, 4):
+
+    >>> from gyrograv.model.symbolic import determinant_factors
+    >>> f = determinant_factors(ns=())
+    >>> f["first"], f["product_ok"], f["readings_ok"], f["limits"]
+    (n/4 - sin(gamma*n)/(4*sin(gamma)), True, True, {})
     """
     import numpy as np
     s = symbols()
@@ -503,6 +513,13 @@ def paper_R_form():
     Returns
     -------
     tuple
+
+    Examples
+    --------
+    >>> from gyrograv.model.symbolic import paper_R_form
+    >>> k, same = paper_R_form()
+    >>> same, k["k1"]
+    (True, (n*sin(gamma) + sin(gamma*n))*sin(gamma/2)**2)
     """
     s = symbols()
     n, g = s.n, s.gamma
@@ -728,6 +745,14 @@ def verify_error_sums(n_values=(3, 4, 7)) -> bool:
     Returns
     -------
     bool
+
+    Examples
+    --------
+    One n (the default three take a few seconds more; tests/test_errors.py runs them):
+
+    >>> from gyrograv.model.symbolic import verify_error_sums
+    >>> verify_error_sums((3,))
+    True
     """
     import mpmath
 
@@ -767,6 +792,18 @@ def lindstedt_poincare():
     dict
         As above, and ``a``, ``theta`` (the symbols) and ``solves`` (True if ``phi3`` solves the
         order-a^3 equation phi3'' + phi3 = ``forcing``).
+
+    Examples
+    --------
+    >>> from gyrograv.model.symbolic import lindstedt_poincare
+    >>> lp = lindstedt_poincare()
+    >>> lp["q"], lp["frequency"], lp["phi3"], lp["solves"]
+    (-1/8, 1 - a**2/16, sin(3*theta)/192, True)
+
+    The exact pendulum's frequency agrees to order a^2:
+
+    >>> lp["exact_series"]
+    a**4/3072 - a**2/16 + 1
     """
     a = sp.Symbol("a", positive=True)
     theta = sp.Symbol("theta", real=True)
