@@ -87,7 +87,8 @@ class Record:
     def trusted(cls, samples: np.ndarray, t: np.ndarray, epoch: float = 0.0, step: float | None = None) -> Record:
         """A record from arrays already checked (a kernel's own, or :mod:`gyrograv._validation`'s): no check.
 
-        The arrays are made read-only (copies, where they were writable), so that no kernel changes a
+        ``samples``, ``t``, ``epoch`` and ``step`` are the fields, as the class describes them (``t``
+        from the first sample). The arrays are made read-only (copies, where they were writable), so that no kernel changes a
         record another holds.
         """
         samples, t = _frozen(samples), _frozen(t)

@@ -132,7 +132,7 @@ class Target:
 
     @property
     def key(self):
-        """What two outputs that are one file share: the inode, or the resolved name of a new file."""
+        """What two outputs that are one file share (the inode, or the resolved name of a new file)."""
         return self.identity if self.identity is not None else ("new", self.real)
 
 

@@ -125,8 +125,8 @@ class ClassicalEstimate(Result):
         return True
 
     def fitted(self, t):
-        """Not defined: the classical methods read points off the record (``readings``) and fit no curve.
-        Raises ``ValueError``."""
+        """Not defined, at any times ``t``: the classical methods read points off the record (``readings``)
+        and fit no curve. Raises ``ValueError``."""
         raise ValueError(f"method {self.method!r} fits no curve (it reads turning points or crossings)")
 
     def _items(self):

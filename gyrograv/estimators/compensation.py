@@ -217,9 +217,6 @@ def errors_over_phases(scenario, observation_periods: float, betas, *, xi_errors
     true-parameter compensation subtracts the five first-order terms at the true A, beta, xi,
     Delta omega, D and tau (:func:`gyrograv.errors.error_state_map`).
 
-    Returns a dict of arrays of shape (m,), in rad: ``"uncompensated"``, ``"true parameters"``
-    and, for each e, the key e (a float).
-
     Parameters
     ----------
     scenario : Scenario
@@ -233,6 +230,12 @@ def errors_over_phases(scenario, observation_periods: float, betas, *, xi_errors
         The terms the instrument subtracts.
     iterations : int
         As :func:`fit_compensated`.
+
+    Returns
+    -------
+    dict
+        Arrays of shape (m,), the errors of R-hat in radians, under the keys
+        ``"uncompensated"``, ``"true parameters"`` and, for each e of ``xi_errors``, e (a float).
 
     Raises
     ------

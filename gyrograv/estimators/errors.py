@@ -309,6 +309,9 @@ class ErrorStateMap:
 
     Attributes
     ----------
+    n, dt, omega : int, float, float
+        The record the map is for: samples, sampling step (s) and the estimator's frequency
+        (rad/s), as :func:`error_state_map` was given them.
     at_beta_0 : mapping
         :func:`error_states` at A = 1, beta = 0, every source: the errors per unit Ac of damping,
         frequency mismatch and (per unit A^2 Ac) nonisochronism, per unit A^3 cos 3 beta of the
@@ -610,7 +613,7 @@ def with_damping_and_mismatch_scaled(scenario, scale: float):
 def crossing_scale(scenario, longer: float, shorter: float) -> float:
     """The factor s on damping and mismatch at which a record of ``longer`` periods stops beating one of ``shorter``.
 
-    Solves |summed_error| (``longer`` periods) = |summed_error| (``shorter`` periods) for s in
+    Solves abs(summed_error) (``longer`` periods) = abs(summed_error) (``shorter`` periods) for s in
     [0, 1] on :func:`with_damping_and_mismatch_scaled` (Brent's method). Raises ValueError
     unless the longer record has the smaller error at s = 0 and the larger at s = 1, so that
     the two lengths change places in between.

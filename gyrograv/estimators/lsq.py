@@ -265,7 +265,7 @@ def amplitude_phase(Ac, As):
 
     beta = arcsin(As/A) when Ac >= 0 and pi - arcsin(As/A) when Ac < 0. This
     is computed as atan2(As, Ac) mapped into (-pi/2, 3 pi/2], which is the
-    same angle but does not lose accuracy where |As/A| is near 1.
+    same angle but does not lose accuracy where abs(As/A) is near 1.
 
     Parameters
     ----------
@@ -620,6 +620,14 @@ class LSQOperator:
         the data without a second pass (a NaN or infinity anywhere makes that sum non-finite).
     condition : float
         2-norm condition number of the design matrix H.
+    times : ndarray, shape (n,), or None
+        The sample times of an operator built from stamps (:func:`stamped_operator`), s, as it
+        was given them; None for a uniform step (the samples are then at k dt).
+    design_matrix : ndarray, shape (n, 3), or None
+        H, read-only, kept from the build; None: :meth:`design` builds it again.
+    unit_covariance : ndarray, shape (3, 3), or None
+        (H^T H)^-1 = W W^T, read-only, kept from the build: the covariance of [R, Ac, As] per
+        unit variance of white noise; None: :meth:`normal_inverse` computes it from the weights.
 
     Examples
     --------
@@ -777,7 +785,7 @@ class LSQOperator:
 
     @property
     def nbytes(self) -> int:
-        """The memory the operator holds: its weights, its design matrix and its times.
+        """The memory the operator holds in bytes, that of its weights, its design matrix and its times.
 
         Examples
         --------

@@ -544,7 +544,7 @@ class TurningPointEstimate(Result):
         return bool(self.whiteness_p_value < WHITENESS_ALPHA)
 
     def fitted(self, t):
-        """Not defined: the readings have no times. Raises ``ValueError``."""
+        """Not defined, at any times ``t``: the readings have no times. Raises ``ValueError``."""
         raise ValueError("turning-point readings fit no curve in time")
 
     def _items(self):

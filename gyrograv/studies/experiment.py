@@ -345,9 +345,12 @@ def monte_carlo(scenario, estimators: dict, periods, *, records: int, seed: int,
         ``dask.distributed.Client().get_executor()`` for a cluster. The noise is drawn here, in
         this process, before any task starts.
 
-    Returns a ``pandas.DataFrame`` with one row per observation time, estimator and record, in
-    that order: ``periods``, ``estimator``, ``record`` (0 .. records-1), ``R`` and ``error``
-    (R - truth), both in radians.
+    Returns
+    -------
+    pandas.DataFrame
+        One row per observation time, estimator and record, in that order: ``periods``,
+        ``estimator``, ``record`` (0 .. records-1), ``R`` and ``error`` (R - truth), both in
+        radians.
 
     Examples
     --------
