@@ -682,8 +682,8 @@ def turning_point_run(readings, *, reference: float, title: str, printed=None, l
     Left, the three-point Schuler means in arcseconds past ``reference`` (rad) against the number
     of the mean, with the ``printed`` ones (rad, NaN where missing) as open circles, and each of
     ``levels`` ({label: (R, standard_error, first, last)}, rad, means numbered from 1) as a line
-    with its +/-2 SE band over the means it spans. Right, the half-swings |a_{k+1} - a_k| in
-    arcseconds on a log axis, with the geometric decay |A| q^k (1 + q) of each ``damped`` fit
+    with its +/-2 SE band over the means it spans. Right, the half-swings abs(a_{k+1} - a_k) in
+    arcseconds on a log axis, with the geometric decay abs(A) q^k (1 + q) of each ``damped`` fit
     ({label: (TurningPointEstimate, first reading index)}) over the readings it fitted.
 
     Parameters

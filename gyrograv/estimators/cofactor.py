@@ -432,9 +432,9 @@ def cofactor_error_bound(M: np.ndarray, batch: np.ndarray, s: np.ndarray, c: np.
 
     M is c^-1 rounded once (relative error eps per entry). Each data sum is
     formed by pairwise summation of products with regressors accurate to a
-    few ulps, so |dz_j| <= (log2(n) + 30) eps sum_i |h_ij psi_i| (numpy's
+    few ulps, so abs(dz_j) <= (log2(n) + 30) eps sum_i abs(h_ij psi_i) (numpy's
     pairwise sum works in blocks of 128 with 8 partial sums, hence the
-    constant). Then |dx| <= |M| |dz| + 3 eps |M| |z|.
+    constant). Then abs(dx) <= abs(M) abs(dz) + 3 eps abs(M) abs(z), entry by entry.
 
     Parameters
     ----------

@@ -58,7 +58,7 @@ def frequency_reading(relative_frequency_error: float, g: float = G) -> float:
     Parameters
     ----------
     relative_frequency_error : float
-        d_omega / omega (signed, |value| < 1).
+        d_omega / omega (signed, abs(value) < 1).
     g : float
         Gravity, m/s^2 (default :data:`G`).
 
@@ -185,8 +185,8 @@ def eotvos(speed: float, latitude: float, heading: float) -> float:
 def heading_error_reading(heading_error: float, speed: float, latitude: float) -> float:
     """Reading (b): the largest change of the Eotvos correction, over all headings, from a heading error, mGal.
 
-    max over alpha of |E(alpha + d) - E(alpha)| = 2 Omega V cos(phi) * 2 |sin(d / 2)|, which is
-    2 Omega V cos(phi) |d| to first order (the worst heading is north or south, where
+    max over alpha of abs(E(alpha + d) - E(alpha)) = 2 Omega V cos(phi) * 2 abs(sin(d / 2)), which is
+    2 Omega V cos(phi) abs(d) to first order (the worst heading is north or south, where
     sin(alpha) changes fastest). ``heading_error`` d in rad, ``speed`` in m/s, ``latitude`` in rad.
 
     Parameters

@@ -912,7 +912,7 @@ def hac_standard_error(whitened_residuals, whitened_design, *, column: int = 0, 
     sum_k sum_l g_k g_l E[w_k w_l]. Newey-West's estimate of it, with Bartlett weights
     1 - h/(L+1) over lags h <= L, is
 
-        V = sum_h (1 - |h|/(L+1)) sum_k u_k u_{k+h},     u_k = g_k w_k,
+        V = sum_h (1 - abs(h)/(L+1)) sum_k u_k u_{k+h},     u_k = g_k w_k,
 
     a sandwich that is consistent for any short-memory correlation left in w, and non-negative.
     ``lags`` L defaults to ceil(2 sqrt(n)): wider than the textbook n^(1/4) rule, because the

@@ -45,7 +45,7 @@ are told the period 1 % off (``frequency_error``), as an engineer who knows it r
 
 :func:`study` runs the estimators over seeded records of each case and returns one row per
 (case, estimator): the RMS error, the mean reported standard error, the coverage (the share of
-records with |R-hat - R| <= 2 SE) with its binomial interval, the share of results that carried
+records with abs(R-hat - R) <= 2 SE) with its binomial interval, the share of results that carried
 a warning, and the Cramer-Rao bound under the true noise model (:func:`true_bound`).
 """
 
@@ -405,7 +405,7 @@ def study(cases=CASES, estimators=tuple(ESTIMATORS), *, records: int = 200, seed
 
     Row keys: ``case``, ``estimator``, ``rms``, its standard error over the records ``rms_se`` and
     ``mean_se`` (arcsec), ``coverage`` (share with
-    |R-hat - R| <= 2 SE; a NaN SE counts as not covering), ``coverage_low``/``coverage_high``
+    abs(R-hat - R) <= 2 SE; a NaN SE counts as not covering), ``coverage_low``/``coverage_high``
     (the 95 % Wilson interval of that share), ``warned`` (share of results with a warning),
     ``bound`` (the true-noise Cramer-Rao bound, arcsec), ``rms_over_bound``, ``records``,
     ``answered`` (the share of records the estimator did not refuse: the RMS is over those, and
