@@ -15,17 +15,20 @@ What is required:
   a ``Returns`` (or ``Yields``) section if its body returns a value (a ``return`` with a value
   other than None, or a ``yield``), and an ``Examples`` section with at least one ``>>>``
   line (the doctests run in the test command: pyproject's ``--doctest-modules``);
-- a public **class**: an ``Attributes`` or ``Parameters`` section (a dataclass or NamedTuple
-  names every field in it), and an ``Examples`` section with a ``>>>`` line;
-- a public **method or property** of a public class: a docstring (its class's example shows
-  it in use; a numpydoc section for every one-line property would say what its first line
-  already says). A method that takes parameters besides ``self``/``cls`` names each of them in
-  its docstring, in a ``Parameters`` section or in the text (as ``t`` or ``t``). A property's
-  first line has no colon: napoleon reads ``type: text`` there as the type of the property.
+- a public **class**: an ``Attributes`` or ``Parameters`` section that names every field of a
+  dataclass or NamedTuple (its public ones) and every parameter of an ``__init__`` the class
+  writes itself, and an ``Examples`` section with a ``>>>`` line;
+- a public **method or property** of a public class: a docstring, and no more. The API page
+  documents them under their class (``:members:``), whose Example is where their use is shown;
+  a numpydoc section on every one-line property would repeat its first line. A method that
+  takes parameters besides ``self``/``cls`` names each of them in its docstring, in a
+  ``Parameters`` section or in its text (``t``); a property's first line has no colon, which
+  napoleon would read as ``type: text`` (the colon's left side set as the property's type).
 
-And every such docstring renders on the book's API page, which fails on the word Traceback
-(tests/browser_check.py) and under -W on ``|name|`` (RST reads it as a substitution): neither
-may occur.
+Every docstring walked must also be fit for the book's API page, which the browser check fails
+on the word Traceback (tests/browser_check.py) and the -W build on an undefined substitution:
+no ``Traceback``, and no ``|name|`` outside a literal, as docutils reads the text napoleon makes
+of the docstring (write abs(x)).
 
 No exemptions.
 """
@@ -40,7 +43,6 @@ import pkgutil
 import re
 import textwrap
 
-import pytest
 from docutils import nodes
 from docutils.frontend import get_default_settings
 from docutils.parsers.rst import Parser
@@ -58,16 +60,21 @@ def public_modules():
     return [name for name in sorted(names) if not any(part.startswith("_") for part in name.split("."))]
 
 
+def definition(value):
+    """The function or class behind a module-level name (a memoised function's own function), or None."""
+    value = inspect.unwrap(value) if callable(value) and hasattr(value, "__wrapped__") else value
+    return value if inspect.isfunction(value) or inspect.isclass(value) else None
+
+
 def definitions(module_name):
     """(qualified name, object) of the public functions and classes a module defines."""
     module = importlib.import_module(module_name)
     names = list(getattr(module, "__all__", []))
-    names += [name for name, value in vars(module).items()
-              if not name.startswith("_") and (inspect.isfunction(value) or inspect.isclass(value))]
+    names += [name for name, value in vars(module).items() if not name.startswith("_") and definition(value)]
     found = {}
     for name in names:
-        value = getattr(module, name)
-        if (inspect.isfunction(value) or inspect.isclass(value)) and value.__module__ == module_name:
+        value = definition(getattr(module, name))
+        if value is not None and value.__module__ == module_name:
             found[f"{module_name}.{name}"] = value
     return found
 
@@ -187,6 +194,8 @@ RST_SETTINGS.report_level = 5  # Sphinx's roles (:func:, :math:) are unknown to 
 def substitutions(name, value):
     """The RST substitution references (``|name|`` outside a literal) in the text napoleon makes of
     a docstring, as the book's build would parse it: -W fails on each, undefined."""
+    if "|" not in (inspect.getdoc(value) or ""):
+        return []
     what = "class" if inspect.isclass(value) else "property" if isinstance(value, property) else "function"
     rst = str(NumpyDocstring(inspect.getdoc(value) or "", NAPOLEON, what=what, name=name, obj=value))
     document = new_document(name, RST_SETTINGS)
@@ -226,10 +235,15 @@ def test_the_walk_finds_the_public_layers():
         assert module in MODULES
     assert not [m for m in MODULES if "._" in m]
     for name in ("gyrograv.estimators.joint.JointEstimate", "gyrograv.estimators.joint.JointBatch",
-                 "gyrograv.result.Result", "gyrograv.model.symbolic.lindstedt_poincare"):
+                 "gyrograv.result.Result", "gyrograv.model.symbolic.lindstedt_poincare",
+                 "gyrograv.model.symbolic.error_right_hand_sides"):   # memoised (functools.cache)
         assert name in DEFINITIONS
     assert "gyrograv.result.Result.fitted" in MEMBERS
-    assert len(DEFINITIONS) > 150
+    # every callable the package exports (the names the API page documents) is walked, where it is defined
+    for name in gyrograv.__all__:
+        value = getattr(gyrograv, name)
+        if callable(value):
+            assert f"{value.__module__}.{name}" in DEFINITIONS, name
 
 
 def test_every_public_function_and_class_has_numpydoc_sections_and_an_example():
@@ -248,9 +262,92 @@ def test_no_public_docstring_breaks_the_api_page():
     assert not offenders, "\n" + "\n".join(f"{name}: {'; '.join(p)}" for name, p in sorted(offenders.items()))
 
 
-@pytest.mark.parametrize("doc, expected", [
-    ("Text.\n\nParameters\n----------\nx : float\n    A value.\n", {"Parameters"}),
-    ("Text.\n\nExamples\n--------\n>>> 1\n1\n", {"Examples"}),
-])
-def test_sections_are_found(doc, expected):
-    assert set(sections(doc)) == expected
+# --- the checks themselves find what they are for (each would pass vacuously otherwise) -------------
+
+def _bare(x, y=1):
+    """Does something."""
+    return x + y
+
+
+def _documented(x, y=1):
+    """Adds.
+
+    Parameters
+    ----------
+    x, y : float
+        Two numbers.
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> _documented(1.0)
+    2.0
+    """
+    return x + y
+
+
+def _half_documented(x, *, scale=2.0):
+    """Prints, returns nothing.
+
+    Parameters
+    ----------
+    x : float
+
+    Examples
+    --------
+    The prompt is missing here.
+    """
+    print(x * scale)
+
+
+class _Fields(tuple):
+    """A class.
+
+    Attributes
+    ----------
+    a : int
+
+    Examples
+    --------
+    >>> 1
+    1
+    """
+    _fields = ("a", "b")
+
+    @property
+    def colon(self):
+        """Bytes: the size."""
+
+    def method(self, t):
+        """The value at each time."""
+
+
+def test_the_checks_name_each_gap():
+    assert problems_of_definition(_bare) == ["no Parameters section", "returns a value but has no Returns section",
+                                             "no Examples section with a >>> line"]
+    assert problems_of_definition(_documented) == []
+    assert problems_of_definition(_half_documented) == ["parameters not in its Parameters: scale",
+                                                        "no Examples section with a >>> line"]
+    assert problems_of_definition(_Fields) == ["fields not in its Attributes: b"]
+    assert problems_of_member("colon", vars(_Fields)["colon"]) == [
+        "a colon in its first line (napoleon reads it as the property's type)"]
+    assert problems_of_member("method", _Fields.method) == ["parameters its docstring does not name: t"]
+
+
+def test_the_substitution_check_reads_rst_as_the_book_does():
+    def doc(text):
+        def f():
+            pass
+        f.__doc__ = text
+        return f
+    assert substitutions("f", doc("Where |As/A| is near 1.")) == ["As/A"]
+    assert substitutions("f", doc("Where abs(As/A) is near 1, ``|z|`` > 3.5, or |W_0|^2.")) == []
+    assert rendering_problems("f", doc("Traceback (most recent call last):")) == [
+        "the word Traceback (the API page is checked for it)"]
+
+
+def test_sections_are_found():
+    assert set(sections(inspect.getdoc(_documented))) == {"Parameters", "Returns", "Examples"}
