@@ -82,7 +82,7 @@ class JointEstimate(Result):
         The third harmonic's sine and cosine amplitudes at the first sample, radians (0 unless
         ``harmonic``).
     chirp : tuple of float
-        The fixed phase bend (c, xi_c) of :func:`chirp_phase`, rad/s and 1/s ((0, 0): none).
+        The fixed phase bend (c, xi_c) of ``chirp_phase``, rad/s and 1/s ((0, 0): none).
     epoch : float
         The first stamp the fit was given, s (0 for ``dt``).
 
