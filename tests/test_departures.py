@@ -86,6 +86,53 @@ def test_study_refuses_unknown_names():
         dp.study(cases=("white",), estimators=("lsq (paper)",), records=2, executor="two")
 
 
+# --- the per-record answers that a stored study is made of and checked with ---------------------
+
+def test_study_is_the_rows_of_its_answers():
+    kwargs = dict(cases=("white", "spikes"), estimators=("lsq (paper)", "turning points"), records=6, seed=4)
+    direct = dp.study(**kwargs)
+    found = dp.answers(**kwargs)
+    again = dp.rows(found, seed=4)
+    assert [(r["case"], r["estimator"]) for r in direct] == [(r["case"], r["estimator"]) for r in again]
+    assert all(np.array_equal(x["errors"], y["errors"], equal_nan=True) and x["bound"] == y["bound"]
+               for x, y in zip(direct, again))
+    assert found["white"]["lsq (paper)"]["index"].tolist() == list(range(6))
+
+
+@pytest.mark.parametrize("estimator", ["lsq (paper)", "kalman (UKF)", "turning points", "joint"])
+def test_a_record_s_answer_does_not_depend_on_which_records_are_asked_for(estimator):
+    """What lets a few records check a stored study: the answers for some indices are the whole
+    study's answers for those records. The batch methods (LSQ, the UKF) then run on fewer records
+    at once, so BLAS may sum in another order: 1e-9 SE is far above that rounding and far below
+    any change a different computation would make. The unscented filter (departures.CHAOTIC) turns
+    such a rounding into a different path on some records (on this machine 1e-7 SE on these, up to
+    0.35 SE between kernels), so it is held to the tolerance a stored study's check gives it."""
+    case = "all at once"
+    whole = dp.answers((case,), (estimator,), records=5, seed=9)[case][estimator]
+    some = dp.answers((case,), (estimator,), records=5, seed=9, indices=[4, 1])[case][estimator]
+    assert some["index"].tolist() == [1, 4]
+    se = whole["se"][[1, 4]]
+    R_tol, se_tol = (1.0, 0.1) if estimator in dp.CHAOTIC else (1e-9, 1e-9)
+    assert np.all(np.abs(some["R"] - whole["R"][[1, 4]]) <= R_tol * se)
+    assert np.allclose(some["se"], se, rtol=se_tol)
+    assert np.array_equal(some["warned"], whole["warned"][[1, 4]])
+
+
+@pytest.mark.parametrize("indices, message", [([], "non-empty"), ([0.5], "integers"), ([[1]], "non-empty"),
+                                               ([5], "distinct records 0 to 4"), ([-1], "distinct records"),
+                                               ([1, 1], "distinct records")])
+def test_answers_refuse_bad_indices(indices, message):
+    with pytest.raises(ValueError, match=message):
+        dp.answers(("white",), ("lsq (paper)",), records=5, seed=1, indices=indices)
+
+
+def test_rows_refuse_answers_of_unequal_length():
+    found = dp.answers(("white",), ("lsq (paper)",), records=3, seed=1)
+    found["white"]["lsq (paper)"]["se"] = found["white"]["lsq (paper)"]["se"][:2]
+    with pytest.raises(ValueError, match="three arrays of one length"):
+        dp.rows(found, seed=1)
+    with pytest.raises(ValueError, match="case must be one of"):
+        dp.rows({"hail": {}}, seed=1)
 
 
 # --- issue 23: the departures outside the fit's own model family ---------------------------------

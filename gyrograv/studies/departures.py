@@ -59,7 +59,7 @@ import numpy as np
 from ..model.scenario import NOMINAL
 from ..units import ARCSEC
 
-__all__ = ["Departure", "CASES", "DEPARTURES", "OUTSIDE", "OUTSIDE_CASES", "recordings", "true_bound", "study", "table",
+__all__ = ["Departure", "CASES", "DEPARTURES", "OUTSIDE", "OUTSIDE_CASES", "recordings", "true_bound", "study", "answers", "rows", "table",
            "ESTIMATORS", "verdict_rows"]
 
 
@@ -403,6 +403,9 @@ def study(cases=CASES, estimators=tuple(ESTIMATORS), *, records: int = 200, seed
           periods: float = 3.5, frequency_error: float = 0.01, executor=None) -> list:
     """Run ``estimators`` on ``records`` seeded records of each case; one row (a dict) per (case, estimator).
 
+    The same as ``rows(answers(...))``: :func:`answers` runs the estimators record by record,
+    and :func:`rows` makes the statistics of their answers.
+
     Row keys: ``case``, ``estimator``, ``rms``, its standard error over the records ``rms_se`` and
     ``mean_se`` (arcsec), ``coverage`` (share with
     |R-hat - R| <= 2 SE; a NaN SE counts as not covering), ``coverage_low``/``coverage_high``
@@ -444,8 +447,136 @@ def study(cases=CASES, estimators=tuple(ESTIMATORS), *, records: int = 200, seed
     >>> rows[0]["case"], rows[0]["estimator"], rows[0]["records"]
     ('white', 'lsq (paper)', 4)
     """
+    found = answers(cases, estimators, records=records, seed=seed, periods=periods,
+                    frequency_error=frequency_error, executor=executor)
+    return rows(found, seed=seed, periods=periods, frequency_error=frequency_error, executor=executor)
+
+
+def answers(cases=CASES, estimators=tuple(ESTIMATORS), *, records: int = 200, seed: int = 2011,
+            periods: float = 3.5, frequency_error: float = 0.01, indices=None, executor=None) -> dict:
+    """Each estimator's answer on each record of each case: what :func:`study` makes its statistics of.
+
+    The records are those of :func:`recordings` (``records`` of each case, drawn from ``seed``);
+    ``indices`` picks some of them (default all). A record's answer does not depend on which
+    other records are asked for, so the answers for a few indices are those the whole study
+    gives these records (tested; it is how a stored study is checked against the code).
+
+    Parameters
+    ----------
+    cases : tuple of str
+    estimators : tuple of str
+        Keys of :data:`ESTIMATORS`.
+    records : int
+        Records per case (the joint fit's searches start from the fit of their mean record).
+    seed : int
+    periods, frequency_error : float
+        As :func:`recordings`.
+    indices : sequence of int, optional
+        Which records of each case (0 to ``records`` - 1, each once), default all.
+    executor : concurrent.futures.Executor, optional
+        As :func:`study`.
+
+    Returns
+    -------
+    dict
+        ``{case: {estimator: {"index": int array, "R": array, "se": array, "warned": bool
+        array}}}``: R-hat and its standard error in radians (NaN where the estimator refused
+        the record), in the order of the indices, sorted.
+
+    Raises
+    ------
+    ValueError
+        An unknown case or estimator, ``records`` not a positive integer, an index out of range
+        or repeated.
+
+    Examples
+    --------
+    >>> from gyrograv.studies.departures import answers
+    >>> found = answers(("white",), ("lsq (paper)",), records=4, seed=1, periods=1.5, indices=[3, 1])
+    >>> found["white"]["lsq (paper)"]["index"].tolist()
+    [1, 3]
+    """
     from .experiment import run_tasks
 
+    _check_study(cases, estimators, records)
+    records = int(records)
+    index = _indices(indices, records)
+    tasks, labels = [], []
+    for case in cases:
+        for name in estimators:
+            step = CHUNK if name in _PER_RECORD else index.size
+            for lo in range(0, index.size, step):
+                tasks.append((_estimate, (case, name, records, seed, periods, frequency_error, index[lo:lo + step])))
+                labels.append((case, name))
+    # the costly tasks first, so that the workers of a pool finish together
+    order = sorted(range(len(tasks)), key=lambda i: -_cost(*labels[i]))
+    done = dict(zip(order, run_tasks([tasks[i] for i in order], executor)))
+    found = {}
+    for case in cases:
+        found[case] = {}
+        for name in estimators:
+            parts = [done[i] for i in range(len(tasks)) if labels[i] == (case, name)]
+            R, se, warned = (np.concatenate([p[k] for p in parts]) for k in range(3))
+            found[case][name] = {"index": index.copy(), "R": R, "se": se, "warned": warned}
+    return found
+
+
+def rows(found: dict, *, seed: int = 2011, periods: float = 3.5, frequency_error: float = 0.01,
+         executor=None) -> list:
+    """The rows of :func:`study`, made from the per-record answers of :func:`answers`.
+
+    Each case's Cramer-Rao bound under its true noise (:func:`true_bound`) is computed on the
+    case's grid, which ``seed``, ``periods`` and ``frequency_error`` give: they must be those the
+    answers were made with.
+
+    Parameters
+    ----------
+    found : dict
+        As :func:`answers` returns it (``{case: {estimator: {"R", "se", "warned", ...}}}``).
+    seed : int
+    periods, frequency_error : float
+    executor : concurrent.futures.Executor, optional
+        As :func:`study`, for the bounds.
+
+    Returns
+    -------
+    list of dict
+        As :func:`study`.
+
+    Raises
+    ------
+    ValueError
+        An unknown case or estimator, or answers whose arrays are not of one length.
+
+    Examples
+    --------
+    >>> from gyrograv.studies.departures import answers, rows
+    >>> found = answers(("white",), ("lsq (paper)",), records=4, seed=1, periods=1.5)
+    >>> rows(found, seed=1, periods=1.5)[0]["records"]
+    4
+    """
+    from .experiment import run_tasks
+
+    cases = tuple(found)
+    for case in cases:
+        _check_study((case,), tuple(found[case]), 1)
+        for name, answer in found[case].items():
+            shapes = {np.shape(answer[key]) for key in ("R", "se", "warned")}
+            if len(shapes) != 1 or len(next(iter(shapes))) != 1:
+                raise ValueError(f"the answers of {name!r} on {case!r} must be three arrays of one length, "
+                                 f"got shapes {sorted(shapes)}")
+    bounds = run_tasks([(_bound, (case, seed, periods, frequency_error)) for case in cases], executor)
+    out = []
+    R = NOMINAL.R
+    for case, bound in zip(cases, bounds):
+        for name, answer in found[case].items():
+            est = np.asarray(answer["R"], dtype=float)
+            out.append(_row(case, name, est - R, np.asarray(answer["se"], dtype=float),
+                            np.asarray(answer["warned"], dtype=bool), bound))
+    return out
+
+
+def _check_study(cases, estimators, records):
     for case in cases:
         if case not in _ALL:
             raise ValueError(f"case must be one of {CASES + OUTSIDE_CASES}, got {case!r}")
@@ -454,32 +585,22 @@ def study(cases=CASES, estimators=tuple(ESTIMATORS), *, records: int = 200, seed
             raise ValueError(f"estimator must be one of {tuple(ESTIMATORS)}, got {name!r}")
     if isinstance(records, bool) or not isinstance(records, (int, np.integer)) or records < 1:
         raise ValueError(f"records must be a positive integer, got {records!r}")
-    records = int(records)
-    tasks, labels = [], []
-    for case in cases:
-        tasks.append((_bound, (case, seed, periods, frequency_error)))
-        labels.append((case, "bound"))
-        for name in estimators:
-            step = CHUNK if name in _PER_RECORD else records
-            for lo in range(0, records, step):
-                tasks.append((_estimate, (case, name, records, seed, periods, frequency_error, lo, min(records, lo + step))))
-                labels.append((case, name))
-    # the costly tasks first, so that the workers of a pool finish together
-    order = sorted(range(len(tasks)), key=lambda i: -_cost(*labels[i]))
-    done = dict(zip(order, run_tasks([tasks[i] for i in order], executor)))
-    rows = []
-    R = NOMINAL.R
-    for case in cases:
-        bound = next(done[i] for i in range(len(tasks)) if labels[i] == (case, "bound"))
-        for name in estimators:
-            parts = [done[i] for i in range(len(tasks)) if labels[i] == (case, name)]
-            est, se, warned = (np.concatenate([p[k] for p in parts]) for k in range(3))
-            rows.append(_row(case, name, est - R, se, warned, bound))
-    return rows
+
+
+def _indices(indices, records: int) -> np.ndarray:
+    if indices is None:
+        return np.arange(records)
+    index = np.asarray(indices)
+    if index.ndim != 1 or index.size == 0 or index.dtype.kind not in "iu":
+        raise ValueError(f"indices must be a non-empty sequence of integers, got {indices!r}")
+    index = np.sort(index.astype(np.int64))
+    if index[0] < 0 or index[-1] >= records or np.any(np.diff(index) == 0):
+        raise ValueError(f"indices must be distinct records 0 to {records - 1}, got {indices!r}")
+    return index
 
 
 CHUNK = 50
-"""Records per task of the per-record methods in :func:`study` (the batch methods take a case at once)."""
+"""Records per task of the per-record methods in :func:`answers` (the batch methods take a case at once)."""
 
 _PER_RECORD = ("joint", "turning points")
 
@@ -497,12 +618,12 @@ def _bound(case, seed, periods, frequency_error):
     return true_bound(case, t)
 
 
-def _estimate(case, name, records, seed, periods, frequency_error, lo, hi):
-    """One task of :func:`study`: estimator ``name`` on records lo..hi-1 of ``case``."""
+def _estimate(case, name, records, seed, periods, frequency_error, index):
+    """One task of :func:`answers`: estimator ``name`` on the records ``index`` of ``case``."""
     t, psi, period, _ = recordings(case, records, seed=seed, periods=periods, frequency_error=frequency_error)
     if name == "joint":
-        return _joint(t, psi[lo:hi], period, reference=psi.mean(axis=0))
-    return ESTIMATORS[name](t, psi[lo:hi], period)
+        return _joint(t, psi[index], period, reference=psi.mean(axis=0))
+    return ESTIMATORS[name](t, psi[index], period)
 
 
 def _row(case, name, err, se, warned, bound) -> dict:
