@@ -1,11 +1,14 @@
 # gyrograv: the two commands of the README, and the environment they share.
-#   make book   set up .venv if needed, execute every notebook (side by side, into a jupyter-cache
+#   make book   set up .venv if needed, remake chapter 7's stored studies if the code changed
+#               (make studies), execute every notebook (side by side, into a jupyter-cache
 #               that is reused while the library, environment and records are unchanged; it says
 #               which notebooks it executed), write the HTML book
 #   make test   set up .venv if needed; unit + property tests, nbval on every notebook (the one
 #               execution of each per test run) and the book build of the outputs nbval verified
 #               (no execution) with warnings as errors, side by side; then every built page opened
 #               in headless Chromium (installed by .ci/ensure-chromium if missing)
+#   make studies  make chapter 7's Monte Carlo studies that are missing or were made by other code
+#               (book/gyrobook/stored.py; the chapters refuse a stale one and check a few records)
 #   make bench  the benchmark suite (tests/benchmarks): measured cost ratios, no assertions
 #   make portability  the unit tests and nbval under other BLAS and SIMD kernels (see the README):
 #               what a processor other than this one computes; never part of `make test`
@@ -21,7 +24,7 @@ JB     := $(BIN)/jupyter-book build . --config book/_config.yml $(JB_OPTS)
 FRESH  := rm -rf book/_build/html book/_build/jupyter_execute book/_build/.doctrees
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
-.PHONY: book book-stored book-browsed test venv lint unit nbval nbval-studies nbval-rest browser chromium bench notebooks portability clean
+.PHONY: studies book book-stored book-browsed test venv lint unit nbval nbval-studies nbval-rest browser chromium bench notebooks portability clean
 
 # uv (pinned in environment.txt, installed by pip) installs the pinned environment from its cache
 # in seconds where pip takes a minute, and byte-compiles it on every core.
@@ -39,11 +42,16 @@ venv: $(STAMP)
 # process per core, which BLAS threads of their own would only oversubscribe. The notebooks are
 # executed side by side into the jupyter-cache (book/execute.py), which the build then renders.
 CACHE := book/_build/.jupyter_cache
-book: $(STAMP)
+book: $(STAMP) studies
 	$(FRESH)
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python book/execute.py $(CACHE) notebooks/*.ipynb
 	OPENBLAS_NUM_THREADS=1 $(JB)
 	@echo "The book is at file://$(CURDIR)/book/_build/html/index.html"
+
+# Chapter 7's studies (several CPU-minutes) are made once and stored with a digest of the code that
+# made them; a no-op while they are up to date. make test never remakes them: a stale one fails it.
+studies: $(STAMP)
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m gyrobook.stored
 
 # The test command's book: nbval has executed every notebook and compared its outputs with the stored
 # ones, so this build renders the stored outputs, with execution off (a copy of the configuration that

@@ -11,7 +11,7 @@ scorecard, which reads the records the chapters write, so that the build that fo
 The cache is valid only for the library, the environment and the records it was made with:
 jupyter-cache matches a notebook by its code alone, so a changed library would otherwise be
 rendered from stale outputs. The cache therefore carries a digest of ``gyrograv/``, the book's
-tooling ``book/gyrobook/``, ``environment.txt`` and ``book/results/`` (taken after the execution,
+tooling ``book/gyrobook/``, ``environment.txt``, ``book/results/`` and the stored studies ``book/studies/`` (taken after the execution,
 since the chapters rewrite their records), and is emptied when that digest changes.
 
 It prints which notebooks it executed and which it took from the cache, and exits non-zero,
@@ -26,7 +26,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-DIGESTED = ("gyrograv", "book/gyrobook", "environment.txt", "book/results")
+DIGESTED = ("gyrograv", "book/gyrobook", "environment.txt", "book/results", "book/studies")
 READERS = ("scorecard",)
 """Notebooks that read the records (``book/results``) the chapters write: executed after them."""
 

@@ -1,0 +1,368 @@
+"""Chapter 7's Monte Carlo studies, made once by the code and stored, then checked against it on every run.
+
+    python -m gyrobook.stored [--force] [NAME ...]      (``make studies``)
+
+Chapter 7's two studies fit 1,800 and 1,200 seeded records with every estimator, several CPU-minutes
+of work: too much to repeat in every test run, and more than a reader's ``make book`` should wait
+for when nothing they depend on has changed. So the per-record answers (R-hat, its standard error,
+whether the result carried a warning) are made by :func:`gyrograv.studies.departures.answers`
+and written to ``book/studies/NAME.json`` with the parameters of the study and a digest of the
+code that made them (:func:`code_digest`). A chapter then
+
+1. loads them (:func:`load`), and refuses answers made by other code or with other parameters
+   (:class:`StaleStudy`, whose message says to run ``make studies``);
+2. recomputes a seeded few records of every case with every estimator (:func:`check`) and
+   asserts that they agree with the stored answers, within tolerances measured between BLAS and
+   SIMD kernels (:data:`TOLERANCE`);
+3. makes every statistic it prints from the stored answers
+   (:func:`gyrograv.studies.departures.rows`), as the whole study would.
+
+The digest covers the code, not its text: every module of ``gyrograv`` parsed, with its
+docstrings dropped (:mod:`ast`), so that a docstring or a comment does not stale a study, and
+``environment.txt``, since the pinned packages compute too. ``make book`` remakes a stale study
+before it executes the chapters; ``make test`` does not, so that a study left stale in a commit
+fails the test run instead of being remade in it.
+
+Printed from stored answers, the chapters' statistics are the same on every processor; only the
+check runs on the reader's kernels, and its tolerances say how far they may move an answer.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import datetime
+import hashlib
+import json
+import math
+import os
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+STORE = ROOT / "book" / "studies"
+"""Where the stored studies live, committed with the book."""
+
+STUDIES = {
+    "departures": {"cases": "CASES", "estimators": ("lsq (paper)", "kalman (UKF)", "turning points", "joint"),
+                   "records": 200, "seed": 2011, "periods": 3.5, "frequency_error": 0.01},
+    "outside-the-family": {"cases": "OUTSIDE_CASES", "estimators": ("joint",),
+                           "records": 200, "seed": 2011, "periods": 3.25, "frequency_error": 0.01},
+}
+"""The stored studies by name: the arguments of :func:`gyrograv.studies.departures.answers`
+(``cases`` names a tuple of that module, or is a tuple of cases). Chapter 7 reads ``departures``, chapter 7b
+``outside-the-family``."""
+
+TOLERANCE = {"R": 1e-4, "se": 1e-4, "chaotic R": 1.0, "chaotic se": 0.1}
+"""How far a recomputed answer may be from the stored one: R-hat in units of its stored standard
+error, the standard error relative to itself. The deterministic estimators (the paper's LSQ,
+turning points, the joint fit) move between BLAS and SIMD kernels only by rounding and by where
+the joint fit's search stops within its tolerance: 1e-4 SE holds that with room. The unscented
+filter of :data:`gyrograv.studies.departures.CHAOTIC` takes another path on many records when a
+rounding differs: between this machine's kernels and OpenBLAS's Prescott kernels with numpy at its
+X86_V2 baseline, its R-hat moved on 1,048 of 1,800 records, by up to 0.35 SE (its standard error
+by up to a few per cent), so its check allows 1 SE and a tenth of the SE; whether a result was
+warned must agree exactly for every estimator."""
+
+PER_CASE = 3
+"""Records per case that :func:`check` recomputes by default (with every estimator)."""
+
+
+class StaleStudy(RuntimeError):
+    """A stored study that other code, or other parameters, made, or that is missing."""
+
+
+def code_digest(root: Path = ROOT) -> str:
+    """SHA-256 of the code a study's answers depend on: ``gyrograv`` without its docstrings, and
+    ``environment.txt``.
+
+    Each module is parsed, its module, class and function docstrings are dropped, and the
+    :func:`ast.dump` of what is left is digested with the module's path; comments and layout are
+    not in the tree. Any change to what the library computes changes the digest.
+
+    Parameters
+    ----------
+    root : pathlib.Path
+        The repository's root.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> from gyrobook.stored import code_digest
+    >>> len(code_digest())
+    64
+    """
+    h = hashlib.sha256()
+    for path in sorted((root / "gyrograv").rglob("*.py")):
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            body = getattr(node, "body", None)
+            if (isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and body
+                    and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
+                    and isinstance(body[0].value.value, str)):
+                node.body = body[1:] or [ast.Pass()]
+        h.update(str(path.relative_to(root)).encode())
+        h.update(ast.dump(tree, include_attributes=False).encode())
+    h.update((root / "environment.txt").read_bytes())
+    return h.hexdigest()
+
+
+def _arguments(name: str) -> dict:
+    from gyrograv.studies import departures
+
+    if name not in STUDIES:
+        raise ValueError(f"study must be one of {tuple(STUDIES)}, got {name!r}")
+    arguments = dict(STUDIES[name])
+    cases = arguments["cases"]
+    arguments["cases"] = tuple(getattr(departures, cases) if isinstance(cases, str) else cases)
+    arguments["estimators"] = tuple(arguments["estimators"])
+    return arguments
+
+
+def _parameters(name: str) -> dict:
+    """The study's arguments as they are written to, and compared with, its file."""
+    arguments = _arguments(name)
+    return {key: list(value) if isinstance(value, tuple) else value for key, value in arguments.items()}
+
+
+def path(name: str, store: Path | None = None) -> Path:
+    """The file of study ``name`` (in ``store``, default :data:`STORE`)."""
+    _arguments(name)
+    return (STORE if store is None else Path(store)) / f"{name}.json"
+
+
+def _shown(target: Path) -> Path:
+    return target.relative_to(ROOT) if target.is_relative_to(ROOT) else target
+
+
+def _floats(values) -> list:
+    """Floats as JSON numbers; NaN (a refused record) and an infinite SE as JSON's NaN and Infinity,
+    which Python's json module reads back exactly."""
+    return [float(v) for v in np.asarray(values, dtype=float)]
+
+
+def make(name: str, *, store: Path | None = None, executor=None) -> Path:
+    """Run study ``name`` in full and write its answers, with its parameters and the code's digest.
+
+    The file is written to a temporary file beside it and renamed over it only when complete, so
+    that a run that fails leaves the old file as it was; a symlink or anything but a regular file
+    at the path is refused.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`STUDIES`.
+    store : pathlib.Path, optional
+        The folder of the stored studies, default :data:`STORE`.
+    executor : concurrent.futures.Executor, optional
+        As :func:`gyrograv.studies.departures.answers`.
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+    """
+    from gyrograv.studies import departures
+
+    target = path(name, store)
+    store = target.parent
+    if os.path.lexists(target) and (target.is_symlink() or not target.is_file()):
+        raise ValueError(f"{target} is not a regular file: refusing to replace it")
+    digest = code_digest()
+    found = departures.answers(**_arguments(name), executor=executor)
+    answers = {case: {estimator: {"R": _floats(a["R"]), "se": _floats(a["se"]),
+                                  "warned": [bool(w) for w in a["warned"]]}
+                      for estimator, a in by_estimator.items()}
+               for case, by_estimator in found.items()}
+    document = {"study": name, "made_by": "python -m gyrobook.stored (make studies)",
+                "made_on": datetime.date.today().isoformat(), "code_digest": digest,
+                "parameters": _parameters(name), "answers": answers}
+    store.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(dir=store, prefix=f".{name}.", suffix=".json")
+    try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(temporary, 0o666 & ~umask)       # as an ordinary file, not mkstemp's 0600
+        with os.fdopen(handle, "w", encoding="utf-8") as f:
+            json.dump(document, f, indent=0)
+            f.write("\n")
+        os.replace(temporary, target)
+    except BaseException:
+        os.unlink(temporary)
+        raise
+    return target
+
+
+def load(name: str, *, store: Path | None = None) -> dict:
+    """The stored answers of study ``name``, refused when other code or other parameters made them.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`STUDIES`.
+    store : pathlib.Path, optional
+        The folder of the stored studies, default :data:`STORE`.
+
+    Returns
+    -------
+    dict
+        As :func:`gyrograv.studies.departures.answers` returns them (radians; NaN where the
+        estimator refused a record), for every record of the study.
+
+    Raises
+    ------
+    StaleStudy
+        The file is missing, or its digest or parameters are not this code's and this study's:
+        ``make studies`` remakes it.
+    """
+    target = path(name, store)
+    hint = f"run `make studies` to make it with this code ({_shown(target)})"
+    if not target.is_file():
+        raise StaleStudy(f"study {name!r} has not been made: {hint}")
+    document = json.loads(target.read_text(encoding="utf-8"))
+    if document.get("parameters") != _parameters(name):
+        raise StaleStudy(f"study {name!r} was made with other parameters ({document.get('parameters')}): {hint}")
+    if document.get("code_digest") != code_digest():
+        raise StaleStudy(f"study {name!r} was made by other code (made on {document.get('made_on')}): {hint}")
+    records = STUDIES[name]["records"]
+    found = {}
+    for case, by_estimator in document["answers"].items():
+        found[case] = {}
+        for estimator, a in by_estimator.items():
+            values = {key: np.array(a[key], dtype=float) for key in ("R", "se")}
+            found[case][estimator] = {"index": np.arange(records), **values,
+                                      "warned": np.array(a["warned"], dtype=bool)}
+    return found
+
+
+@dataclass(frozen=True)
+class Check:
+    """What :func:`check` found: how many records it recomputed per estimator, and the largest
+    differences from the stored answers against :data:`TOLERANCE`.
+
+    Attributes
+    ----------
+    study : str
+    records : int
+        Records recomputed with each estimator (``per_case`` of every case).
+    total : int
+        Records the study holds per estimator.
+    largest : dict
+        Per estimator, the largest difference of R-hat in units of the stored SE (``"R"``) and of
+        the SE relative to itself (``"se"``); NaN answers must be NaN in both.
+    warned_agree : bool
+        Whether every recomputed record was warned exactly as stored.
+    """
+
+    study: str
+    records: int
+    total: int
+    largest: dict
+    warned_agree: bool
+
+    @property
+    def agree(self) -> bool:
+        """True when every recomputed answer is within :data:`TOLERANCE` of the stored one."""
+        from gyrograv.studies.departures import CHAOTIC
+
+        def within(estimator, key):
+            limit = TOLERANCE[f"chaotic {key}" if estimator in CHAOTIC else key]
+            return self.largest[estimator][key] <= limit
+
+        return self.warned_agree and all(within(e, k) for e in self.largest for k in ("R", "se"))
+
+    def __str__(self) -> str:
+        verdict = "agree with" if self.agree else "DO NOT agree with"
+        return (f"{self.records} of the {self.total} records of each estimator recomputed ({self.records // len(_arguments(self.study)['cases'])} "
+                f"per case, seeded): they {verdict} the stored answers within the stated tolerances")
+
+
+def check(name: str, stored: dict, *, per_case: int = PER_CASE, seed: int = 0, executor=None) -> Check:
+    """Recompute ``per_case`` seeded records of every case of study ``name`` and compare them with ``stored``.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`STUDIES`.
+    stored : dict
+        What :func:`load` returned.
+    per_case : int
+        Records of each case to recompute, with every estimator.
+    seed : int
+        Picks the records.
+    executor : concurrent.futures.Executor, optional
+
+    Returns
+    -------
+    Check
+    """
+    from gyrograv.studies import departures
+
+    arguments = _arguments(name)
+    records = arguments["records"]
+    if isinstance(per_case, bool) or not isinstance(per_case, int) or not 1 <= per_case <= records:
+        raise ValueError(f"per_case must be an integer from 1 to {records}, got {per_case!r}")
+    index = np.sort(np.random.default_rng(seed).choice(records, size=per_case, replace=False))
+    again = departures.answers(**arguments, indices=index, executor=executor)
+    largest, warned_agree = {}, True
+    for estimator in arguments["estimators"]:
+        dR, dse = 0.0, 0.0
+        for case in arguments["cases"]:
+            old, new = stored[case][estimator], again[case][estimator]
+            R0, se0 = old["R"][index], old["se"][index]
+            same_nan = np.array_equal(np.isnan(R0), np.isnan(new["R"])) and np.array_equal(np.isnan(se0), np.isnan(new["se"]))
+            if not same_nan:
+                dR = dse = math.inf
+                continue
+            ok = np.isfinite(R0) & np.isfinite(se0)
+            if ok.any():
+                dR = max(dR, float(np.max(np.abs(new["R"][ok] - R0[ok]) / se0[ok])))
+                dse = max(dse, float(np.max(np.abs(new["se"][ok] - se0[ok]) / se0[ok])))
+            warned_agree &= bool(np.array_equal(new["warned"], old["warned"][index]))
+        largest[estimator] = {"R": dR, "se": dse}
+    return Check(name, per_case * len(arguments["cases"]), records * len(arguments["cases"]), largest, warned_agree)
+
+
+def stale(store: Path | None = None) -> list:
+    """The names of the studies that :func:`load` would refuse."""
+    out = []
+    for name in STUDIES:
+        try:
+            load(name, store=store)
+        except StaleStudy:
+            out.append(name)
+    return out
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m gyrobook.stored",
+                                     description="Make chapter 7's stored studies that are missing or stale.")
+    parser.add_argument("names", nargs="*", help=f"studies to make (default: every stale one of {', '.join(STUDIES)})")
+    parser.add_argument("--force", action="store_true", help="make them even when they are up to date")
+    options = parser.parse_args(argv)
+    for name in options.names:
+        if name not in STUDIES:
+            parser.error(f"unknown study {name!r}; the studies are {', '.join(STUDIES)}")
+    wanted = options.names or list(STUDIES)
+    todo = wanted if options.force else [name for name in stale() if name in wanted]
+    for name in wanted:
+        if name not in todo:
+            print(f"studies: {name} is up to date with this code ({_shown(path(name))})")
+    for name in todo:
+        start = datetime.datetime.now()
+        print(f"studies: making {name} ...", flush=True)
+        target = make(name)
+        seconds = (datetime.datetime.now() - start).total_seconds()
+        print(f"studies: wrote {_shown(target)} in {seconds:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
