@@ -23,7 +23,7 @@ def section(title):
     ("joint-estimator", ["11.9''", "3.8''", "0.10''", "1.09 times"]),
     ("real-recordings", ["92%", "94%", "90%", "1.54 times", "2.24 times"]),
     ("twofold-gain", ["×1.77"]),
-    ("outside-the-family", ["95%", "98%", "88%", "72%", "30%"]),
+    ("outside-the-family", ["94%", "96%", "88%", "92%", "60%", "32%"]),
     ("real-gyro-run", ["within 0.5''"]),
 ])
 def test_findings_are_the_books_recorded_numbers(claim, quoted):
