@@ -72,6 +72,13 @@ def best_time(f, *, repeat: int = 5, min_seconds: float = 0.02) -> float:
     return best
 
 
+def _timed_once(f):
+    """(seconds, value) of one call ``f()``: for a run too slow to repeat, whose value is also needed."""
+    start = time.perf_counter()
+    value = f()
+    return time.perf_counter() - start, value
+
+
 def _joint_by_curve_fit(r, t, dt, omega):
     """The joint model (R, Ac, As, omega, xi) of one record by scipy's curve_fit, started from the LSQ
     state at ``omega``: the alternative a user would pick, against which the joint fits are timed."""
@@ -221,23 +228,25 @@ def kalman_costs(n_values=(420, 1260, 2520), *, records: int = 200, filterpy_rec
         psi = _records(records, n, seed)
         few, fewer = psi[:filterpy_records], psi[:ukf_filterpy_records]
         fast = fit_kalman(few, _DT, _OMEGA, noise_sd=sd).state
-        slow = np.stack([fit_kalman(r, _DT, _OMEGA, noise_sd=sd, engine="filterpy").state for r in few])
+        # filterpy's loop is timed on the same runs whose final states are compared: it is the slow
+        # part of this benchmark, and a second run would only repeat it
+        seconds, slow = _timed_once(lambda: np.stack([fit_kalman(r, _DT, _OMEGA, noise_sd=sd, engine="filterpy").state
+                                                      for r in few]))
         row = {
             "n": n,
             "floor": best_time(lambda: psi.sum(axis=1)) / records,
             "KF vectorised": best_time(lambda: fit_kalman(psi, _DT, _OMEGA, noise_sd=sd), repeat=3) / records,
-            "KF filterpy loop": best_time(lambda: [fit_kalman(r, _DT, _OMEGA, noise_sd=sd, engine="filterpy") for r in few],
-                                          repeat=2, min_seconds=0.0) / len(few),
+            "KF filterpy loop": seconds / len(few),
             "KF difference": float(np.max(np.abs(fast - slow)) / np.max(np.abs(slow))),
         }
         if ukf:
             options = dict(noise_sd=sd, variant="ukf")
             fast = fit_kalman(fewer, _DT, _OMEGA, **options).state
-            slow = np.stack([fit_kalman(r, _DT, _OMEGA, engine="filterpy", **options).state for r in fewer])
+            seconds, slow = _timed_once(lambda: np.stack([fit_kalman(r, _DT, _OMEGA, engine="filterpy", **options).state
+                                                          for r in fewer]))
             row.update({
                 "UKF vectorised": best_time(lambda: fit_kalman(psi, _DT, _OMEGA, **options), repeat=2, min_seconds=0.0) / records,
-                "UKF filterpy loop": best_time(lambda: [fit_kalman(r, _DT, _OMEGA, engine="filterpy", **options) for r in fewer],
-                                               repeat=1, min_seconds=0.0) / len(fewer),
+                "UKF filterpy loop": seconds / len(fewer),
                 "UKF R difference": float(np.max(np.abs(fast[:, 0] - slow[:, 0])) / np.max(np.abs(slow[:, 0]))),
             })
         rows.append(row)
