@@ -233,3 +233,18 @@ def test_a_disturbance_beyond_the_angle_bound_is_refused_by_the_error_terms():
     with pytest.raises(ValueError, match=r"D must be an angle in radians, \|D\| <= 1e\+100"):
         E.error_terms(60, 20.0, 2 * np.pi / 420.0, A=0.02, beta=0.6, D=1.7976931348623157e308, tau=100.0)
     assert np.isfinite(E.error_terms(60, 20.0, 2 * np.pi / 420.0, A=0.02, beta=0.6, D=1e100, tau=100.0)["disturbance"])
+
+
+def test_projected_error_states_of_some_sources_are_those_of_all():
+    projected_error_states = E.projected_error_states
+    """A sweep over one source (chapter 3's disturbance over 4,656 record lengths) fits only it: the
+    same perturbation fitted by the same operator, so the same arrays to the bit."""
+    kwargs = dict(A=0.02, beta=np.array([0.1, 0.6]), xi=1e-4, d_omega=1e-4, D=1e-5, tau=50.0)
+    every = projected_error_states(301, 1.0, 2 * np.pi / 100, **kwargs)
+    some = projected_error_states(301, 1.0, 2 * np.pi / 100, sources=("disturbance", "damping"), **kwargs)
+    assert sorted(some) == ["damping", "disturbance"]
+    assert all(np.array_equal(some[name], every[name]) for name in some)
+    assert list(projected_error_states(301, 1.0, 2 * np.pi / 100, sources="damping", **kwargs)) == ["damping"]
+    for bad in ("hail", (), ("damping", "hail")):
+        with pytest.raises(ValueError, match="sources must be names of"):
+            projected_error_states(301, 1.0, 2 * np.pi / 100, sources=bad, **kwargs)

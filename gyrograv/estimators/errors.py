@@ -262,7 +262,7 @@ def perturbations(n: int, dt: float, omega: float, *, A: float, beta: float, xi:
     return out
 
 
-def projected_error_states(n: int, dt: float, omega: float, **parameters) -> dict:
+def projected_error_states(n: int, dt: float, omega: float, *, sources=None, **parameters) -> dict:
     """The same errors by direct numerical projection: (H^T H)^-1 H^T applied to each perturbation.
 
     An independent route to :func:`error_states` (no closed forms): the perturbations are
@@ -273,6 +273,9 @@ def projected_error_states(n: int, dt: float, omega: float, **parameters) -> dic
     ----------
     n, dt, omega
         As :func:`error_states`.
+    sources : sequence of str, optional
+        Only these sources (names of :data:`SOURCES`), each fitted as it would be among all of
+        them; default every source. A sweep that needs one source pays for one fit, not five.
     **parameters
         A, beta, xi, d_omega, D, tau as :func:`error_states`.
 
@@ -280,6 +283,11 @@ def projected_error_states(n: int, dt: float, omega: float, **parameters) -> dic
     -------
     dict
         Source -> numpy.ndarray, (3,) or (m, 3), radians.
+
+    Raises
+    ------
+    ValueError
+        As :func:`error_states`, or a source that is not one of :data:`SOURCES`.
 
     Examples
     --------
@@ -289,10 +297,17 @@ def projected_error_states(n: int, dt: float, omega: float, **parameters) -> dic
     >>> bool(np.allclose(closed["damping"], projected["damping"], rtol=1e-8))
     True
     """
+    if sources is None:
+        wanted = tuple(SOURCES)
+    else:
+        wanted = (sources,) if isinstance(sources, str) else tuple(sources)
+        unknown = [name for name in wanted if name not in SOURCES]
+        if unknown or not wanted:
+            raise ValueError(f"sources must be names of {tuple(SOURCES)}, got {sources!r}")
     out = {}
     for name, e in perturbations(n, dt, omega, **parameters).items():
-        est = fit_lsq(e, dt, omega)
-        out[name] = est.state
+        if name in wanted:
+            out[name] = fit_lsq(e, dt, omega).state
     return out
 
 
