@@ -76,9 +76,10 @@ NBVAL := $(BIN)/python -m pytest --nbval --nbval-sanitize-with tests/nbval_sanit
 nbval: $(STAMP)
 	$(NBVAL) notebooks
 
-# The test command's nbval in two halves that run side by side: the studies of real recordings
-# (the costliest notebooks) and the rest.
-NB_STUDIES := $(wildcard notebooks/07*.ipynb)
+# The test command's nbval in two halves of about equal cost that run side by side: the chapters of
+# Monte Carlo studies and measured costs (4 to 7b), and the rest (the derivations, chapter 8, the
+# scorecard).
+NB_STUDIES := $(wildcard notebooks/0[4-7]*.ipynb)
 nbval-studies: $(STAMP)
 	$(NBVAL) $(NB_STUDIES)
 
