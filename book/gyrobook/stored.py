@@ -61,7 +61,10 @@ TOLERANCE = {"R": 1e-4, "se": 1e-4, "chaotic R": 1.0, "chaotic se": 0.1}
 """How far a recomputed answer may be from the stored one: R-hat in units of its stored standard
 error, the standard error relative to itself. The deterministic estimators (the paper's LSQ,
 turning points, the joint fit) move between BLAS and SIMD kernels only by rounding and by where
-the joint fit's search stops within its tolerance: 1e-4 SE holds that with room. The unscented
+the joint fit's search stops within its tolerance: recomputed under OpenBLAS's Prescott kernels
+with numpy at its X86_V2 baseline (12 records of every case of both studies), the LSQ moved by
+3e-13 SE, turning points by 1e-10 and the joint fit by 4e-6 SE (its SE by 2e-6), so 1e-4 holds
+them 25 times over. The unscented
 filter of :data:`gyrograv.studies.departures.CHAOTIC` takes another path on many records when a
 rounding differs: between this machine's kernels and OpenBLAS's Prescott kernels with numpy at its
 X86_V2 baseline, its R-hat moved on 1,048 of 1,800 records, by up to 0.35 SE (its standard error
