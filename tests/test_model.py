@@ -207,3 +207,48 @@ def test_jacobian_columns_follow_the_cases():
     for name in ("everything", "frequency", None):   # "frequency" once meant the frequency unknown: no longer a name
         with pytest.raises(ValueError, match="case must be one of"):
             case_name(name)
+
+
+def test_joint_signal_is_the_signal_with_the_drift_and_its_jacobian_signal_jacobians_columns():
+    """Without the harmonic and the chirp the joint fit's signal is :func:`signal` plus r t, and its Jacobian's
+    columns are :func:`signal_jacobian`'s to the bit (the fit's covariance and the noise criteria take them)."""
+    from gyrograv.model.motion import joint_signal, joint_signal_jacobian
+
+    t = np.linspace(0.0, 1000.0, 51)
+    A, beta = 0.02, 0.6
+    Ac, As = A * math.cos(beta), A * math.sin(beta)
+    assert np.array_equal(joint_signal(t, 1e-4, A, beta, W0, 2e-5, 5e-4, 300.0, r=3e-9),
+                          signal(t, 1e-4, Ac, As, W0, 2e-5, 5e-4, 300.0) + 3e-9 * t)
+    for case, names in CASES.items():
+        curve, J = joint_signal_jacobian(t, (*names, "r"), 1e-4, A, beta, W0, 2e-5, 5e-4, 300.0, r=3e-9)
+        assert np.array_equal(curve, joint_signal(t, 1e-4, A, beta, W0, 2e-5, 5e-4, 300.0, r=3e-9))
+        assert np.array_equal(J[:, :-1], signal_jacobian(t, R=1e-4, A=A, beta=beta, omega=W0, xi=2e-5, D=5e-4, tau=300.0,
+                                                         case=case))
+        assert np.array_equal(J[:, -1], t)
+
+
+def test_joint_signal_jacobian_is_the_derivative_of_the_joint_signal():
+    """With the third harmonic, the chirp, the drift and the transient: every column is the central difference
+    of :func:`joint_signal` by its parameter (the chirp's delta(t) held fixed, as the fit treats it), to the
+    difference's own error (step h = 1e-5 of the parameter: truncation h^2 ~ 1e-10, rounding ~1e-11 of the
+    signal over h)."""
+    from gyrograv.model.motion import JOINT_PARAMETERS, joint_signal, joint_signal_jacobian
+
+    t = np.linspace(0.0, 1500.0, 61)
+    x = {"R": 1e-4, "Ac": 0.15, "As": -0.08, "omega": W0, "xi": 4e-5, "D": 5e-4, "tau": 300.0, "r": 2e-9,
+         "H3s": 3e-5, "H3c": -1e-5}
+    chirp = (-W0 * 0.17**2 / 16, 4e-5)
+
+    def curve(p):
+        return joint_signal(t, p["R"], math.hypot(p["Ac"], p["As"]), math.atan2(p["As"], p["Ac"]), p["omega"], p["xi"],
+                            p["D"], p["tau"], r=p["r"], h3=(p["H3s"], p["H3c"]), chirp=chirp)
+
+    value, J = joint_signal_jacobian(t, JOINT_PARAMETERS, x["R"], math.hypot(x["Ac"], x["As"]),
+                                     math.atan2(x["As"], x["Ac"]), x["omega"], x["xi"], x["D"], x["tau"], r=x["r"],
+                                     h3=(x["H3s"], x["H3c"]), chirp=chirp)
+    np.testing.assert_allclose(value, curve(x), rtol=0, atol=1e-17)
+    for k, name in enumerate(JOINT_PARAMETERS):
+        h = 1e-5 * abs(x[name])
+        up, down = dict(x, **{name: x[name] + h}), dict(x, **{name: x[name] - h})
+        numeric = (curve(up) - curve(down)) / (2 * h)
+        np.testing.assert_allclose(J[:, k], numeric, rtol=1e-6, atol=1e-6 * np.max(np.abs(numeric)), err_msg=name)

@@ -21,7 +21,10 @@ The fitted signal, the one model every estimator, the Cramer-Rao bound and the c
 share, is written here once: :func:`signal` evaluates it, :func:`signal_gradient`,
 :func:`signal_hessian` and :func:`signal_jacobian` differentiate it in closed form, and
 :func:`symbolic_signal` is the same signal in sympy (the independent route the tests hold the closed
-forms to).
+forms to). The joint fit's signal adds a drift of the zero and the first-order Lindstedt terms of a
+large swing (its third harmonic, and the phase :func:`chirp_phase` that its decaying amplitude bends):
+:func:`joint_signal` evaluates it, and :func:`joint_signal_jacobian` gives it with its Jacobian in
+one evaluation, what a fit needs at its solution.
 
 Units: radians and seconds throughout.
 """
@@ -41,6 +44,10 @@ __all__ = [
     "simulate",
     "signal",
     "signal_jacobian",
+    "joint_signal",
+    "joint_signal_jacobian",
+    "JOINT_PARAMETERS",
+    "chirp_phase",
     "symbolic_signal",
     "CASES",
     "case_name",
@@ -408,6 +415,160 @@ def signal_jacobian(t, *, R: float, A: float, beta: float, omega: float, xi: flo
     tau_eval = tau if math.isfinite(tau) else 1.0  # D = 0 then: the disturbance columns are not used
     gradient = signal_gradient(t, R, Ac, As, omega, xi, D, tau_eval)
     return np.column_stack([gradient[name] for name in CASES[case]]).astype(float)
+
+
+def chirp_phase(t, c: float, xi_c: float):
+    """delta(t) = c ((1 - e^{-2 xi_c t}) / (2 xi_c) - t), c t^2 xi_c to first order (0 where c is 0):
+    the phase that a damped pendulum's amplitude-dependent frequency adds to a constant-frequency
+    swing (see :func:`gyrograv.estimators.joint.fit_joint`'s ``chirp``).
+
+    Parameters
+    ----------
+    t : array_like
+        Times from the first sample, s.
+    c : float
+        Rate, rad/s (c = -omega0 A^2 / 16 for the pendulum).
+    xi_c : float
+        Damping of the amplitude, 1/s.
+
+    Returns
+    -------
+    numpy.ndarray
+        delta(t), radians, shaped like ``t``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.model.motion import chirp_phase
+    >>> [round(float(d), 6) + 0.0 for d in chirp_phase(np.array([0.0, 100.0]), -1e-3, 1e-3)]
+    [0.0, 0.009365]
+    """
+    if c == 0.0:
+        return 0.0
+    t = np.asarray(t, dtype=float)
+    if xi_c == 0.0:
+        return np.zeros_like(t)
+    return c * (-np.expm1(-2 * xi_c * t) / (2 * xi_c) - t)
+
+
+def _harmonic(t, omega, xi, h3s, h3c, delta=0.0):
+    """The third harmonic e^{-3 xi t} (h3s sin 3 theta + h3c cos 3 theta), theta = omega t + delta (0 when both are 0)."""
+    if h3s == 0.0 and h3c == 0.0:
+        return 0.0
+    t = np.asarray(t, dtype=float)
+    theta = omega * t + delta
+    return np.exp(-3 * xi * t) * (h3s * np.sin(3 * theta) + h3c * np.cos(3 * theta))
+
+
+JOINT_PARAMETERS = ("R", "Ac", "As", "omega", "xi", "D", "tau", "r", "H3s", "H3c")
+"""The parameters of the joint fit's signal (:func:`joint_signal`): those of :data:`SIGNAL_PARAMETERS`,
+the drift's rate r and the third harmonic's H3s and H3c, in the order of the joint fit's covariance."""
+
+
+def joint_signal(t, R: float, A: float, beta: float, omega: float, xi: float = 0.0, D: float = 0.0,
+                 tau: float = math.inf, *, r: float = 0.0, h3=(0.0, 0.0), chirp=(0.0, 0.0)) -> np.ndarray:
+    """The joint fit's signal: :func:`signal` with a drift of the zero r t, the pendulum's third harmonic
+    e^{-3 xi t} (H3s sin 3 theta + H3c cos 3 theta), and the swing's phase theta = omega t + delta(t) bent by
+    the chirp (c, xi_c) of :func:`chirp_phase` (the first-order Lindstedt solution of a large swing).
+
+    Ac = A cos beta and As = A sin beta, as in :func:`signal_jacobian`. Nothing is validated (the
+    fitted curve of :class:`gyrograv.estimators.joint.JointEstimate`, and its residuals in the fit).
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Times from the first sample, s.
+    R, A, beta, omega, xi, D, tau : float
+        As :func:`signal`, with the oscillation's amplitude and phase (rad, rad).
+    r : float
+        The drift's rate, rad/s.
+    h3 : (float, float)
+        The third harmonic's (H3s, H3c), rad.
+    chirp : (float, float)
+        The phase bend's (c, xi_c) (:func:`chirp_phase`); (0, 0) bends nothing.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shaped like ``t``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.model.motion import joint_signal, signal
+    >>> t = np.arange(5.0)
+    >>> bool(np.array_equal(joint_signal(t, 1.0, 2.0, 0.0, 0.3), signal(t, 1.0, 2.0, 0.0, 0.3)))
+    True
+    >>> (joint_signal(t, 0.0, 0.0, 0.0, 0.3, r=0.5) - t / 2).tolist()
+    [0.0, 0.0, 0.0, 0.0, 0.0]
+    """
+    delta = chirp_phase(t, *chirp)
+    Ac, As = A * math.cos(beta), A * math.sin(beta)
+    if np.ndim(delta):  # the swing's phase bent by the pendulum's decaying amplitude
+        decay = np.exp(-xi * t)
+        out = R + decay * (Ac * np.sin(omega * t + delta) + As * np.cos(omega * t + delta))
+        if D != 0.0 and math.isfinite(tau):
+            out = out + D * np.exp(-t / tau)
+    else:
+        out = signal(t, R, Ac, As, omega, xi, D, tau)
+    out = out + r * t if r != 0.0 else out
+    with np.errstate(over="ignore", invalid="ignore"):
+        return out + _harmonic(t, omega, xi, h3[0], h3[1], delta)
+
+
+def joint_signal_jacobian(t, names, R: float, A: float, beta: float, omega: float, xi: float = 0.0, D: float = 0.0,
+                          tau: float = math.inf, *, r: float = 0.0, h3=(0.0, 0.0),
+                          chirp=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`joint_signal` and its Jacobian over ``names`` at one point, in one evaluation: what a fit
+    needs at its solution (the residuals, and the covariance from the Jacobian).
+
+    The columns are :func:`signal_gradient`'s (as :func:`signal_jacobian`'s, the same numbers where the
+    signal has neither the harmonic nor the chirp), with the drift's column t, the harmonic's columns and
+    its share of the omega and xi columns; with the chirp, the swing's columns are taken at the bent
+    phase and its derivatives by omega and xi treat delta(t) as fixed. Nothing is validated; overflow
+    (a damping far out of scale) is left in the values, as inf or NaN, for the caller to refuse.
+
+    Parameters
+    ----------
+    t : numpy.ndarray, (n,)
+        Times from the first sample, s.
+    names : sequence of str
+        The parameters of the columns, of :data:`JOINT_PARAMETERS`.
+    R, A, beta, omega, xi, D, tau, r, h3, chirp
+        As :func:`joint_signal`.
+
+    Returns
+    -------
+    curve : numpy.ndarray, (n,)
+    jacobian : numpy.ndarray, (n, len(names))
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.model.motion import joint_signal_jacobian, signal_jacobian
+    >>> t = np.arange(5.0)
+    >>> curve, J = joint_signal_jacobian(t, ("R", "Ac", "As", "omega"), 0.0, 0.01, 0.3, 0.1)
+    >>> bool(np.array_equal(J, signal_jacobian(t, R=0.0, A=0.01, beta=0.3, omega=0.1, case="frequency_unknown")))
+    True
+    """
+    curve = joint_signal(t, R, A, beta, omega, xi, D, tau, r=r, h3=h3, chirp=chirp)
+    Ac, As = A * math.cos(beta), A * math.sin(beta)
+    g = signal_gradient(t, R, Ac, As, omega, xi, D, tau if math.isfinite(tau) else 1.0)
+    delta = chirp_phase(t, *chirp)
+    with np.errstate(over="ignore", invalid="ignore"):
+        if np.ndim(delta):  # the swing's columns at the bent phase omega t + delta
+            decay = np.exp(-xi * t)
+            sn, cs = np.sin(omega * t + delta), np.cos(omega * t + delta)
+            g.update(Ac=decay * sn, As=decay * cs, omega=t * decay * (Ac * cs - As * sn),
+                     xi=-t * decay * (Ac * sn + As * cs))
+        g["r"] = t
+        if "H3s" in names:
+            d3 = np.exp(-3 * xi * t)
+            s3, c3 = d3 * np.sin(3 * (omega * t + delta)), d3 * np.cos(3 * (omega * t + delta))
+            g["omega"] = g["omega"] + 3 * t * (h3[0] * c3 - h3[1] * s3)
+            g["xi"] = g["xi"] - 3 * t * (h3[0] * s3 + h3[1] * c3)
+            g["H3s"], g["H3c"] = s3, c3
+    return curve, np.column_stack([g[name] for name in names]).astype(float)
 
 
 @cache
