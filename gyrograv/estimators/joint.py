@@ -28,7 +28,7 @@ from scipy.optimize import least_squares
 
 from .. import _validation as v
 from .lsq import amplitude_phase_standard_errors
-from ..model.motion import sample_times, signal, signal_jacobian
+from ..model.motion import chirp_phase, joint_signal, joint_signal_jacobian, sample_times, signal
 from ..result import Result
 
 __all__ = ["JointEstimate", "JointBatch", "fit_joint", "fit_joint_batch", "fit_joint_linearised",
@@ -47,6 +47,8 @@ class JointEstimate(Result):
     inf, the covariance being unknown), the period's from omega's; ``standard_error``
     is R's. ``converged`` says whether the solver met its tolerances. ``epoch`` is the first stamp
     the fit was given (0 for ``dt``): ``fitted(t)`` takes times on that clock (``gyrograv.result``).
+    A fit of one record (:func:`fit_joint`) keeps what it computed at its solution (``residuals``,
+    ``whitened``, ``jacobian``); the estimates of a batch keep none of them.
 
     Attributes
     ----------
@@ -85,6 +87,14 @@ class JointEstimate(Result):
         The fixed phase bend (c, xi_c) of ``chirp_phase``, rad/s and 1/s ((0, 0): none).
     epoch : float
         The first stamp the fit was given, s (0 for ``dt``).
+    residuals : ndarray, shape (n,), or None
+        The record less the fitted curve at its times, radians (None for a batch's estimate).
+    whitened : ndarray, shape (n,), or None
+        The residuals whitened by the noise model of ``whiten`` (the residuals themselves under
+        white noise).
+    jacobian : ndarray, shape (n, p), or None
+        The model's Jacobian over ``names`` at the solution, whitened the same way: ``covariance``
+        is the residuals' variance times (J^T J)^-1 of it.
 
     Examples
     --------
@@ -117,6 +127,9 @@ class JointEstimate(Result):
     h3c: float = 0.0
     chirp: tuple = (0.0, 0.0)
     epoch: float = 0.0
+    residuals: np.ndarray | None = field(default=None, compare=False, repr=False)
+    whitened: np.ndarray | None = field(default=None, compare=False, repr=False)
+    jacobian: np.ndarray | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self):
         # the derived parameters' standard errors, always recomputed from the covariance (a rescaled or
@@ -149,9 +162,6 @@ class JointEstimate(Result):
                 out["period"] = float(2 * np.pi / np.float64(self.omega))
         return out
 
-    def _phase_shift(self, t):
-        return chirp_phase(t, *self.chirp)
-
     @property
     def standard_error(self) -> float:
         """The standard error of R (``standard_errors["R"]``; NaN where the fit gives none)."""
@@ -178,18 +188,9 @@ class JointEstimate(Result):
 
     def curve(self, t: np.ndarray) -> np.ndarray:
         """:meth:`fitted` at times ``t`` from the first sample (s), for a kernel that has checked ``t``: the
-        signal, unchecked (values that overflow come back as they are)."""
-        delta = self._phase_shift(t)
-        if np.ndim(delta):  # the swing's phase bent by the pendulum's decaying amplitude
-            decay = np.exp(-self.xi * t)
-            out = self.R + decay * (self.Ac * np.sin(self.omega * t + delta) + self.As * np.cos(self.omega * t + delta))
-            if self.D != 0.0 and math.isfinite(self.tau):
-                out = out + self.D * np.exp(-t / self.tau)
-        else:
-            out = signal(t, self.R, self.Ac, self.As, self.omega, self.xi, self.D, self.tau)
-        out = out + self.r * t if self.r != 0.0 else out
-        with np.errstate(over="ignore", invalid="ignore"):
-            return out + _harmonic(t, self.omega, self.xi, self.h3s, self.h3c, delta)
+        signal (:func:`gyrograv.model.motion.joint_signal`), unchecked (values that overflow come back as they are)."""
+        return joint_signal(t, self.R, self.A, self.beta, self.omega, self.xi, self.D, self.tau, r=self.r,
+                            h3=(self.h3s, self.h3c), chirp=self.chirp)
 
     def physical_parameters(self) -> tuple[dict, dict]:
         """The parameters as a user reads them, and their standard errors: two dicts over R, A, beta,
@@ -749,19 +750,20 @@ def _tau_start(t, tau_guess):
 
 def _fit_joint(psi, t, omega_guess, omega_search, tau0, *, damping, disturbance, raise_on_failure, start,
                nonnegative_damping, whiten, tolerance, drift=False, tau_lower=None, harmonic=False,
-               chirp=None) -> JointEstimate:
-    """:func:`fit_joint` on a checked record (n,), its times from 0 and checked settings."""
+               chirp=None, keep=True) -> JointEstimate:
+    """:func:`fit_joint` on a checked record (n,), its times from 0 and checked settings (``keep``: as
+    :func:`_package`)."""
     T = t[-1]
     # The solver's tolerances are absolute in parts of the cost: fit the record in units of its own
     # largest value, so that the answer does not depend on the units of psi (radians, or psi * 1e-6).
     level = float(np.max(np.abs(psi)))
     level = level if level > 0 else 1.0
-    psi = psi / level
-    target = psi if whiten is None else whiten(psi)
+    y = psi / level
+    target = y if whiten is None else whiten(y)
     delta = 0.0 if chirp is None else chirp_phase(t, *chirp)
 
     if start is None:
-        omega0, xi0 = _scan_omega(target, t, omega_guess, omega_search, disturbance, tau0, whiten, raw=psi, drift=drift,
+        omega0, xi0 = _scan_omega(target, t, omega_guess, omega_search, disturbance, tau0, whiten, raw=y, drift=drift,
                                   delta=delta), 0.0
     else:
         if isinstance(start, JointEstimate):
@@ -785,26 +787,12 @@ def _fit_joint(psi, t, omega_guess, omega_search, tau0, *, damping, disturbance,
     problem = "" if converged else f"the solver stopped without converging ({fit.message})"
     if converged and disturbance and (fit.active_mask[-1] != 0 or _at_bound(fit.x[-1], tau_lower)):
         converged, problem = False, _TAU_AT_BOUND
-    est = _package(t, omega, xi, tau, coef, res, damping=damping, disturbance=disturbance, converged=converged,
+    return _package(t, omega, xi, tau, coef, res, damping=damping, disturbance=disturbance, converged=converged,
                    message=str(fit.message) if converged else problem, raise_on_failure=raise_on_failure,
-                   psi=psi, whiten=whiten, drift=drift, harmonic=harmonic, chirp=chirp)
-    return _rescaled(est, level) if level != 1.0 else est
+                   psi=psi, level=level, whiten=whiten, drift=drift, harmonic=harmonic, chirp=chirp, keep=keep)
 
 
 _ANGLE_PARAMETERS = ("R", "Ac", "As", "D", "r", "H3s", "H3c")
-
-
-def _rescaled(est: JointEstimate, level: float) -> JointEstimate:
-    """The estimate of a record divided by ``level``, in the record's own units."""
-    f = np.array([level if name in _ANGLE_PARAMETERS else 1.0 for name in est.names])
-    with np.errstate(over="ignore", invalid="ignore"):
-        covariance = est.covariance * np.outer(f, f)
-    se = {name: float(value) * (level if name in _ANGLE_PARAMETERS else 1.0) for name, value in est.standard_errors.items()}
-    if est.converged and not all(math.isfinite(x) for x in (est.R * level, est.A * level, est.D * level)):
-        raise ValueError(f"psi reaches {level!r}: the fitted offset and amplitude overflow double precision in its units")
-    return dataclasses.replace(est, R=est.R * level, A=est.A * level, D=est.D * level, r=est.r * level, h3s=est.h3s * level,
-                               h3c=est.h3c * level, covariance=covariance,
-                               standard_errors=se, residual_rms=est.residual_rms * level)
 
 
 _TAU_LOWER, _TAU_UPPER = 1e-2, 1e3  # bounds of T / tau
@@ -817,132 +805,74 @@ def _at_bound(t_over_tau: float, tau_lower: float | None = None) -> bool:
     return bool(t_over_tau <= 1.02 * lower or t_over_tau >= 0.98 * _TAU_UPPER)
 
 
-def chirp_phase(t, c: float, xi_c: float):
-    """delta(t) = c ((1 - e^{-2 xi_c t}) / (2 xi_c) - t), c t^2 xi_c to first order (0 where c is 0):
-    the phase that a damped pendulum's amplitude-dependent frequency adds to a constant-frequency
-    swing (see :func:`fit_joint`'s ``chirp``).
-
-    Parameters
-    ----------
-    t : array_like
-        Times from the first sample, s.
-    c : float
-        Rate, rad/s (c = -omega0 A^2 / 16 for the pendulum).
-    xi_c : float
-        Damping of the amplitude, 1/s.
-
-    Returns
-    -------
-    numpy.ndarray
-        delta(t), radians, shaped like ``t``.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from gyrograv.estimators.joint import chirp_phase
-    >>> [round(float(d), 6) + 0.0 for d in chirp_phase(np.array([0.0, 100.0]), -1e-3, 1e-3)]
-    [0.0, 0.009365]
-    """
-    if c == 0.0:
-        return 0.0
-    t = np.asarray(t, dtype=float)
-    if xi_c == 0.0:
-        return np.zeros_like(t)
-    return c * (-np.expm1(-2 * xi_c * t) / (2 * xi_c) - t)
-
-
-def _harmonic(t, omega, xi, h3s, h3c, delta=0.0):
-    """The third harmonic e^{-3 xi t} (h3s sin 3 theta + h3c cos 3 theta), theta = omega t + delta (0 when both are 0)."""
-    if h3s == 0.0 and h3c == 0.0:
-        return 0.0
-    t = np.asarray(t, dtype=float)
-    theta = omega * t + delta
-    return np.exp(-3 * xi * t) * (h3s * np.sin(3 * theta) + h3c * np.cos(3 * theta))
-
-
-def _extend_jacobian(J, t, omega, xi, damping, drift, h3, delta=0.0):
-    """J of the signal model with the drift's column t and the third harmonic's columns (and its share
-    of the omega and xi columns) added, in the order of the names (R, Ac, As, omega, xi, D, tau, r, H3s, H3c)."""
-    if drift:
-        J = np.column_stack([J, t])
-    if h3 is not None:
-        d3 = np.exp(-3 * xi * t)
-        s3, c3 = d3 * np.sin(3 * (omega * t + delta)), d3 * np.cos(3 * (omega * t + delta))
-        J = J.copy()
-        J[:, 3] += 3 * t * (h3[0] * c3 - h3[1] * s3)
-        if damping:
-            J[:, 4] += -3 * t * (h3[0] * s3 + h3[1] * c3)
-        J = np.column_stack([J, s3, c3])
-    return J
-
-
 def _package(t, omega, xi, tau, coef, res, *, damping, disturbance, converged, message, raise_on_failure,
-             psi=None, whiten=None, drift=False, harmonic=False, chirp=None):
-    """A JointEstimate from the solution: the covariance from the full model's Jacobian there.
+             psi, level=1.0, whiten=None, drift=False, harmonic=False, chirp=None, keep=True):
+    """A JointEstimate from the solution, in the record's units.
 
-    ``res`` are the (whitened, with ``whiten``) residuals of the fit; ``psi`` the raw record,
-    needed with ``whiten`` for the raw residual RMS.
+    ``coef`` and ``res`` are the linear parameters and the (whitened, with ``whiten``) residuals of the
+    projected fit of the record divided by ``level``; ``psi`` is the record itself. The fitted curve and the
+    model's Jacobian come from one evaluation at the solution (:func:`gyrograv.model.motion.joint_signal_jacobian`),
+    whitened together in one call; the covariance is sigma^2 (J^T J)^-1 of that Jacobian. With ``keep`` the
+    estimate holds its residuals, their whitened form and the whitened Jacobian (a batch's estimates do not).
     """
-    n = t.size
-    problem = message
     R, Ac, As = coef[:3]
-    D = float(coef[3]) if disturbance else 0.0
-    rate = float(coef[3 + int(disturbance)]) if drift else 0.0
-    h3 = (float(coef[-2]), float(coef[-1])) if harmonic else (0.0, 0.0)
     A, beta = math.hypot(Ac, As), math.atan2(As, Ac)
-    case = ("frequency_damping_disturbance_unknown" if disturbance
-            else "frequency_and_damping_unknown" if damping else "frequency_unknown")
-    J = signal_jacobian(t, R=R, A=A, beta=beta, omega=omega, xi=xi, D=D, tau=tau if disturbance else math.inf, case=case)
-    if disturbance and not damping:  # the damping column is fixed at xi = 0: drop it
-        J = np.delete(J, 4, axis=1)
-    delta = 0.0 if chirp is None else chirp_phase(t, *chirp)
-    if np.ndim(delta):  # the phase bent by the chirp: the swing's columns at omega t + delta
-        decay = np.exp(-xi * t)
-        sn, cs = np.sin(omega * t + delta), np.cos(omega * t + delta)
-        J = J.copy()
-        J[:, 1], J[:, 2] = decay * sn, decay * cs
-        J[:, 3] = t * decay * (Ac * cs - As * sn)
-        if damping:
-            J[:, 4] = -t * decay * (Ac * sn + As * cs)
-    J = _extend_jacobian(J, t, omega, xi, damping, drift, h3 if harmonic else None, delta)
-    raw = res
-    if whiten is not None:
-        J = whiten(J.T).T
-        raw = psi - JointEstimate(R=float(R), A=A, beta=beta, omega=float(omega), xi=float(xi), D=D,
-                                  tau=float(tau) if disturbance else math.inf, covariance=np.zeros((1, 1)), names=(),
-                                  standard_errors={}, residual_rms=0.0, converged=True, message="", r=rate,
-                                  h3s=h3[0], h3c=h3[1], chirp=chirp or (0.0, 0.0)).fitted(t)
+    R, A = float(R) * level, A * level
+    D = float(coef[3]) * level if disturbance else 0.0
+    rate = float(coef[3 + int(disturbance)]) * level if drift else 0.0
+    h3 = (float(coef[-2]) * level, float(coef[-1]) * level) if harmonic else (0.0, 0.0)
+    tau = float(tau) if disturbance else math.inf
+    if converged and not all(math.isfinite(x) for x in (R, A, D)):
+        raise ValueError(f"psi reaches {level!r}: the fitted offset and amplitude overflow double precision in its units")
     names = ["R", "Ac", "As", "omega"] + (["xi"] if damping else []) + (["D", "tau"] if disturbance else []) \
         + (["r"] if drift else []) + (["H3s", "H3c"] if harmonic else [])
-    dof = n - len(names)
-    sigma2 = float(res @ res) / dof
+    with np.errstate(over="ignore", invalid="ignore"):  # a solution far out of scale: refused below as non-finite
+        curve, J = joint_signal_jacobian(t, names, R, A, beta, float(omega), float(xi), D, tau, r=rate, h3=h3,
+                                         chirp=chirp or (0.0, 0.0))
+        raw = psi - curve
+    white = raw
+    if whiten is not None:  # one call whitens the Jacobian and the residuals
+        stacked = whiten(np.vstack([J.T, raw]))
+        J, white = stacked[:-1].T, stacked[-1]
+    # in the units of the fit (the record over level): the angles' columns as they are, the others over level
+    f = np.array([level if name in _ANGLE_PARAMETERS else 1.0 for name in names])
+    finite = all(math.isfinite(float(x)) for x in (*coef, omega, xi))
+    covariance, converged, problem = _covariance(J * (f / level), res, names, converged, message, finite)
+    if not converged and raise_on_failure:
+        raise ValueError(f"the joint fit failed: {problem}")
+    se = {name: float(value) * fk for name, value, fk in zip(names, np.sqrt(np.diag(covariance)), f)}
+    with np.errstate(over="ignore", invalid="ignore"):
+        covariance = covariance * np.outer(f, f)
+    rms = float(np.sqrt(np.mean(res**2))) * level if whiten is None else float(np.sqrt(np.mean(raw**2)))
+    arrays = dict(residuals=raw, whitened=white, jacobian=J) if keep else {}
+    return JointEstimate(R=R, A=A, beta=beta, omega=float(omega), xi=float(xi), D=D, tau=tau, covariance=covariance,
+                         names=tuple(names), standard_errors=se, residual_rms=rms, converged=converged,
+                         message=str(problem), r=rate, h3s=h3[0], h3c=h3[1], chirp=chirp or (0.0, 0.0), **arrays)
+
+
+def _covariance(J, res, names, converged, problem, finite):
+    """sigma^2 (J^T J)^-1 of the fit's Jacobian ``J`` and whitened residuals ``res`` (in the fit's units), and
+    whether the fit still counts as converged (the parameters finite and identifiable), with the problem if not."""
+    p = len(names)
+    sigma2 = float(res @ res) / (res.size - p)
     scale = np.linalg.norm(J, axis=0)
     scale[scale == 0] = 1.0
-    finite = bool(np.all(np.isfinite(J))) and all(math.isfinite(float(x)) for x in (*coef, omega, xi))
+    finite = finite and bool(np.all(np.isfinite(J)))
     sv = np.linalg.svd(J / scale, compute_uv=False) if finite else np.array([1.0, 0.0])
     if converged and not finite:
         converged, problem = False, "the fit ran to non-finite parameters (the record is far out of scale or degenerate)"
     if not converged:
-        covariance = np.full((len(names), len(names)), np.inf)
-    elif sv[-1] <= 1e-10 * sv[0]:
-        converged = False
-        problem = (f"the parameters {names} are not identifiable from this record (condition number "
-                   f"{sv[0] / max(sv[-1], 1e-300):.1e}); fit fewer of them or use a longer record")
-        covariance = np.full((len(names), len(names)), np.inf)
-    else:
-        Js = J / scale
-        covariance = sigma2 * np.linalg.inv(Js.T @ Js) / np.outer(scale, scale)
-        if not (np.all(np.isfinite(covariance)) and np.all(np.diag(covariance) >= 0)):
-            converged = False
-            problem = "the covariance of the parameters came out non-finite or negative: they are not identifiable"
-            covariance = np.full((len(names), len(names)), np.inf)
-    if not converged and raise_on_failure:
-        raise ValueError(f"the joint fit failed: {problem}")
-    se = dict(zip(names, np.sqrt(np.diag(covariance))))
-    return JointEstimate(R=float(R), A=A, beta=beta, omega=float(omega), xi=float(xi), D=D,
-                         tau=float(tau) if disturbance else math.inf, covariance=covariance, names=tuple(names),
-                         standard_errors=se, residual_rms=float(np.sqrt(np.mean(raw**2))), converged=converged,
-                         message=str(problem), r=rate, h3s=h3[0], h3c=h3[1], chirp=chirp or (0.0, 0.0))
+        return np.full((p, p), np.inf), converged, problem
+    if sv[-1] <= 1e-10 * sv[0]:
+        return np.full((p, p), np.inf), False, (
+            f"the parameters {names} are not identifiable from this record (condition number "
+            f"{sv[0] / max(sv[-1], 1e-300):.1e}); fit fewer of them or use a longer record")
+    Js = J / scale
+    covariance = sigma2 * np.linalg.inv(Js.T @ Js) / np.outer(scale, scale)
+    if not (np.all(np.isfinite(covariance)) and np.all(np.diag(covariance) >= 0)):
+        return np.full((p, p), np.inf), False, ("the covariance of the parameters came out non-finite or negative: "
+                                                "they are not identifiable")
+    return covariance, converged, problem
 
 
 def _batch_projection(psi, t, omega_start, damping, disturbance, Z, whiten=None, drift=False, harmonic=False,
@@ -1148,7 +1078,7 @@ def _single_fits(n, t, omega_guess, omega_search, tau_guess, *, damping, disturb
     def single(psi, *, raise_on_failure, start=None, tolerance=1e-15):
         return _fit_joint(psi, grid, omega_guess, omega_search, tau0, damping=damping, disturbance=disturbance,
                           raise_on_failure=raise_on_failure, start=start, nonnegative_damping=nonnegative_damping,
-                          whiten=None, tolerance=tolerance)
+                          whiten=None, tolerance=tolerance, keep=False)
 
     return single
 
@@ -1226,7 +1156,7 @@ def fit_joint_batch(records, dt: float | None = None, omega_guess: float | None 
             converged = not (disturbance and _at_bound(Z[i, -1]))
             out.append(_package(t, omega, xi, tau, coef[i], res[i], damping=damping, disturbance=disturbance,
                                 converged=converged, message="converged (batched Levenberg-Marquardt)" if converged else _TAU_AT_BOUND,
-                                raise_on_failure=raise_on_failure))
+                                raise_on_failure=raise_on_failure, psi=psi[i], keep=False))
     return [_on_clock(est, epoch) for est in out]
 
 

@@ -155,6 +155,7 @@ class Fit(Result):
     _curve: object = field(default=None, compare=False)
     spikes: object = field(default=None, compare=False, repr=False)
     _whitened: object = field(default=None, compare=False, repr=False)  # whitened residuals, for the spike rule
+    _residuals: object = field(default=None, compare=False, repr=False)  # and the residuals themselves
 
     def __post_init__(self):
         # R first in both dicts, as the result reports it: a fit that gives R no standard error (it did not
@@ -515,7 +516,7 @@ def _fit_after_checks(record, period, method, disturbance, noise, reject_spikes,
     if method == "joint":
         fit = _joint_result(psi, times, epoch, period, disturbance, noise, rejected, notes, start, drift)
         if reject_spikes and fit.converged:
-            late = _residual_spikes(psi - fit.fitted(record.stamps), fit._whitened)
+            late = _residual_spikes(fit._residuals, fit._whitened)
             if late.any():  # spikes the raw-record search missed: drop them too and fit again
                 rejected += int(late.sum())
                 record = record.kept(~late)
@@ -583,7 +584,7 @@ def _joint_result(psi, t, epoch, period, disturbance, noise, rejected, notes, st
     notes = notes + list(chosen.notes)
     warnings = list(chosen.warnings)
     d, more = _diagnostics(wres)
-    warnings += more + _misfit_warning(psi - j.curve(t), j.residual_rms)
+    warnings += more + _misfit_warning(j.residuals, j.residual_rms)
     params, ses = j.physical_parameters()
     params["R"], ses["R"] = R, standard_error
     if j.converged and j.residual_rms > params["A"]:
@@ -612,7 +613,8 @@ def _joint_result(psi, t, epoch, period, disturbance, noise, rejected, notes, st
                noise_model=model.describe(), parameters=params, standard_errors=ses, n=int(psi.size),
                rejected=rejected, observation_time=T, periods=T / params["period"], residual_rms=j.residual_rms,
                lag1_autocorrelation=d["lag1_autocorrelation"], whiteness_p_value=d["whiteness_p_value"],
-               warnings=tuple(warnings), notes=tuple(notes), epoch=epoch, _curve=j.fitted, _whitened=wres)
+               warnings=tuple(warnings), notes=tuple(notes), epoch=epoch, _curve=j.curve, _whitened=wres,
+               _residuals=j.residuals)
 
 
 def _linear_result(psi, t, epoch, period, method, noise, rejected, notes, check_bias=False):

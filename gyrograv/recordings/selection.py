@@ -180,21 +180,21 @@ def _signal_name(key) -> str:
             (False, True): "drift R + r t", (True, True): "transient and drift"}[key]
 
 
-def _joint_jacobian(t, j: JointEstimate) -> np.ndarray:
-    """The n x p Jacobian of a joint fit's signal at ``t`` (with the drift's column where it has one)."""
+def _design(t, j: JointEstimate, model: NoiseModel = WHITE) -> np.ndarray:
+    """The Jacobian with which the noise criteria weigh a fit's residuals (the restricted likelihood of
+    :func:`gyrograv.noise.estimate_noise`, the HAC sandwich), whitened as the fit was under ``model``: the
+    fit's own (``j.jacobian``, from its one evaluation at the solution). For a large swing, whose fit has
+    the Lindstedt terms, the Jacobian of the small-oscillation signal (with the drift's column where it has
+    one), as these criteria have always taken it there."""
+    if "H3s" not in j.names:
+        return j.jacobian
     disturbance = math.isfinite(j.tau)
     case = "frequency_damping_disturbance_unknown" if disturbance else "frequency_and_damping_unknown"
     J = signal_jacobian(t, R=j.R, A=j.A, beta=j.beta, omega=j.omega, xi=j.xi, D=j.D,
                         tau=j.tau if disturbance else math.inf, case=case)
-    return np.column_stack([J, t]) if "r" in j.names else J
-
-
-def _whitened_rss(psi, t, j: JointEstimate, whiten):
-    """The whitened residual sum of squares of a fit, and the whitened residuals."""
-    r = psi - j.curve(t)   # t checked: the trusted curve
-    if whiten is not None:
-        r = whiten(r)
-    return float(r @ r), r
+    J = np.column_stack([J, t]) if "r" in j.names else J
+    whiten = model.whitener(t)
+    return J if whiten is None else whiten(J.T).T
 
 
 def warm_starts(start, T: float) -> dict:
@@ -304,12 +304,11 @@ class _Fitter:
     def noise_refit(self, key, j, allowed, walk):
         """The fit of one signal model under the noise chosen among ``allowed`` from its white fit's residuals
         (feasible GLS in two steps), or under the walk plus white noise with ``walk``; None where it fails."""
+        # j is a fit under white noise: its residuals and its Jacobian as they are
         if walk:
-            _, r = _whitened_rss(self.psi, self.t, j, None)
-            model, _ = _fit_rw_white(r, self.t, _joint_jacobian(self.t, j))
+            model, _ = _fit_rw_white(j.residuals, self.t, _design(self.t, j))
         elif allowed != ("white",):
-            _, r = _whitened_rss(self.psi, self.t, j, None)
-            model, _ = estimate_noise_checked(r, self.t, dof=self.n - len(j.names), design=_joint_jacobian(self.t, j),
+            model, _ = estimate_noise_checked(j.residuals, self.t, dof=self.n - len(j.names), design=_design(self.t, j),
                                               kinds=allowed)
             if model.kind == "white":
                 return (None, None) if j.message.startswith("at the bound") else (j, WHITE)
@@ -324,18 +323,14 @@ class _Fitter:
         j, model = self.noise_refit(key, j, allowed, walk)
         if j is None:
             return None
-        psi, t = self.psi, self.t
-        raw = psi - j.curve(t)
-        whiten = model.whitener(t)
-        w = raw if whiten is None else whiten(raw)
+        t, raw, w = self.t, j.residuals, j.whitened   # the fit's residuals, and whitened under its noise model
         p = whiteness(w)["whiteness_p_value"]
         k = len(j.names) + model.parameter_count
         se = model_se = float(j.standard_errors["R"])
         if math.isfinite(p) and p < ADEQUATE_P:
             # the whitened residuals are not white: the model's standard error may be too small, and the
             # HAC sandwich on them (gyrograv.noise.hac_standard_error) is taken where it is larger
-            J = _joint_jacobian(t, j)
-            se = max(se, hac_standard_error(w, J if whiten is None else whiten(J.T).T))
+            se = max(se, hac_standard_error(w, _design(t, j, model)))
         # A zero that moves from the first sample needs WALK_EVIDENCE more than the rest: the walk (as in
         # gyrograv.noise: a settling transient on AR(1) noise reads as the first steps of a walk), and the drift
         # under a two-component noise model, whose slow part already describes a slowly moving zero (there a
@@ -573,8 +568,7 @@ def select(psi, t, omega: float, *, disturbance="auto", noise: str = "auto", sta
     options = _candidates(fitter, white_fits, noise)
     if not options:
         j = fitter.fit(keys[0], None, None)
-        _, wres = _whitened_rss(psi, t, j, None)
-        return Selection(fit=j, model=WHITE, whitened=wres, R=float(j.R), standard_error=math.nan, candidates=(),
+        return Selection(fit=j, model=WHITE, whitened=j.residuals, R=float(j.R), standard_error=math.nan, candidates=(),
                          notes=tuple(notes), warnings=(f"the joint fit did not converge: {j.message}",))
     best = options[0]
     notes += _choice_notes(options, keys, disturbance)
@@ -584,8 +578,8 @@ def select(psi, t, omega: float, *, disturbance="auto", noise: str = "auto", sta
     if best.hac:
         notes.append("the whitened residuals fail the whiteness test (Ljung-Box p < "
                      f"{ADEQUATE_P:g}): the standard error is the larger of the noise model's and the HAC sandwich's")
-    model = best.model
-    rss, wres = _whitened_rss(psi, t, best.fit, model.whitener(t))
+    model, wres = best.model, best.fit.whitened   # the best fit's residuals whitened under its noise model
+    rss = float(wres @ wres)
     model = NoiseModel(model.kind, model.correlation_time, model.ratio,
                        math.sqrt(rss / max(psi.size - len(best.fit.names), 1)))
     if noise == "auto":
