@@ -120,6 +120,14 @@ def test_forced_kind_is_fitted_even_when_white_would_do():
     for kind in noise.KINDS:
         m, _ = noise.estimate_noise(e, t, kinds=(kind,))
         assert m.kind == kind and math.isfinite(m.sd)
+        # the estimators build their models unchecked (NoiseModel._trusted): each is one a user's check accepts
+        assert NoiseModel(m.kind, m.correlation_time, m.ratio, m.sd) == m and type(m.correlation_time) is float
+
+
+def test_a_trusted_model_skips_the_check_a_users_model_gets():
+    with pytest.raises(ValueError, match="correlation_time must be > 0"):
+        NoiseModel("ar1", correlation_time=0.0)
+    assert NoiseModel._trusted("ar1", 5.0) == NoiseModel("ar1", 5.0)
 
 
 def test_ljung_box_separates_white_from_correlated():

@@ -117,6 +117,15 @@ class NoiseModel:
         if self.kind in ("ar1+white", "rw+white"):
             v.positive_finite(self.ratio, "ratio")
 
+    @classmethod
+    def _trusted(cls, kind: str, correlation_time: float = 0.0, ratio: float = 0.0, sd: float = math.nan) -> NoiseModel:
+        """A model the estimators here built, not checked again: a kind of :data:`KINDS` and parameters from
+        bounded searches (finite and positive by construction). A user's model is checked (``__post_init__``)."""
+        model = object.__new__(cls)
+        for name, value in (("kind", kind), ("correlation_time", correlation_time), ("ratio", ratio), ("sd", sd)):
+            object.__setattr__(model, name, value)   # as the frozen dataclass's own __init__ sets its fields
+        return model
+
     @property
     def parameter_count(self) -> int:
         """The number of parameters this model adds to a fit's, for a criterion (BIC) that weighs signal
@@ -590,7 +599,7 @@ def _fit_ar1(e, t, design, lo, hi, like=None):
     like = _Likelihood(e, t, design) if like is None else like
     best = minimize_scalar(lambda u: -like("ar1", math.exp(u)), bounds=(lo, hi),
                            method="bounded", options={"xatol": 1e-2})
-    return NoiseModel("ar1", math.exp(best.x)), -float(best.fun)
+    return NoiseModel._trusted("ar1", math.exp(best.x)), -float(best.fun)
 
 
 def _fit_ar1_white(e, t, design, lo, hi, start_tau, like=None):
@@ -621,7 +630,7 @@ def _fit_ar1_white(e, t, design, lo, hi, start_tau, like=None):
         if hi - best.x[0] > 0.5:  # not run to the longest correlation time: the first start suffices
             break
     tau, rho = math.exp(min(max(best.x[0], lo), hi)), math.exp(min(max(best.x[1], -12.0), 12.0))
-    return NoiseModel("ar1+white", tau, rho), -float(best.fun)
+    return NoiseModel._trusted("ar1+white", tau, rho), -float(best.fun)
 
 
 def _fit_rw_white(e, t, design, like=None):
@@ -630,7 +639,7 @@ def _fit_rw_white(e, t, design, like=None):
     like = _cached_likelihood(e, t, design) if like is None else like
     best = minimize_scalar(lambda u: -like("rw+white", 0.0, math.exp(u)),
                            bounds=(lo, hi), method="bounded", options={"xatol": 1e-2})
-    return NoiseModel("rw+white", 0.0, math.exp(best.x)), -float(best.fun)
+    return NoiseModel._trusted("rw+white", 0.0, math.exp(best.x)), -float(best.fun)
 
 
 def estimate_noise(residuals, t, *, dof: int | None = None, design=None, kinds=KINDS) -> tuple[NoiseModel, dict]:
@@ -762,7 +771,7 @@ def estimate_noise_checked(e: np.ndarray, t: np.ndarray, *, dof: int, design=Non
             chosen = min((k for k in bic if k != "rw+white"), key=bic.get)
     model = models[chosen]
     w = _filter(model, t)[0](e)
-    model = NoiseModel(model.kind, model.correlation_time, model.ratio, math.sqrt(float(w @ w) / dof))
+    model = NoiseModel._trusted(model.kind, model.correlation_time, model.ratio, math.sqrt(float(w @ w) / dof))
     evidence = {"loglik": ll, "bic": bic, "chosen": chosen}
     return model, evidence
 
