@@ -293,3 +293,13 @@ def test_the_uniform_grid_ar1_moments_equal_the_direct_whitening_over_the_whole_
     direct.step = None  # the route of uneven steps: whiten every column, then their product
     for tau in list(np.geomspace(0.1, 10 * t[-1], 60)) + [149.9, 150.0, 150.1]:
         assert moments("ar1", tau) == pytest.approx(direct("ar1", tau), rel=0, abs=1e-9)
+
+
+def test_bic_counts_the_signal_and_the_noise_parameters():
+    t = np.arange(400.0)
+    r = ar1(t, 2 * ARCSEC, 10.0, np.random.default_rng(8))
+    for model in (noise.WHITE, NoiseModel("ar1", 10.0), NoiseModel("rw+white", 0.0, 0.01), NoiseModel("ar1+white", 10.0, 2.0)):
+        base = -2 * noise.loglikelihood(r, t, model) + model.parameter_count * math.log(t.size)
+        assert noise.bic(r, t, model) == pytest.approx(base, rel=1e-15)
+        assert noise.bic(r, t, model, 5) - noise.bic(r, t, model) == pytest.approx(5 * math.log(t.size), rel=1e-9)
+    assert noise.bic(r, t, NoiseModel("ar1", 10.0), 3) < noise.bic(r, t, noise.WHITE, 3)   # AR(1) residuals: AR(1) wins

@@ -61,7 +61,7 @@ from scipy.special import chdtrc  # the chi-square survival function (scipy.stat
 from .. import _validation as v
 from ..units import ARCSEC
 
-__all__ = ["NoiseModel", "WHITE", "KINDS", "loglikelihood", "estimate_noise", "whiteness", "ljung_box",
+__all__ = ["NoiseModel", "WHITE", "KINDS", "loglikelihood", "bic", "estimate_noise", "whiteness", "ljung_box",
            "hac_standard_error", "ESCALATE_ALPHA", "WALK_EVIDENCE"]
 
 
@@ -410,6 +410,41 @@ def loglikelihood(residuals, t, model: NoiseModel, design=None) -> float:
     True
     """
     return _Likelihood(residuals, t, design)(model.kind, model.correlation_time, model.ratio)
+
+
+def bic(residuals, t, model: NoiseModel, signal_parameters: int = 0) -> float:
+    """The Bayesian information criterion of a fit's residuals under a noise model, -2 l + k log n: l the profile
+    log-likelihood of :func:`loglikelihood` (the scale profiled out), k the fit's ``signal_parameters`` and the
+    model's own (:attr:`NoiseModel.parameter_count`), n the number of residuals. Lower is better; it weighs
+    signal and noise models together (:mod:`gyrograv.recordings.selection`).
+
+    Parameters
+    ----------
+    residuals : array_like, (n,)
+        A fit's residuals, radians.
+    t : array_like, (n,)
+        Their times, s.
+    model : NoiseModel
+    signal_parameters : int
+        The parameters the fit estimated.
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> import math, numpy as np
+    >>> import gyrograv as gg
+    >>> from gyrograv.recordings.noise import bic, loglikelihood
+    >>> t = np.arange(500.0)
+    >>> r = np.random.default_rng(0).normal(0.0, 1e-6, 500)
+    >>> model = gg.NoiseModel("ar1", correlation_time=20.0)
+    >>> bic(r, t, model, 3) == -2 * loglikelihood(r, t, model) + (3 + 1) * math.log(500)
+    True
+    """
+    k = signal_parameters + model.parameter_count
+    return -2.0 * loglikelihood(residuals, t, model) + k * math.log(np.size(residuals))
 
 
 class _Likelihood:

@@ -38,7 +38,7 @@ import numpy as np
 from ..estimators.joint import _TAU_AT_BOUND, JointEstimate, Start, fit_joint_checked
 from ..model.motion import signal_jacobian
 from .noise import (KINDS, WALK_EVIDENCE, WHITE, NoiseModel, _fit_rw_white, estimate_noise_checked, hac_standard_error,
-                    loglikelihood, whiteness)
+                    bic, whiteness)
 from ..units import ARCSEC
 
 __all__ = ["Selection", "Candidate", "select", "model_average", "warm_starts", "LONGEST_TAU", "MODEL_WEIGHT",
@@ -325,7 +325,6 @@ class _Fitter:
             return None
         t, raw, w = self.t, j.residuals, j.whitened   # the fit's residuals, and whitened under its noise model
         p = whiteness(w)["whiteness_p_value"]
-        k = len(j.names) + model.parameter_count
         se = model_se = float(j.standard_errors["R"])
         if math.isfinite(p) and p < ADEQUATE_P:
             # the whitened residuals are not white: the model's standard error may be too small, and the
@@ -336,8 +335,8 @@ class _Fitter:
         # under a two-component noise model, whose slow part already describes a slowly moving zero (there a
         # settling transient on coloured noise reads as a drift, and R as the transient's starting level)
         slow = model.kind == "rw+white" or (key[1] and model.kind == "ar1+white")   # as _slow() of the candidate
-        bic = -2.0 * loglikelihood(raw, t, model) + k * math.log(self.n) + (WALK_EVIDENCE if slow else 0.0)
-        return Candidate(key=key, fit=j, model=model, bic=bic, p=p, R=float(j.R), se=se, hac=se > model_se)
+        score = bic(raw, t, model, len(j.names)) + (WALK_EVIDENCE if slow else 0.0)
+        return Candidate(key=key, fit=j, model=model, bic=score, p=p, R=float(j.R), se=se, hac=se > model_se)
 
 
 def _white_fits(fitter, keys, starts) -> dict:
