@@ -95,3 +95,27 @@ def test_autodoc_and_napoleon_are_enabled():
     config = (BOOK / "_config.yml").read_text()
     for extension in ("sphinx.ext.autodoc", "sphinx.ext.napoleon"):
         assert re.search(rf"^\s*- {re.escape(extension)}\b", config, re.M), extension
+
+
+def test_references_through_a_package_or_an_old_path_find_where_the_name_is_defined():
+    """book/_ext/gyrograv_moved.py: the book's -n build resolves a reference that names an object where it is
+    found (an old flat path, a package that re-exports its parts' names, a sibling part's unqualified name) at
+    the module that defines it, under which this page documents it."""
+    import sys
+
+    sys.path.insert(0, str(BOOK / "_ext"))
+    try:
+        import gyrograv_moved as moved
+    finally:
+        sys.path.pop(0)
+    joint = "gyrograv.estimators.joint"
+    assert moved._moved("gyrograv.joint.fit_joint") == f"{joint}.fit_joint"
+    assert moved._defined(f"{joint}.fit_joint", None) == f"{joint}.nonlinear.fit_joint"
+    assert moved._defined("fit_joint", f"{joint}.batch") == f"{joint}.nonlinear.fit_joint"
+    assert moved._defined("JointEstimate.fitted", f"{joint}.batch") == f"{joint}.results.JointEstimate.fitted"
+    assert moved._defined("gyrograv.recordings.noise.NoiseModel.whitener", None) == \
+        "gyrograv.recordings.noise.NoiseModel.whitener"
+    assert moved._defined("no_such_name", f"{joint}.batch") is None
+    assert moved._defined("fit_joint", "numpy") is None   # only gyrograv's names
+    for name in ("fit_joint", "fit_joint_batch", "JointEstimate", "fit_joint_linearised", "JointBatch"):
+        assert moved._defined(f"{joint}.{name}", None) in DOCUMENTED, name

@@ -234,7 +234,7 @@ def test_the_walk_finds_the_public_layers():
                    "gyrograv.studies.experiment", "gyrograv.cli.command", "gyrograv.result"):
         assert module in MODULES
     assert not [m for m in MODULES if "._" in m]
-    for name in ("gyrograv.estimators.joint.JointEstimate", "gyrograv.estimators.joint.JointBatch",
+    for name in ("gyrograv.estimators.joint.results.JointEstimate", "gyrograv.estimators.joint.results.JointBatch",
                  "gyrograv.result.Result", "gyrograv.model.symbolic.lindstedt_poincare",
                  "gyrograv.model.symbolic.error_right_hand_sides"):   # memoised (functools.cache)
         assert name in DEFINITIONS

@@ -1,4 +1,5 @@
-"""Tests for gyrograv.joint: the joint fit by variable projection, its batch paths, and the ML estimate."""
+"""Tests for gyrograv.estimators.joint (its parts: results, nonlinear, batch, ml): the joint fit by variable
+projection, its batch paths, and the ML estimate."""
 
 import numpy as np
 import pytest
@@ -269,7 +270,7 @@ def test_linearised_batch_refuses_bad_records():
 def test_the_gauss_newton_reference_is_fit_joints_minimum():
     """The linearised batch starts from the reference record's minimum found by Gauss-Newton (a tenth
     of fit_joint's cost): it must be the minimum fit_joint finds, to far below a standard error."""
-    from gyrograv.estimators.joint import _gauss_newton_reference
+    from gyrograv.estimators.joint.ml import _gauss_newton_reference
 
     t, psi, omega = _records(5, seed=21)
     for record in psi:
@@ -284,7 +285,8 @@ def test_the_gauss_newton_reference_is_fit_joints_minimum():
 def test_the_gauss_newton_reference_gives_way_to_fit_joint():
     """Where Gauss-Newton cannot give the reference (negative damping under the constraint, or no
     convergence), it says so and the batch's reference comes from fit_joint: the answers still agree."""
-    from gyrograv.estimators.joint import _gauss_newton_reference, fit_joint_linearised
+    from gyrograv.estimators.joint import fit_joint_linearised
+    from gyrograv.estimators.joint.ml import _gauss_newton_reference
     from gyrograv.model.motion import simulate
 
     t, _, omega = _records(1, seed=22)
@@ -307,7 +309,7 @@ def test_a_wide_frequency_scan_of_a_long_record_is_bounded(monkeypatch):
     SCAN_WORK lowered to match (the mechanism is the same; the real case costs seconds)."""
     import math
 
-    from gyrograv.estimators import joint
+    from gyrograv.estimators.joint import nonlinear as joint   # where the scan and its constants live
 
     monkeypatch.setattr(joint, "SCAN_WORK", 100_000)
     n, w = 6_000, 2 * np.pi / 420
@@ -338,7 +340,8 @@ def test_single_record_projection_equals_the_batch_projection(whitened):
     """_single_projection (what the least-squares search of fit_joint evaluates: 2-D LAPACK calls) gives
     _batch_projection's residuals, linear parameters and Jacobian on a batch of one, for every
     combination of the model's parts, on uneven stamps, plain and through a whitening filter."""
-    from gyrograv import joint, noise
+    from gyrograv import noise
+    from gyrograv.estimators.joint import nonlinear as joint
 
     NoiseModel = noise.NoiseModel
     t, psi, om = S.simulate_record(3.0)

@@ -35,7 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..estimators.joint import _TAU_AT_BOUND, JointEstimate, Start, fit_joint_checked
+from ..estimators.joint.nonlinear import _TAU_AT_BOUND, fit_joint_checked
+from ..estimators.joint.results import JointEstimate, Start
 from ..model.motion import signal_jacobian
 from .noise import (KINDS, WALK_EVIDENCE, WHITE, NoiseModel, _fit_rw_white, estimate_noise_checked, hac_standard_error,
                     bic, whiteness)

@@ -109,6 +109,7 @@ def best_cpu(fn, repeat: int = 5, min_seconds: float = 0.05) -> float:
 def kernel_costs(n: int = 1471, repeat: int = 5, min_seconds: float = 0.05) -> list:
     """Part 1: one row per kernel, {"kernel", "plain", "fast" (s per call), "ratio", "difference"}."""
     from gyrograv import joint, noise, spikes  # module names that hold in either layout of the package
+    joint = getattr(joint, "nonlinear", joint)  # the one-record fit's module, since joint became a package
 
     NoiseModel = noise.NoiseModel
     rows = []
