@@ -3,9 +3,11 @@
 Issue 27's review counted, for fit_recording on an AR(1) record with spikes and jitter (1,681
 samples), 342 calls from one gyrograv module into another (8 checks of the same record, 214
 NoiseModel validations on optimiser trials). The record is now checked once at the public edge and
-handed to kernels that trust it. What is left is the work itself crossing layers: the joint fit
-whitening its columns through the noise model on each solver step, evaluating the model's signal
-and Jacobian, and the derived standard errors of each estimate.
+handed to kernels that trust it; a joint fit evaluates its curve and Jacobian once at its solution
+and keeps its residuals, which the selection and the spike rule read instead of recomputing them.
+What is left is the work itself crossing layers: the joint fit whitening its basis through the
+noise model on each solver step, the selection asking the noise model for each candidate, and the
+route's own checks at the public edge.
 """
 
 import collections
@@ -19,19 +21,26 @@ import gyrograv as gg
 from gyrograv.recordings.recording import fit_recording
 from gyrograv.studies import departures as dp
 
-CROSS_MODULE_CEILING = 185
+CROSS_MODULE_CEILING = 95
 """Most calls from one gyrograv module into another that one fit of :func:`_probe_record` may make:
-measured 169 (343 before the record was checked once), with a tenth for other kernels' rounding to
-take another solver step. The issue's goal of 100 is not reached: what is left is work crossing
-layers, the joint fit whitening its columns through the noise model on each solver step (about 40),
-the selection asking the noise model for each candidate (30), the model's signal and Jacobian (27),
-the derived standard errors of each estimate (16)."""
+measured 87 (343 before the record was checked once, 158 before the joint fit kept its residuals),
+with a tenth for other kernels' rounding to take a few more solver steps (each step of a whitened
+fit is one call). Of the 87: the joint fit's whitening through the noise model, 29 (21 solver steps
+of the four fits under coloured noise, each whitening the basis and its derivatives in one call; 4
+of the record before those searches; 4 of the Jacobian and the residuals together at each
+solution); the selection's 7 joint fits and its 16 questions to the noise model (for each of 4
+candidates: the noise model of a white fit's residuals, its whitening map, the BIC, the whiteness
+test); per fit, one evaluation of the curve and Jacobian (7, model.motion) and one delta method for
+the derived standard errors (7, lsq); fit_recording's own 9 checks at the public edge
+(_validation), 4 uses of its Record, 3 questions to the noise module (diagnostics, the model in
+words), and 5 single calls (the selection, the spike search, the reported parameters, a standard
+error, the reported model's check)."""
 
-VALIDATION_CEILING = 30
-"""Of them, calls into :mod:`gyrograv._validation`: measured 29, of which 11 are fit_recording's own
-checks of its arguments at the public edge, 12 the checked ``fitted(t)`` of the results it returns
-and reads, and 8 the validation of the NoiseModels the route reports (none per optimiser trial: 214
-before)."""
+VALIDATION_CEILING = 11
+"""Of them, calls into :mod:`gyrograv._validation`: measured 10, of which 9 are fit_recording's own checks of
+its arguments at the public edge and 1 the check of the NoiseModel the route reports (its correlation
+time; an AR(1)-plus-white model has two checked parameters, hence 11). None per optimiser trial (214
+before), none from the results' checked ``fitted(t)`` (12 before: the route reads the fits' residuals)."""
 
 
 def _probe_record():
