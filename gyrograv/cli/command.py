@@ -883,7 +883,8 @@ def _period_for(record, args, disturbance):
     for the linear methods, which take it as exact)."""
     if args.period is not None or args.method in ("turning-points", "transit"):
         return args.period, []
-    from ..recordings.recording import _crossing_period, fit_recording
+    from ..recordings.diagnostics import _crossing_period
+    from ..recordings.recording import fit_recording
 
     measured = _crossing_period(record.psi, record.t - record.t[0])
     if measured is None:

@@ -7,15 +7,13 @@ is computed under a noise model chosen from the residuals and says which one.
 
 The pipeline for the recommended method, ``"joint"`` (module :mod:`gyrograv.joint`):
 
-1. **Checks** that catch real mistakes (each a ``ValueError`` with a hint): fewer than
-   :data:`MIN_SAMPLES_PER_PERIOD` samples per period (at two per period, omega dt = pi, the
-   samples cannot tell sin from cos, and near it a period aliases onto another; four per
-   period is the least at which a record still pins the phase of every swing, and it is far
-   coarser than any gyro logger); more than :data:`MAX_PERIODS` periods (a time column in
-   milliseconds read as seconds gives a thousand times the periods); a told period that the
-   record's own zero crossings contradict by more than :data:`PERIOD_MISMATCH` (half or twice
-   the true period, which the fit would otherwise lock onto); and a record too short for the
-   model asked for (the disturbance needs :data:`MIN_PERIODS_DISTURBANCE` periods).
+1. **Checks** that catch real mistakes (each a ``ValueError`` with a hint; the rules are in
+   :mod:`gyrograv.recordings.diagnostics`, step 1): an angle that cannot be radians; fewer than
+   :data:`MIN_SAMPLES_PER_PERIOD` samples per period; more than :data:`MAX_PERIODS` periods (a
+   time column in milliseconds read as seconds); a record with no oscillation; a told period
+   that the record's own zero crossings contradict by more than :data:`PERIOD_MISMATCH`; and a
+   record too short for the model asked for (the disturbance needs
+   :data:`MIN_PERIODS_DISTURBANCE` periods).
 2. **Spikes** (:func:`gyrograv.spikes.find_spikes`) are removed: they become gaps in the
    time stamps, which every estimator here takes, and the result counts them.
 3. **Signal and noise model, chosen together.** With ``disturbance="auto"`` two signal models
@@ -30,11 +28,19 @@ The pipeline for the recommended method, ``"joint"`` (module :mod:`gyrograv.join
    of a transient.
 4. **The standard errors** are those of the generalised least-squares fit under the chosen
    noise model.
-5. **Diagnostics and warnings**: the residual RMS, the lag-1 autocorrelation and a Ljung-Box
-   whiteness p-value of the (whitened) residuals; a warning when they are still correlated
-   after whitening (the standard error may then be too small), when the fit did not converge
-   or a parameter is not identifiable, and, for the linear methods, when the record shows the
-   model misfit that biases them.
+5. **Diagnostics and warnings** (:mod:`gyrograv.recordings.diagnostics`, steps 2 to 4): the
+   residual RMS, the lag-1 autocorrelation and a Ljung-Box whiteness p-value of the (whitened)
+   residuals; a warning when they are still correlated after whitening (the standard error may
+   then be too small), when they have more power at long time scales than the noise model
+   allows, when the residual RMS is far above the sample-to-sample noise, when the fit did not
+   converge or shows no swing, and, where asked (``check_bias``) or for the classical methods,
+   when the record shows the model misfit that biases them; spikes left in a joint fit's
+   residuals are dropped and the record fitted again.
+
+This module holds :func:`fit_recording`, the result type :class:`Fit` and the adapters that turn
+each method's estimate into a :class:`Fit` (the joint fit through
+:func:`gyrograv.recordings.selection.select`, the linear and the classical methods, and the
+cross-checks of a linear or classical method against the joint fit).
 
 Units: radians and seconds; :meth:`Fit.summary` prints arcseconds.
 """
@@ -48,13 +54,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import _validation as v
-from .noise import KINDS, NoiseModel, estimate_noise, low_frequency_p, whiteness
 from ..record import Record
 from ..result import Result
-from .selection import LINEAR_SWING_FRACTION, MIN_PERIODS_DISTURBANCE, select
-from .selection import kinds as _kinds
 from ..units import ARCSEC
+from .diagnostics import (MAX_PERIODS, MIN_SAMPLES_PER_PERIOD, PERIOD_MISMATCH, WHITENESS_ALPHA, _check_angles,
+                          _check_period, _check_record, _crossing_period, _joint_diagnostics, _residual_diagnostics,
+                          _residual_spikes)
+from .noise import KINDS, NoiseModel, estimate_noise
+from .selection import MIN_PERIODS_DISTURBANCE, select
+from .selection import kinds as _kinds
 
+# the checks' levels are defined with the checks (diagnostics, selection) and still found here, where they were
 __all__ = ["Fit", "fit_recording", "METHODS", "MIN_SAMPLES_PER_PERIOD", "MAX_PERIODS", "PERIOD_MISMATCH",
            "MIN_PERIODS_DISTURBANCE", "WHITENESS_ALPHA"]
 
@@ -63,19 +73,6 @@ METHODS = ("joint", "lsq", "cofactor", "kalman", "turning-points", "transit")
 
 LINEAR_METHODS = ("lsq", "cofactor", "kalman")
 """The methods that fit the paper's linear model at the told frequency (``check_bias`` checks them)."""
-
-MIN_SAMPLES_PER_PERIOD = 4.0
-"""Fewest samples per period accepted (module docstring, step 1)."""
-
-MAX_PERIODS = 1000.0
-"""Most periods accepted in one record: more suggests a time column in ms read as s."""
-
-PERIOD_MISMATCH = 0.2
-"""Largest relative difference between the told period and the one the zero crossings give."""
-
-WHITENESS_ALPHA = 1e-3
-"""A Ljung-Box p-value below this on the whitened residuals gives the 'still correlated' warning."""
-
 
 @dataclass(frozen=True, repr=False)
 class Fit(Result):
@@ -223,106 +220,6 @@ class Fit(Result):
                 "notes": list(self.notes), "epoch": self.epoch}
 
 
-# --- checks ----------------------------------------------------------------------------------
-
-def _crossing_period(psi, t):
-    """The period from the record's crossings of its mid-level, with hysteresis (None with fewer than three).
-
-    A crossing counts only once the signal has gone from below the mid-level less a tenth of the
-    half range to above it plus a tenth, or back: noise and a spike near a crossing cannot add
-    crossings. The mid-level and the range come from the 1st and 99th percentiles, which a few
-    spikes do not move.
-    """
-    low, high = np.percentile(psi, [1.0, 99.0])
-    mid, band = 0.5 * (low + high), 0.1 * 0.5 * (high - low)
-    if not band > 0:
-        return None
-    d = (psi - mid).tolist()
-    tt = t.tolist()
-    state, times = 0, []
-    for k, x in enumerate(d):
-        if x > band and state <= 0:
-            if state < 0:
-                times.append(tt[k])
-            state = 1
-        elif x < -band and state >= 0:
-            if state > 0:
-                times.append(tt[k])
-            state = -1
-    if len(times) < 3:
-        return None
-    return 2.0 * float(np.median(np.diff(times)))
-
-
-def _check(psi, t, period, method, disturbance):
-    """Refuse the mistakes of step 1 of the module docstring (all but the period check, which runs
-    after spikes are removed); returns the record's length in periods (NaN without a period)."""
-    steps = np.diff(t)
-    span = float(t[-1])
-    if period is None:
-        return math.nan
-    periods = span / period
-    if periods > MAX_PERIODS:
-        raise ValueError(
-            f"the record spans {periods:.3g} periods of {period:g} s ({span:g} s); more than {MAX_PERIODS:g} "
-            "suggests a unit mistake: is the time column in milliseconds? It must be in seconds "
-            "(on the command line: --time-units ms).")
-    step = float(np.median(steps))
-    if period < MIN_SAMPLES_PER_PERIOD * step:
-        raise ValueError(
-            f"the sampling is too coarse for the period: a typical step of {step:g} s gives "
-            f"{period / step:.3g} samples per period of {period:g} s; at least {MIN_SAMPLES_PER_PERIOD:g} are needed "
-            "(at two per period omega*dt = pi and the samples cannot tell sin from cos, and near it one period "
-            "aliases onto another). Is --period in seconds, and the time column?")
-    if method == "joint" and disturbance is True and periods < MIN_PERIODS_DISTURBANCE:
-        raise ValueError(
-            f"the record spans {periods:.2g} periods; fitting the disturbance D exp(-t/tau) needs at least "
-            f"{MIN_PERIODS_DISTURBANCE:g} (over a shorter record its decay and the damping trade off and the "
-            "fit finds false minima): observe longer, or fit without the disturbance")
-    return periods
-
-
-LINE_TOLERANCE = 1e-9
-"""Residual RMS of a straight-line fit, relative to the record's range, at or below which the record
-is a line to rounding (a constant, a drift, the time column written as the angle): nothing oscillates."""
-
-
-def _check_oscillates(psi, t):
-    """Refuse a record with no oscillation in it: a constant, or a straight line to rounding. Model (4)
-    fitted to one returns an R (the mean) with a standard error of rounding, or a period of noise."""
-    span = float(np.max(psi) - np.min(psi))
-    if span == 0.0:
-        raise ValueError(f"psi is constant ({float(psi[0]):.6g} rad in all {psi.size} samples): there is no "
-                         "oscillation to fit R from (is the angle column the right one?)")
-    tc = (t - t.mean()) / (t[-1] - t[0])
-    design = np.column_stack([np.ones_like(tc), tc])
-    coef = np.linalg.lstsq(design, psi, rcond=None)[0]
-    rms = float(np.sqrt(np.mean((psi - design @ coef) ** 2)))
-    if rms <= LINE_TOLERANCE * span:
-        raise ValueError(f"psi is a straight line in time to rounding (residual RMS {rms:.2g} rad of a range of "
-                         f"{span:.3g} rad): there is no oscillation to fit R from (a drift, or the time column "
-                         "read as the angle?)")
-
-
-def _check_period(psi, t, period):
-    """Refuse a told period that the record's own crossings contradict (after spikes are removed)."""
-    measured = None if period is None else _crossing_period(psi, t)
-    if measured is not None and abs(period / measured - 1.0) > PERIOD_MISMATCH:
-        raise ValueError(
-            f"the told period {period:g} s disagrees with the record: its zero crossings give about "
-            f"{measured:.4g} s (a ratio of {period / measured:.2f}); a fit would lock onto the wrong period. "
-            f"Give a period within {PERIOD_MISMATCH:.0%} of the true one" + _time_unit_hint(period / measured) + ".")
-
-
-def _time_unit_hint(ratio):
-    """When a told/measured period ratio is that of a time column in minutes or milliseconds, say so."""
-    for factor, unit, word in ((60.0, "min", "minutes"), (1e-3, "ms", "milliseconds")):
-        if abs(ratio / factor - 1.0) < PERIOD_MISMATCH:
-            return (f", or, since the ratio is about {factor:g}, is the time column in {word}? It must be in seconds "
-                    f"(on the command line: --time-units {unit})")
-    return ""
-
-
 def _drop_spikes(record, reject):
     """The record without the samples :func:`gyrograv.recordings.spikes.find_spikes` flags, and their count."""
     if not reject:
@@ -334,48 +231,6 @@ def _drop_spikes(record, reject):
         return record, 0
     return record.kept(~bad), int(bad.sum())
 
-
-def _residual_spikes(r, w=None):
-    """Samples whose residual stands off the median of its 7 nearest (itself among them) by more than
-    the spike module's flag level in units of 1.4826 MAD of those deviations: a second look, after
-    the fit, that also sees the first and last samples (where a raw-record predictor is one-sided).
-
-    With ``w``, the residuals whitened by the chosen noise model, a sample is flagged only if its
-    whitened residual also stands off their median by more than the flag level in units of 1.4826
-    MAD: under that noise model w is white, so a clean record is flagged anywhere with a chance of
-    at most about :data:`gyrograv.spikes.FALSE_ALARM` (Bonferroni over the samples), as for white
-    noise. (The raw residuals of coloured noise wander, and their windowed deviations are
-    heavy-tailed: alone, that rule flagged 1-4 clean samples per record of AR(1) noise.) A spike's
-    echo in w (the next sample's whitened residual, -phi times it) is not flagged, as its raw
-    residual is clean."""
-    from scipy.special import ndtri
-
-    from .spikes import FALSE_ALARM
-
-    n = r.size
-    if n < 14:
-        return np.zeros(n, bool)
-    start = np.clip(np.arange(n) - 3, 0, n - 7)
-    windows = r[start[:, None] + np.arange(7)]
-    d = r - np.median(windows, axis=1)
-    scale = 1.4826 * float(np.median(np.abs(d)))
-    if not scale > 1e-10 * float(np.max(np.abs(r))):
-        return np.zeros(n, bool)
-    level = max(5.0, float(-ndtri(FALSE_ALARM / (2 * n))))
-    bad = np.abs(d) > level * scale
-    if w is not None and bad.any():
-        dw = np.asarray(w, dtype=float) - float(np.median(w))
-        scale_w = 1.4826 * float(np.median(np.abs(dw)))
-        bad &= np.abs(dw) > level * scale_w
-    return bad
-
-
-LOW_FREQUENCY_ALPHA = 0.1
-"""Level of :func:`gyrograv.noise.low_frequency_p` on the whitened residuals below which a fit is warned
-that its noise has more power at long time scales than its model (1/f-like noise, a slow wander). Measured
-on seeded records (chapter 7b): it flags about half of the 1/f records and about 5 % of white ones (the
-test is conservative under the fitted models, whose residuals are orthogonal to the slow columns); a
-warning on a sound fit costs a reader a look, a small error bar that lies costs more."""
 
 # --- the entry point -------------------------------------------------------------------------
 
@@ -466,23 +321,13 @@ def _fit_recording(psi, t=None, *, dt: float | None = None, period: float | None
     if check_bias and method not in LINEAR_METHODS:
         raise ValueError(f"check_bias checks a linear method ({', '.join(LINEAR_METHODS)}) against the joint fit; "
                          f"method {method!r} is not one")
-    largest = float(np.max(np.abs(psi)))
-    if largest > MAX_ANGLE or 0 < largest < MIN_ANGLE:
-        raise ValueError(f"psi must be in radians: its largest |value| is {largest:.3g}, outside "
-                         f"[{MIN_ANGLE:g}, {MAX_ANGLE:g}] rad, where the noise models' sums of squares over- or "
-                         "underflow (scale the record, and its result, yourself if it is right)")
-    low, high = np.percentile(psi, [1.0, 99.0])
-    if 0.5 * (high - low) > MAX_SWING:
-        raise ValueError(f"psi must be in radians: it swings by +/-{0.5 * (high - low):.4g} (half its 1st-99th percentile "
-                         f"range), more than pi rad, which no pendulum swinging about north does; is the angle in degrees, "
-                         "arcminutes or arcseconds? Convert it to radians (the command-line tool: --units deg|arcmin|arcsec)")
+    _check_angles(psi)
     times, epoch, step = v.time_grid(psi.size, dt, t)
     if period is None and method not in ("turning-points", "transit"):
         raise ValueError(f"period (the precession period T0, s) is required for method {method!r}")
     if period is not None:
         period = v.positive_finite(period, "period")
-    _check(psi, times, period, method, disturbance)
-    _check_oscillates(psi, times)
+    _check_record(psi, times, period, method, disturbance)
     if method == "joint" and start is not None and (not isinstance(start, Fit) or start.method != "joint"
                                                     or not start.converged):
         raise ValueError("start must be a converged Fit of method 'joint' (of a record of the same motion)")
@@ -530,81 +375,14 @@ def _fit_after_checks(record, period, method, disturbance, noise, reject_spikes,
     return _linear_result(psi, times, epoch, period, method, noise, rejected, notes, check_bias), record.stamps
 
 
-MIN_SWING_SE = 5.0
-"""Fewest standard errors of its own by which the joint fit's amplitude A must exceed zero for the fit
-to count as converged: below it the record shows no swing (a noisy ramp gave A = 1.2 SE, and an R)."""
-
-MAX_ANGLE, MIN_ANGLE = v.MAX_ANGLE, 1e-100
-"""Largest and smallest (nonzero) max |psi| :func:`fit_recording` takes, rad: far outside any angle,
-and inside the range where squares and products of the residuals stay finite and normal."""
-
-MAX_SWING = math.pi
-"""Largest half-range of a record (1st to 99th percentile) :func:`fit_recording` takes, rad: a swing
-over pi rad is not a pendulum about north, and almost always an angle in other units read as radians."""
-
-RMS_OVER_NOISE = 10.0
-"""Residual RMS, in units of the sample-to-sample noise, above which a result warns of misfit."""
-
-
-def _sample_to_sample_noise(residuals) -> float:
-    """The noise seen from one sample to the next, 1.4826 MAD(diff(r)) / sqrt(2): what no slow misfit,
-    coloured wander or drift can hide (for white noise it is the noise's sd)."""
-    d = np.diff(np.asarray(residuals, dtype=float))
-    return 1.4826 * float(np.median(np.abs(d - np.median(d)))) / math.sqrt(2.0)
-
-
-def _misfit_warning(residuals, rms):
-    floor = _sample_to_sample_noise(residuals)
-    if floor > 0 and rms > RMS_OVER_NOISE * floor:
-        return [f"the residual RMS ({rms / ARCSEC:.3g}'') is {rms / floor:.0f} times the sample-to-sample noise "
-                f"({floor / ARCSEC:.3g}''): the model does not describe this record (a wrong period, a jump, "
-                "unrejected spikes?)"]
-    return []
-
-
-def _diagnostics(wres):
-    d = whiteness(wres)
-    warnings = []
-    if math.isfinite(d["whiteness_p_value"]) and d["whiteness_p_value"] < WHITENESS_ALPHA:
-        warnings.append(f"the residuals are still correlated after whitening (Ljung-Box p = {d['whiteness_p_value']:.1g}, "
-                        f"lag-1 autocorrelation {d['lag1_autocorrelation']:.2f}): the noise or the model is not what the "
-                        "standard error assumes, which may then be too small")
-    low = low_frequency_p(wres)
-    if math.isfinite(low) and low < LOW_FREQUENCY_ALPHA:
-        warnings.append(f"the whitened residuals have more power at the record's longest time scales than the noise model "
-                        f"allows (low-frequency test p = {low:.1g}): 1/f-like noise or a wander of the zero slower than the "
-                        "record; such noise also moves the zero over scales longer than the record, which no fit of it "
-                        "can tell from R, and the standard error, which does not include it, may be several times too small")
-    return d, warnings
-
-
 def _joint_result(psi, t, epoch, period, disturbance, noise, rejected, notes, start=None, drift="auto"):
     chosen = select(psi, t, 2 * math.pi / period, disturbance=disturbance, noise=noise, start=start, drift=drift)
     j, model, wres, R, standard_error = chosen.fit, chosen.model, chosen.whitened, chosen.R, chosen.standard_error
     notes = notes + list(chosen.notes)
-    warnings = list(chosen.warnings)
-    d, more = _diagnostics(wres)
-    warnings += more + _misfit_warning(j.residuals, j.residual_rms)
     params, ses = j.physical_parameters()
     params["R"], ses["R"] = R, standard_error
-    if j.converged and j.residual_rms > params["A"]:
-        raise ValueError(f"the noise ({j.residual_rms:.3g} rad, the residual RMS) exceeds the swing ({params['A']:.3g} "
-                         "rad): this is not a record of a swinging pendulum in radians. Is the angle column the right one, "
-                         "and its unit? (the command-line tool: --angle-column, --units)")
-    converged = j.converged
-    if converged and not params["A"] > MIN_SWING_SE * ses.get("A", math.inf):
-        # A record without a swing the fit can see (a noisy ramp, a drift alone): its R is no equilibrium of a
-        # pendulum, so the fit of it is not reported as converged (issue 22: a fit of nothing)
-        converged = False
-        warnings.append(f"no swing to fit: the fitted amplitude, {params['A'] / ARCSEC:.3g}'' +/- "
-                        f"{ses.get('A', math.nan) / ARCSEC:.2g}'', is under {MIN_SWING_SE:g} of its standard errors; "
-                        "R of a record without an oscillation is not the equilibrium of a swing")
-    fifth = params["A"] ** 5 / 20480.0
-    if j.converged and "H3s" in params and fifth > LINEAR_SWING_FRACTION * standard_error:
-        warnings.append(f"the swing of {math.degrees(params['A']):.3g} degrees is beyond what the first-order Lindstedt "
-                        f"model supports: the next order (a fifth harmonic of about A^5/20480 = {fifth / ARCSEC:.2g}'') "
-                        f"exceeds {LINEAR_SWING_FRACTION:g} SE of R and is not in the model; R may be biased beyond "
-                        "its standard error")
+    d, converged, more = _joint_diagnostics(j, wres, params, ses, standard_error)
+    warnings = list(chosen.warnings) + more
     if not converged:
         standard_error = math.nan
         warnings.append("no standard error: the fit did not converge")
@@ -612,7 +390,7 @@ def _joint_result(psi, t, epoch, period, disturbance, noise, rejected, notes, st
     return Fit(method="joint", R=R, standard_error=standard_error, converged=converged,
                noise_model=model.describe(), parameters=params, standard_errors=ses, n=int(psi.size),
                rejected=rejected, observation_time=T, periods=T / params["period"], residual_rms=j.residual_rms,
-               lag1_autocorrelation=d["lag1_autocorrelation"], whiteness_p_value=d["whiteness_p_value"],
+               lag1_autocorrelation=d.lag1_autocorrelation, whiteness_p_value=d.whiteness_p_value,
                warnings=tuple(warnings), notes=tuple(notes), epoch=epoch, _curve=j.curve, _whitened=wres,
                _residuals=j.residuals)
 
@@ -659,16 +437,16 @@ def _linear_result(psi, t, epoch, period, method, noise, rejected, notes, check_
     C = model.sd * model.sd * (w @ w.T) if model.kind == "white" else w @ model.covariance_times(t, w).T
     se_A, se_beta = amplitude_phase_standard_errors(est.Ac, est.As, 0.5 * (C + C.T))
     whiten = model.whitener(t)
-    d, more = _diagnostics(r if whiten is None else whiten(r))
-    warnings += more
+    d = _residual_diagnostics(r if whiten is None else whiten(r))
+    warnings += d.warnings
     if check_bias:
         warnings += _bias_check(psi, t, epoch, period, noise, rejected, est.R)
     T = float(t[-1])
     return Fit(method=method, R=float(est.R), standard_error=se, converged=True, noise_model=model.describe(),
                parameters={"R": float(est.R), "A": float(est.amplitude), "beta": float(est.phase)},
                standard_errors={"R": se, "A": float(se_A), "beta": float(se_beta)}, n=int(psi.size), rejected=rejected,
-               observation_time=T, periods=T / period, residual_rms=d["rms"],
-               lag1_autocorrelation=d["lag1_autocorrelation"], whiteness_p_value=d["whiteness_p_value"],
+               observation_time=T, periods=T / period, residual_rms=d.rms,
+               lag1_autocorrelation=d.lag1_autocorrelation, whiteness_p_value=d.whiteness_p_value,
                warnings=tuple(warnings), notes=tuple(notes), epoch=epoch, _curve=est.fitted)
 
 
