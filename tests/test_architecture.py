@@ -21,20 +21,25 @@ import gyrograv as gg
 from gyrograv.recordings.recording import fit_recording
 from gyrograv.studies import departures as dp
 
-CROSS_MODULE_CEILING = 95
+CROSS_MODULE_CEILING = 100
 """Most calls from one gyrograv module into another that one fit of :func:`_probe_record` may make:
-measured 87 (343 before the record was checked once, 158 before the joint fit kept its residuals),
-with a tenth for other kernels' rounding to take a few more solver steps (each step of a whitened
-fit is one call). Of the 87: the joint fit's whitening through the noise model, 29 (21 solver steps
-of the four fits under coloured noise, each whitening the basis and its derivatives in one call; 4
-of the record before those searches; 4 of the Jacobian and the residuals together at each
-solution); the selection's 7 joint fits and its 16 questions to the noise model (for each of 4
+measured 92 (87 before the route's plausibility checks and residual diagnostics moved out of
+recording.py into gyrograv.recordings.diagnostics, 343 before the record was checked once, 158
+before the joint fit kept its residuals), with 8, as before, for other kernels' rounding to take a
+few more solver steps (each step of a whitened fit is one call); 100 is also issue 27's goal, which
+the ceiling must not pass. Of the 92: the joint fit's whitening through the noise model, 29 (21
+solver steps of the four fits under coloured noise, each whitening the basis and its derivatives in
+one call; 4 of the record before those searches; 4 of the Jacobian and the residuals together at
+each solution); the selection's 7 joint fits and its 16 questions to the noise model (for each of 4
 candidates: the noise model of a white fit's residuals, its whitening map, the BIC, the whiteness
 test); per fit, one evaluation of the curve and Jacobian (7, model.motion) and one delta method for
-the derived standard errors (7, lsq); fit_recording's own 9 checks at the public edge
-(_validation), 4 uses of its Record, 3 questions to the noise module (diagnostics, the model in
-words), and 5 single calls (the selection, the spike search, the reported parameters, a standard
-error, the reported model's check)."""
+the derived standard errors (7, lsq); fit_recording's own 9 checks of its arguments at the public
+edge (_validation) and 4 uses of its Record; 5 calls into the diagnostics module (the record's
+plausibility checks before the times are read, after, and once its spikes are removed; the fit's
+diagnostics and warnings in one call; the search for spikes left in its residuals), which asks the
+noise module 2 questions (the whiteness and the low-frequency tests); and 5 single calls (the
+selection, the spike search, the reported parameters, a standard error, the reported model's check)
+and 1 more question to the noise module (the model in words)."""
 
 VALIDATION_CEILING = 11
 """Of them, calls into :mod:`gyrograv._validation`: measured 10, of which 9 are fit_recording's own checks of
