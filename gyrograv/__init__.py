@@ -17,10 +17,11 @@ The library behind the book, in three layers and two users of them:
   method on turning-point readings as an observer writes them), ``crlb`` (the Cramer-Rao bound,
   the yardstick);
 - :mod:`gyrograv.recordings`: a real recording. ``csvfile`` (a logger's file, in the dialects real
-  files come in), ``spikes`` (the spike finder), ``noise`` (the noise models), ``recording``
-  (stamps as logged, spikes, the noise model, any method, one result type :class:`Fit`),
-  ``selection`` (the signal and noise model chosen together, and the model uncertainty), ``day``
-  (a day of files combined);
+  files come in), ``spikes`` (the spike finder), ``noise`` (the noise models), ``diagnostics``
+  (the plausibility checks of a record, the diagnostics and warnings of a fit's residuals),
+  ``selection`` (the signal and noise model chosen together, and the model uncertainty),
+  ``recording`` (stamps as logged, spikes, the noise model, any method, one result type
+  :class:`Fit`), ``day`` (a day of files combined);
 - :mod:`gyrograv.studies`: Monte Carlo for researchers. ``experiment`` (the studies of chapters
   3-5, ``run_tasks``), ``departures`` (records outside the model's family), ``sensitivity`` (how
   the scenario-dependent verdicts move with the scenario);

@@ -6,7 +6,7 @@ drift of the zero R + r t) under every candidate noise model of :mod:`gyrograv.n
 pair by the BIC of signal and noise model together, and reports the best one's R, or the
 BIC-weighted average where close rivals disagree (:func:`model_average`). :func:`select` does
 that on a checked record and returns a :class:`Selection`; :mod:`gyrograv.recording` turns it into
-a :class:`gyrograv.recording.Fit` with its plausibility checks and report.
+a :class:`gyrograv.recording.Fit`, with the checks and warnings of :mod:`gyrograv.recordings.diagnostics`.
 
 The rules, each where it is applied below:
 
