@@ -96,6 +96,12 @@ def to_precision(value, se, digits: int = 6) -> str:
         q = 10.0 ** place
         r = round(v / q) * q
         return f"{r:.0f}" if place >= 0 and abs(r) < 1e16 else (f"{r:.{-place}f}" if -place <= 20 else f"{r:.1g}")
+    rounded = float(f"{v:.{min(kept, 17) - 1}e}")
+    if rounded != 0 and math.floor(math.log10(abs(rounded))) > magnitude:
+        # rounding carried into a new leading digit (9.68e-05 to 1e-04): one more significant digit keeps
+        # the last one at the same place ("0.00010", not "0.0001", whose last digit would be ten times coarser)
+        kept += 1
+        v = rounded
     text = f"{v:#.{min(kept, 17)}g}"
     mantissa, e, exponent = text.partition("e")
     return mantissa.rstrip(".") + e + exponent

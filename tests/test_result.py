@@ -211,11 +211,14 @@ def _printed_step(text):
     return 10.0 ** ((int(exponent) if exponent else 0) - len(mantissa.split(".")[1]))
 
 
-from hypothesis import given, strategies as st  # noqa: E402
+from hypothesis import example, given, strategies as st  # noqa: E402
 from support import examples  # noqa: E402
 
 
 @examples(300)
+# value = se = 9.68e-05 printed "0.0001": the rounding carried into a new leading digit, and the last digit
+# printed was ten times coarser than a fifth of the SE (found when this test ran after others)
+@example(log_value=-4.859375, log_ratio=0.0, mantissa=7.0, negative=False)
 @given(st.floats(-15, 15), st.floats(-9, 3), st.floats(1.0, 9.99), st.booleans())
 def test_a_value_is_printed_to_a_tenth_of_its_standard_error_at_every_magnitude(log_value, log_ratio, mantissa, negative):
     from gyrograv._display import to_precision
