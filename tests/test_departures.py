@@ -61,18 +61,32 @@ def test_study_rows_are_computed_as_documented():
     assert "white" in dp.table(rows) and "lsq (paper)" in dp.table(rows, case="white")
 
 
-def test_rows_do_not_depend_on_the_executor():
+def test_rows_do_not_depend_on_the_executor(monkeypatch):
     """The default process pool, a thread pool and one worker give the same rows to the bit: every task
-    draws its records from the case's seed, and the joint route's start from the whole case's mean."""
+    draws its records from the case's seed, and the joint route's start from the whole case's mean.
+
+    Nothing in the claim depends on the chunk's size or the records' length, only on a case being
+    cut into several chunks: CHUNK is set to 3 and each case has 7 records of 2 periods, so the
+    per-record estimators (the joint route, turning points) run in three tasks per case (3, 3 and a
+    short last one) beside one batch task (the paper's LSQ) and the bound, in study()'s cost order.
+    The same rows come out again with CHUNK = 50 (one chunk per case) on two threads: the work shared
+    out otherwise, which a start taken from a chunk's mean instead of the case's would fail."""
     from concurrent.futures import ThreadPoolExecutor
 
-    kwargs = dict(cases=("white", "gaps"), estimators=("lsq (paper)", "joint"), records=dp.CHUNK + 4, seed=1)
+    monkeypatch.setattr(dp, "CHUNK", 3)
+    kwargs = dict(cases=("white", "gaps"), estimators=("lsq (paper)", "joint", "turning points"), records=7, seed=1,
+                  periods=2.0)
     a = dp.study(**kwargs)
     with ThreadPoolExecutor(1) as one:
         b = dp.study(**kwargs, executor=one)
-    assert [(r["case"], r["estimator"]) for r in a] == [(r["case"], r["estimator"]) for r in b]
-    assert all(np.array_equal(x["errors"], y["errors"], equal_nan=True) for x, y in zip(a, b))
-    assert all(np.array_equal(x["ses"], y["ses"], equal_nan=True) and x["bound"] == y["bound"] for x, y in zip(a, b))
+    monkeypatch.setattr(dp, "CHUNK", 50)
+    with ThreadPoolExecutor(2) as two:
+        c = dp.study(**kwargs, executor=two)
+    for other in (b, c):
+        assert [(r["case"], r["estimator"]) for r in a] == [(r["case"], r["estimator"]) for r in other]
+        assert all(np.array_equal(x["errors"], y["errors"], equal_nan=True) for x, y in zip(a, other))
+        assert all(np.array_equal(x["ses"], y["ses"], equal_nan=True) and x["bound"] == y["bound"] for x, y in zip(a, other))
+    assert len(a) == 6 and all(r["records"] == 7 for r in a)
 
 
 def test_study_refuses_unknown_names():
