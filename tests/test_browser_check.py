@@ -242,16 +242,20 @@ def test_mathjax_startup_fails(browser, tmp_path, promise, message):
     assert problem == f"p.html: {message}"
 
 
-def test_page_that_stops_answering(browser, tmp_path):
+def test_page_that_stops_answering(browser, tmp_path, monkeypatch):
+    # The page spins a renderer's core until the check gives up, after the time limit plus the grace:
+    # the grace cut from 2 s to 0.5 s (what it is does not matter here), so it spins for 1.5 s, not 3.
+    monkeypatch.setattr(bc, "ANSWER_GRACE", 0.5)
     page = write_page(tmp_path, "p.html", "<p>busy later</p>",
                       "<script>addEventListener('load', () => setTimeout(() => { for (;;) {} }, 0))</script>")
     assert "page stopped answering" in only(bc.check_page(browser, page, root=tmp_path, timeout=1), "timeout")
 
 
 def test_page_that_never_loads(browser, tmp_path):
+    # It spins a renderer's core for the whole timeout: 1 s is as good a timeout as any for it.
     page = write_page(tmp_path, "p.html", "<p>busy</p><script>for (;;) {}</script>")
-    assert "did not finish loading within 2 s" in only(
-        bc.check_page(browser, page, root=tmp_path, timeout=2), "timeout")
+    assert "did not finish loading within 1 s" in only(
+        bc.check_page(browser, page, root=tmp_path, timeout=1), "timeout")
 
 
 def test_unreadable_page(browser, tmp_path):
@@ -355,7 +359,7 @@ def test_find_pages_skips_asset_folders(tmp_path):
     assert [p.relative_to(tmp_path).as_posix() for p in bc.find_pages(tmp_path)] == ["index.html", "notebooks/a.html"]
 
 
-def test_script_exit_codes(tmp_path):
+def test_script_exit_codes(browser, tmp_path, monkeypatch, capsys):
     good, bad = tmp_path / "good", tmp_path / "bad"
     write_page(good, "index.html", '<a href="https://example.com">x</a>')
     write_page(good, "sub/page.html", "<p>fine</p><script>undefinedFunction()</script>")
@@ -363,19 +367,34 @@ def test_script_exit_codes(tmp_path):
     write_page(bad, "sub/page.html", '<img src="gone.png">')
     write_page(bad, "_static/ignored.html", '<img src="gone.png">')
 
-    def run(*args):
-        return subprocess.run([sys.executable, str(SCRIPT), *map(str, args)], capture_output=True,
-                              text=True, timeout=120)
-
-    ok = run(good)
-    assert (ok.returncode, ok.stdout) == (0, "2 pages checked, no problems\n"), ok
-    failed = run(bad)
+    # The script as CI runs it, in a process of its own that launches its own Chromium: a problem
+    # is printed and exits 1 (what makes the test command fail).
+    failed = subprocess.run([sys.executable, str(SCRIPT), str(bad)], capture_output=True, text=True, timeout=120)
     assert failed.returncode == 1, failed
     assert failed.stdout.splitlines() == ["sub/page.html: missing image: sub/gone.png (net::ERR_FILE_NOT_FOUND)"], failed
-    strict = run("--js-errors", good)
-    assert strict.returncode == 1, strict
-    assert strict.stdout.splitlines() == [
-        "sub/page.html: JavaScript error: ReferenceError: undefinedFunction is not defined (sub/page.html:5)"], strict
+
+    # The other exit codes are main()'s return values, which the run above shows reach the shell;
+    # main() is run here in this process, on the module's browser (one Chromium launch less each).
+    class Shared:
+        def __init__(self, executable=None):
+            pass
+
+        def __enter__(self):
+            return browser
+
+        def __exit__(self, *exc):
+            pass  # the module's browser stays open for the tests after this one
+
+    monkeypatch.setattr(bc, "Browser", Shared)
+
+    def run(*args):
+        code = bc.main(list(map(str, args)))
+        return code, capsys.readouterr().out
+
+    assert run(good) == (0, "2 pages checked, no problems\n")
+    code, out = run("--js-errors", good)
+    assert code == 1 and out.splitlines() == [
+        "sub/page.html: JavaScript error: ReferenceError: undefinedFunction is not defined (sub/page.html:5)"], out
 
 
 def test_missing_chromium_is_a_clear_failure(tmp_path):
