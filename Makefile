@@ -7,8 +7,9 @@
 #               execution of each per test run) and the book build of the outputs nbval verified
 #               (no execution) with warnings as errors, side by side; then every built page opened
 #               in headless Chromium (installed by .ci/ensure-chromium if missing)
-#   make studies  make chapter 7's Monte Carlo studies that are missing or were made by other code
-#               (book/gyrobook/stored.py; the chapters refuse a stale one and check a few records)
+#   make studies  make chapter 7's Monte Carlo studies (and the unit tests' two coverage studies) that
+#               are missing or were made by other code (book/gyrobook/stored.py; the chapters and
+#               the tests refuse a stale one and check a few records)
 #   make bench  the benchmark suite (tests/benchmarks): measured cost ratios, no assertions
 #   make portability  the unit tests and nbval under other BLAS and SIMD kernels (see the README):
 #               what a processor other than this one computes; never part of `make test`
@@ -48,8 +49,9 @@ book: $(STAMP) studies
 	OPENBLAS_NUM_THREADS=1 $(JB)
 	@echo "The book is at file://$(CURDIR)/book/_build/html/index.html"
 
-# Chapter 7's studies (several CPU-minutes) are made once and stored with a digest of the code that
-# made them; a no-op while they are up to date. make test never remakes them: a stale one fails it.
+# Chapter 7's studies (several CPU-minutes) and the unit tests' coverage studies (one) are made once and
+# stored with a digest of the code that made them; a no-op while they are up to date. make test never
+# remakes them: a stale one fails it.
 studies: $(STAMP)
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m gyrobook.stored
 

@@ -179,16 +179,33 @@ SHORT = {"1/f noise": "the record holds no measure of the 1/f noise's slowest pa
 SHORT_COVERAGE = ("1/f noise", "slow wander")
 
 
+# The route's answers on those 120 records (some 15 CPU-seconds of fits) are made by `make studies` and
+# stored with a digest of the code (book/studies/unit-outside-coverage.json, gyrobook.stored): loading
+# them refuses answers that other code made, and three records of every case are fitted again here and
+# must agree with the stored ones (stored.TOLERANCE, 1e-4 SE): the same records and the same code as
+# when the fixture fitted them all.
+OUTSIDE_STUDY = "unit-outside-coverage"
+
+
 @pytest.fixture(scope="module")
 def outside_rows():
-    return {r["case"]: r for r in dp.study(cases=dp.OUTSIDE_CASES, estimators=("joint",), records=20, seed=23,
-                                           periods=3.25)}
+    from gyrobook import stored
+
+    spec = stored.STUDIES[OUTSIDE_STUDY]
+    assert (spec["cases"], spec["estimators"], spec["records"], spec["seed"], spec["periods"]) == (
+        "OUTSIDE_CASES", ("joint",), 20, 23, 3.25)
+    found = stored.load(OUTSIDE_STUDY)
+    check = stored.check(OUTSIDE_STUDY, found)
+    assert check.agree, (str(check), check.largest)
+    return {r["case"]: r for r in dp.rows(found, seed=spec["seed"], periods=spec["periods"],
+                                          frequency_error=spec["frequency_error"])}
 
 
 @pytest.mark.parametrize("case", [pytest.param(c, marks=pytest.mark.xfail(strict=True, reason=SHORT[c]))
                                   if c in SHORT_COVERAGE else c for c in dp.OUTSIDE_CASES])
 def test_coverage_outside_the_family(outside_rows, case):
     row = outside_rows[case]
+    assert row["records"] == 20
     assert round(row["coverage"] * row["records"]) >= 16, dp.table([row])
 
 

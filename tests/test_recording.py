@@ -193,7 +193,14 @@ def test_spikes_are_rejected_and_counted():
 # (m = 100: 88.5 %). A standard error too large would pass that, so the mean reported SE must
 # also lie within 30 % of the RMS error actually made (the RMS of 100 errors is itself known to
 # about 7 %, and the SE varies from record to record).
+#
+# The route's answers on the 100 seeded records of each case (300 fits, some 30 CPU-seconds) are made
+# by `make studies` and stored with a digest of the code (book/studies/unit-joint-coverage.json,
+# gyrobook.stored): loading them refuses answers that other code made, and three records of every
+# case are fitted again here and must agree with the stored answers (stored.TOLERANCE, 1e-4 SE). The
+# claim is tested on the same records as when the fixture fitted them all, by the same code.
 
+COVERAGE_STUDY = "unit-joint-coverage"
 COVERAGE_RECORDS = 100
 COVERAGE_CASES = ("white", "coloured", "all at once")
 # Three departures, white, coloured and all of them at once, to keep the unit tests quick; chapter 7
@@ -203,13 +210,22 @@ COVERAGE_CASES = ("white", "coloured", "all at once")
 
 @pytest.fixture(scope="module")
 def coverage_rows():
-    return {row["case"]: row for row in dp.study(cases=COVERAGE_CASES, estimators=("joint",), records=COVERAGE_RECORDS,
-                                                 seed=7)}
+    from gyrobook import stored
+
+    spec = stored.STUDIES[COVERAGE_STUDY]
+    assert (spec["records"], spec["cases"], spec["estimators"], spec["seed"]) == (COVERAGE_RECORDS, COVERAGE_CASES,
+                                                                                 ("joint",), 7)
+    found = stored.load(COVERAGE_STUDY)
+    check = stored.check(COVERAGE_STUDY, found)
+    assert check.agree, (str(check), check.largest)
+    return {row["case"]: row for row in dp.rows(found, seed=spec["seed"], periods=spec["periods"],
+                                                 frequency_error=spec["frequency_error"])}
 
 
 @pytest.mark.parametrize("case", COVERAGE_CASES)
 def test_coverage_of_the_joint_fit(coverage_rows, case):
     row = coverage_rows[case]
+    assert row["records"] == COVERAGE_RECORDS
     floor = 0.95 - 3 * math.sqrt(0.95 * 0.05 / COVERAGE_RECORDS)
     assert row["coverage"] >= floor, row
     assert 0.7 < row["mean_se"] / row["rms"] < 1.3, row

@@ -131,7 +131,8 @@ def test_the_committed_studies_are_made_by_this_code():
     """The chapters refuse a stale study; this says so first, with the command that remakes it."""
     for name in stored.STUDIES:
         found = stored.load(name)
-        assert set(found) == set(getattr(dp, stored.STUDIES[name]["cases"]))
+        cases = stored.STUDIES[name]["cases"]
+        assert set(found) == set(getattr(dp, cases) if isinstance(cases, str) else cases)
 
 
 def test_the_command_makes_only_what_is_stale(tiny, monkeypatch, capsys):

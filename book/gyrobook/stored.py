@@ -1,4 +1,5 @@
-"""Chapter 7's Monte Carlo studies, made once by the code and stored, then checked against it on every run.
+"""Chapter 7's Monte Carlo studies (and the unit tests' two coverage studies), made once by the code and
+stored, then checked against it on every run.
 
     python -m gyrobook.stored [--force] [NAME ...]      (``make studies``)
 
@@ -52,10 +53,16 @@ STUDIES = {
                    "records": 200, "seed": 2011, "periods": 3.5, "frequency_error": 0.01},
     "outside-the-family": {"cases": "OUTSIDE_CASES", "estimators": ("joint",),
                            "records": 200, "seed": 2011, "periods": 3.25, "frequency_error": 0.01},
+    "unit-joint-coverage": {"cases": ("white", "coloured", "all at once"), "estimators": ("joint",),
+                            "records": 100, "seed": 7, "periods": 3.5, "frequency_error": 0.01},
+    "unit-outside-coverage": {"cases": "OUTSIDE_CASES", "estimators": ("joint",),
+                              "records": 20, "seed": 23, "periods": 3.25, "frequency_error": 0.01},
 }
 """The stored studies by name: the arguments of :func:`gyrograv.studies.departures.answers`
 (``cases`` names a tuple of that module, or is a tuple of cases). Chapter 7 reads ``departures``, chapter 7b
-``outside-the-family``."""
+``outside-the-family``; the unit tests' coverage of the joint route reads ``unit-joint-coverage``
+(tests/test_recording.py) and ``unit-outside-coverage`` (tests/test_departures.py), 420 fits of
+fit_recording (some 45 CPU-seconds) that every test run would otherwise repeat."""
 
 TOLERANCE = {"R": 1e-4, "se": 1e-4, "chaotic R": 1.0, "chaotic se": 0.1}
 """How far a recomputed answer may be from the stored one: R-hat in units of its stored standard
