@@ -51,6 +51,25 @@ def test_the_digest_follows_the_code_not_its_docstrings_comments_or_layout(tmp_p
     assert stored.code_digest(changed) != base
 
 
+def test_the_memoised_digest_follows_a_file_rewritten_in_place(tmp_path):
+    """code_digest is memoised on the files' stamps: rewriting a module (the same size, the same inode),
+    adding one or removing it gives the digest of what is there now, and putting it back the first one."""
+    first = _tree(tmp_path, 'def f(x):\n    return x + 1\n')
+    module = tmp_path / "gyrograv" / "m.py"
+    with open(module, "r+") as f:                      # in place: same inode, same size
+        f.write('def f(x):\n    return x + 2\n')
+    assert module.stat().st_size == len('def f(x):\n    return x + 1\n')
+    second = stored.code_digest(tmp_path)
+    assert second != first
+    (tmp_path / "gyrograv" / "n.py").write_text("y = 1\n")
+    third = stored.code_digest(tmp_path)
+    assert third not in (first, second)
+    (tmp_path / "gyrograv" / "n.py").unlink()
+    assert stored.code_digest(tmp_path) == second
+    module.write_text('def f(x):\n    return x + 1\n')
+    assert stored.code_digest(tmp_path) == first
+
+
 def test_a_made_study_loads_as_its_answers(tiny):
     found = stored.load("tiny", store=tiny)
     direct = dp.answers(CASES, TINY["estimators"], records=4, seed=3, periods=1.5)

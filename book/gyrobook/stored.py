@@ -94,6 +94,10 @@ def code_digest(root: Path = ROOT) -> str:
     :func:`ast.dump` of what is left is digested with the module's path; comments and layout are
     not in the tree. Any change to what the library computes changes the digest.
 
+    Parsing the library costs most of a CPU-second, and a test run loads a study a dozen times: the
+    digest is memoised on every file's path, size, inode and modification time (in nanoseconds), so
+    that it is computed again as soon as any of the files is written, moved, added or removed.
+
     Parameters
     ----------
     root : pathlib.Path
@@ -109,8 +113,26 @@ def code_digest(root: Path = ROOT) -> str:
     >>> len(code_digest())
     64
     """
+    root = Path(root)
+    paths = sorted((root / "gyrograv").rglob("*.py"))
+    key = (str(root.resolve()), tuple((str(p), *_stamp(p)) for p in [*paths, root / "environment.txt"]))
+    if key not in _DIGESTS:
+        _DIGESTS[key] = _digest(root, paths)
+    return _DIGESTS[key]
+
+
+_DIGESTS: dict = {}
+"""code_digest's memo: (root, the files' paths and stamps) -> digest."""
+
+
+def _stamp(path: Path) -> tuple:
+    st = path.stat()
+    return st.st_size, st.st_ino, st.st_mtime_ns
+
+
+def _digest(root: Path, paths: list) -> str:
     h = hashlib.sha256()
-    for path in sorted((root / "gyrograv").rglob("*.py")):
+    for path in paths:
         tree = ast.parse(path.read_text(encoding="utf-8"))
         for node in ast.walk(tree):
             body = getattr(node, "body", None)
