@@ -29,10 +29,23 @@ def test_joint_with_disturbance_removes_it():
     assert j.tau == pytest.approx(S.disturbance_tau, rel=1e-4)
 
 
+def _batch_is_fit_joint(records, batch, om, **kwargs):
+    """The batch's answers are fit_joint's, on every 15th record (as test_batched_fit_finds_the_same_minimum_as_cold_fits
+    holds them): so the Monte Carlo statistics of the whole batch, an eighth of the cost of a loop of
+    fit_joint, are those of fit_joint to a thousandth of a standard error."""
+    assert all("batched" in f.message for f in batch)  # none fell back to fit_joint
+    for r, warm in list(zip(records, batch))[::15]:
+        cold = fit_joint(r, 1.0, om, **kwargs)
+        assert abs(warm.R - cold.R) < 1e-3 * cold.standard_errors["R"]
+        np.testing.assert_allclose(warm.covariance, cold.covariance, rtol=1e-3)
+
+
 def test_joint_standard_error_matches_monte_carlo_and_the_bound():
     t, clean, om = S.simulate_record(2.5, sources=("damping", "frequency_mismatch"))
     rng = np.random.default_rng(21)
-    fits = [fit_joint(clean + rng.normal(0, S.noise_sd, t.size), 1.0, om) for _ in range(150)]
+    records = np.array([clean + rng.normal(0, S.noise_sd, t.size) for _ in range(150)])
+    fits = fit_joint_batch(records, 1.0, om)
+    _batch_is_fit_joint(records, fits, om)
     errors = np.array([f.R for f in fits]) - S.R
     bound = crlb.cramer_rao_bound(t.size, 1.0, S.omega0, A=S.amplitude, beta=S.phase, noise_sd=S.noise_sd,
                                   xi=S.damping, case="frequency_and_damping_unknown")
@@ -63,7 +76,10 @@ def test_joint_with_disturbance_attains_its_bound():
     """MSE / CRLB (frequency, damping and disturbance unknown) within Monte Carlo error of 1."""
     t, clean, om = S.simulate_record(3)
     rng = np.random.default_rng(22)
-    errors = np.array([fit_joint(clean + rng.normal(0, S.noise_sd, t.size), 1.0, om, disturbance=True).R for _ in range(100)]) - S.R
+    records = np.array([clean + rng.normal(0, S.noise_sd, t.size) for _ in range(100)])
+    fits = fit_joint_batch(records, 1.0, om, disturbance=True)
+    _batch_is_fit_joint(records, fits, om, disturbance=True)
+    errors = np.array([f.R for f in fits]) - S.R
     bound = crlb.cramer_rao_bound(t.size, 1.0, S.omega0, A=S.amplitude, beta=S.phase, noise_sd=S.noise_sd, xi=S.damping,
                                   D=S.disturbance_D, tau=S.disturbance_tau, case="frequency_damping_disturbance_unknown")
     # the nonlinear pendulum's O(A^3) terms are unmodelled but far below the noise (chapter 2);
