@@ -5,6 +5,23 @@ import pytest
 
 from gyrobook import benchmarks as B
 
+_BEST_TIME, _INTERLEAVED_BEST = B.best_time, B.interleaved_best
+
+
+@pytest.fixture(autouse=True)
+def one_timing_each(monkeypatch, request):
+    """The cost functions below time each route with best_time and interleaved_best, which repeat a
+    call until it has run for long enough and keep the best of several rounds: what a benchmark
+    needs, and CPU-seconds of repetition that prove nothing here. So each route is timed by the same
+    two functions, given one loop and one round (no timing is asserted: only that the routes run and
+    agree); the two functions themselves, with their repetitions, are tested on their own."""
+    if request.function.__name__ in ("test_best_time_is_positive_and_counts_calls",
+                                     "test_interleaved_best_times_each_function_in_turn"):
+        return
+    monkeypatch.setattr(B, "best_time", lambda f, **_: _BEST_TIME(f, repeat=1, min_seconds=0.0))
+    monkeypatch.setattr(B, "interleaved_best", lambda functions, **_: _INTERLEAVED_BEST(functions, rounds=1,
+                                                                                         min_seconds=0.0))
+
 
 def test_best_time_is_positive_and_counts_calls():
     calls = []
