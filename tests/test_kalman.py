@@ -159,7 +159,9 @@ def _kw(variant, **extra):
 @pytest.mark.parametrize("variant", ["static", "oscillator", "ukf"])
 def test_times_on_a_uniform_grid_give_the_dt_result(records, variant, engine, monkeypatch):
     kw = _kw(variant, engine=engine)
-    psi = records[:2]
+    # filterpy's engine runs a filter of its own, in Python, per record: one record shows how it takes the
+    # stamps (the numpy engine, which filters the records side by side, gets two)
+    psi = records[:2] if engine == "numpy" else records[:1]
     a = fit_kalman(psi, 1.0, W0, **kw)
     n0 = kalman.initial_samples(np.arange(psi.shape[1]) * 1.0, W0, 1.0)
 
