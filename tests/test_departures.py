@@ -103,10 +103,13 @@ def test_study_refuses_unknown_names():
 # --- the per-record answers that a stored study is made of and checked with ---------------------
 
 def test_study_is_the_rows_of_its_answers():
-    kwargs = dict(cases=("white", "spikes"), estimators=("lsq (paper)", "turning points"), records=6, seed=4)
+    # records of 1.5 periods: what is compared (the rows, the bound on the case's grid) does not depend
+    # on their length, and the dense true-noise bound costs an eighth of 3.5 periods'
+    kwargs = dict(cases=("white", "spikes"), estimators=("lsq (paper)", "turning points"), records=6, seed=4,
+                  periods=1.5)
     direct = dp.study(**kwargs)
     found = dp.answers(**kwargs)
-    again = dp.rows(found, seed=4)
+    again = dp.rows(found, seed=4, periods=1.5)
     assert [(r["case"], r["estimator"]) for r in direct] == [(r["case"], r["estimator"]) for r in again]
     assert all(np.array_equal(x["errors"], y["errors"], equal_nan=True) and x["bound"] == y["bound"]
                for x, y in zip(direct, again))
