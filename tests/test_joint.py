@@ -423,9 +423,11 @@ def test_linearised_batch_refuses_records_whose_squares_overflow(index, value):
 def test_fitted_far_before_the_record_is_refused_naming_t():
     """At t = -3.45e26 s (the fuzz's draw) exp(-xi t) of the fitted damping overflowed with a
     RuntimeWarning: the curve is computed with overflow ignored and its non-finite values refused,
-    naming t; at the record's own times it is the curve as before."""
+    naming t; at the record's own times it is the curve as before. The fitted xi of this degenerate
+    record differs between BLAS kernels (under OpenBLAS's Prescott kernels the draw no longer
+    overflows), so the time is taken where exp(-xi t) = e^1000 overflows for this fit's own xi."""
     fit = fit_joint(_FUZZ_PSI, _FUZZ_DT, _FUZZ_W)
     assert fit.xi > 0
     with pytest.raises(ValueError, match="the fitted curve overflows at some of the times t"):
-        fit.fitted(np.full(60, -3.45180527e26))
+        fit.fitted(np.full(60, -1000.0 / fit.xi))
     assert np.array_equal(fit.fitted(_FUZZ_T), fit.curve(_FUZZ_T))

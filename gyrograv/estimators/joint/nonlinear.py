@@ -618,7 +618,10 @@ def _covariance(J, res, names, converged, problem, finite):
             f"the parameters {names} are not identifiable from this record (condition number "
             f"{sv[0] / max(sv[-1], 1e-300):.1e}); fit fewer of them or use a longer record")
     Js = J / scale
-    covariance = sigma2 * np.linalg.inv(Js.T @ Js) / np.outer(scale, scale)
+    try:
+        covariance = sigma2 * np.linalg.inv(Js.T @ Js) / np.outer(scale, scale)
+    except np.linalg.LinAlgError:  # J^T J squares the condition: exactly singular on some kernels (Prescott)
+        covariance = np.full((p, p), np.nan)
     if not (np.all(np.isfinite(covariance)) and np.all(np.diag(covariance) >= 0)):
         return np.full((p, p), np.inf), False, ("the covariance of the parameters came out non-finite or negative: "
                                                 "they are not identifiable")
