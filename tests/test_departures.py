@@ -61,6 +61,14 @@ def test_study_rows_are_computed_as_documented():
     assert "white" in dp.table(rows) and "lsq (paper)" in dp.table(rows, case="white")
 
 
+def test_the_table_s_columns_line_up_with_a_long_case_name():
+    """Chapter 7b's case names (up to 24 characters) once pushed their rows' columns out of line."""
+    rows = dp.study(cases=("white",), estimators=("lsq (paper)",), records=4, seed=3)
+    long = [dict(rows[0], case="transient on AR(1)+white")]
+    head, _, line = dp.table(rows + long).splitlines()[:3]
+    assert head.index("estimator") == dp.table(long).splitlines()[2].index("lsq (paper)") == line.index("lsq (paper)")
+
+
 def test_rows_do_not_depend_on_the_executor(monkeypatch):
     """The default process pool, a thread pool and one worker give the same rows to the bit: every task
     draws its records from the case's seed, and the joint route's start from the whole case's mean.

@@ -681,7 +681,8 @@ def table(rows: list, case: str | None = None) -> str:
     from .._display import significant, to_uncertainty
 
     chosen = [r for r in rows if case is None or r["case"] == case]
-    head = (f"{'case':<13} {'estimator':<15} {'RMS':>8} {'mean SE':>8} {'coverage':>9} {'95 % interval':>14} "
+    wide = max([13] + [len(r["case"]) for r in chosen])   # the case column fits the longest name
+    head = (f"{'case':<{wide}} {'estimator':<15} {'RMS':>8} {'mean SE':>8} {'coverage':>9} {'95 % interval':>14} "
             f"{'warned':>7} {'refused':>8} {'CRLB':>7} {'RMS/CRLB':>9}")
     lines = [head, "-" * len(head)]
     for r in chosen:
@@ -691,7 +692,7 @@ def table(rows: list, case: str | None = None) -> str:
             rms = to_uncertainty(r["rms"], r["rms_se"])
             ratio = to_uncertainty(r["rms_over_bound"], r["rms_se"] / r["bound"])
             mean_se = significant(r["mean_se"], 3)
-        lines.append(f"{r['case']:<13} {r['estimator']:<15} {rms:>8} {mean_se:>8} {r['coverage']:9.1%} "
+        lines.append(f"{r['case']:<{wide}} {r['estimator']:<15} {rms:>8} {mean_se:>8} {r['coverage']:9.1%} "
                      f"{r['coverage_low']:6.1%}-{r['coverage_high']:6.1%} {r['warned']:7.0%} {1 - r['answered']:8.0%} "
                      f"{significant(r['bound'], 3):>7} {ratio:>9}")
     return "\n".join(lines)
