@@ -51,10 +51,20 @@ def test_default_is_the_joint_fit_with_the_promised_fields(tmp_path):
     assert "period" in p.stdout and "noise model" in p.stdout
 
 
-def test_version_and_python_dash_m():
+@pytest.fixture(scope="module")
+def fit_by_python_dash_m():
+    """`python -X importtime -m gyrograv SAMPLE --period 420 --units arcsec`, run once for the two tests
+    below: its report (stdout), and every module the run imported, by name (importtime's lines on stderr)."""
+    p = subprocess.run([sys.executable, "-X", "importtime", "-m", "gyrograv", str(sample.sample_path()),
+                        "--period", "420", "--units", "arcsec"], capture_output=True, text=True)
+    imported = {line.rsplit("|", 1)[1].strip() for line in p.stderr.splitlines() if line.startswith("import time:")}
+    return p, imported
+
+
+def test_version_and_python_dash_m(fit_by_python_dash_m):
     p = run_subprocess("--version")
     assert p.returncode == 0 and p.stdout.startswith("gyrograv ")
-    p = run_subprocess(sample.sample_path(), "--period", 420, "--units", "arcsec")
+    p, _ = fit_by_python_dash_m
     assert p.returncode == 0 and "method           joint" in p.stdout
 
 
@@ -295,12 +305,13 @@ def test_no_progress_bar_when_stderr_is_not_a_terminal(tmp_path):
     assert p.returncode == 0 and p.stderr == ""
 
 
-def test_start_up_imports_neither_sympy_nor_matplotlib():
-    code = ("import sys, gyrograv.cli.command as c; c.main([sys.argv[1], '--period', '420', '--units', 'arcsec']); "
-            "print(sorted(m for m in ('sympy', 'matplotlib', 'scipy.stats') if m in sys.modules))")
-    p = subprocess.run([sys.executable, "-c", code, str(sample.sample_path())], capture_output=True, text=True)
+def test_start_up_imports_neither_sympy_nor_matplotlib(fit_by_python_dash_m):
+    # the whole run of the tool on a record, exit included, as importtime lists it (the subprocess the
+    # test above shares: one interpreter start-up for both)
+    p, imported = fit_by_python_dash_m
     assert p.returncode == 0, p.stderr
-    assert p.stdout.strip().splitlines()[-1] == "[]"
+    assert {"gyrograv.cli.command", "numpy"} <= imported     # the list is the run's imports
+    assert sorted(m for m in ("sympy", "matplotlib", "scipy.stats") if m in imported) == []
 
 
 def test_the_library_face():

@@ -2,6 +2,7 @@
 old module names that still work, laziness, and book tooling kept off the library's import path."""
 
 import ast
+import functools
 import subprocess
 import sys
 import tomllib
@@ -47,8 +48,10 @@ def library_files():
     return sorted(LIBRARY.rglob("*.py"))
 
 
+@functools.cache
 def imported_names(path):
-    """Every module an import statement of ``path`` names (relative ones resolved against its package)."""
+    """Every module an import statement of ``path`` names (relative ones resolved against its package);
+    memoised, as two tests parse every library file."""
     package = ".".join(path.relative_to(ROOT).with_suffix("").parts[:-1])
     if path.name == "__init__.py":
         package = ".".join(path.relative_to(ROOT).parts[:-1])
@@ -60,7 +63,7 @@ def imported_names(path):
             base = package.split(".")[:len(package.split(".")) - node.level + 1] if node.level else []
             module = ".".join([*base, *([node.module] if node.module else [])])
             names += [module] + [f"{module}.{alias.name}" for alias in node.names]
-    return names
+    return tuple(names)
 
 
 def test_nothing_in_the_library_imports_book_tooling():
