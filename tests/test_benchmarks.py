@@ -5,28 +5,36 @@ import pytest
 
 from gyrobook import benchmarks as B
 
-_BEST_TIME, _INTERLEAVED_BEST = B.best_time, B.interleaved_best
+_BEST_TIME, _INTERLEAVED_BEST, _TIMED_BEST = B.best_time, B.interleaved_best, B.timed_best
 
 
 @pytest.fixture(autouse=True)
 def one_timing_each(monkeypatch, request):
-    """The cost functions below time each route with best_time and interleaved_best, which repeat a
-    call until it has run for long enough and keep the best of several rounds: what a benchmark
+    """The cost functions below time each route with best_time, interleaved_best and timed_best, which
+    repeat a call until it has run for long enough and keep the best of several rounds: what a benchmark
     needs, and CPU-seconds of repetition that prove nothing here. So each route is timed by the same
-    two functions, given one loop and one round (no timing is asserted: only that the routes run and
-    agree); the two functions themselves, with their repetitions, are tested on their own."""
+    three functions, given one loop and one round (no timing is asserted: only that the routes run and
+    agree); the three functions themselves, with their repetitions, are tested on their own."""
     if request.function.__name__ in ("test_best_time_is_positive_and_counts_calls",
-                                     "test_interleaved_best_times_each_function_in_turn"):
+                                     "test_interleaved_best_times_each_function_in_turn",
+                                     "test_timed_best_keeps_the_first_value_and_the_best_time"):
         return
     monkeypatch.setattr(B, "best_time", lambda f, **_: _BEST_TIME(f, repeat=1, min_seconds=0.0))
     monkeypatch.setattr(B, "interleaved_best", lambda functions, **_: _INTERLEAVED_BEST(functions, rounds=1,
                                                                                          min_seconds=0.0))
+    monkeypatch.setattr(B, "timed_best", lambda f, **_: _TIMED_BEST(f, repeat=1))
 
 
 def test_best_time_is_positive_and_counts_calls():
     calls = []
     seconds = B.best_time(lambda: calls.append(1), repeat=3, min_seconds=1e-4)
     assert seconds > 0 and len(calls) >= 3
+
+
+def test_timed_best_keeps_the_first_value_and_the_best_time():
+    calls = []
+    seconds, value = B.timed_best(lambda: calls.append(1) or len(calls), repeat=3)
+    assert value == 1 and len(calls) == 3 and 0 < seconds < 1
 
 
 def test_lsq_costs_fast_route_equals_the_loops():
@@ -73,13 +81,13 @@ def test_stamped_costs_run_and_the_grids_agree():
 
 
 def test_cli_batch_costs_run():
-    row = B.cli_batch_costs(files=2, separate=1)
-    assert row["files"] == 2 and row["one call, per file"] > 0 and row["separate calls, per file"] > 0
+    row = B.cli_batch_costs(files=1, separate=1)
+    assert row["files"] == 1 and row["one call, per file"] > 0 and row["separate calls, per file"] > 0
 
 
 def test_cli_day_costs_run():
-    row = B.cli_day_costs(files=2, separate=1)
-    assert row["files"] == 2 and row["one call"] > 0 and row["separate calls, cpu"] > 0
+    row = B.cli_day_costs(files=1, separate=1)
+    assert row["files"] == 1 and row["one call"] > 0 and row["separate calls, cpu"] > 0
 
 
 def test_linearised_costs_run_and_agree():

@@ -33,6 +33,7 @@ from gyrograv.model.motion import sample_times, signal
 __all__ = [
     "best_time",
     "interleaved_best",
+    "timed_best",
     "lsq_costs",
     "lsq_batch_scaling",
     "kalman_costs",
@@ -77,6 +78,22 @@ def _timed_once(f):
     start = time.perf_counter()
     value = f()
     return time.perf_counter() - start, value
+
+
+def timed_best(f, *, repeat: int = 2) -> tuple:
+    """(seconds, value): the best of ``repeat`` timed calls of ``f()``, and the value of the first.
+
+    For a call too slow to loop (best_time with ``min_seconds=0``) whose answer is also needed: the run
+    that gives the answer is one of the timed ones, instead of a run of its own before them.
+    """
+    start = time.perf_counter()
+    value = f()
+    best = time.perf_counter() - start
+    for _ in range(repeat - 1):
+        start = time.perf_counter()
+        f()
+        best = min(best, time.perf_counter() - start)
+    return best, value
 
 
 def _joint_by_curve_fit(r, t, dt, omega):
@@ -133,13 +150,14 @@ def interleaved_best(functions: dict, *, rounds: int = 25, min_seconds: float = 
 
 
 def lsq_costs(n_values=(100, 300, 1000, 3000, 10000), *, records: int = 1000, loop_records: int = 100,
-              curve_fit_records: int = 20, seed: int = 0) -> list:
+              curve_fit_records: int = 20, rounds: int = 25, seed: int = 0) -> list:
     """Seconds per record of the batched LSQ, the floor, the lstsq loop and curve_fit, for each n.
 
     The batch holds ``records`` records (fewer for long records: at most 64 MB of samples, which
     is far beyond any cache, so the floor is the memory's); the loops run on the first ``loop_records`` and
-    ``curve_fit_records`` of them (their cost per record does not depend on the batch). Each row
-    also holds the largest difference in R between the batched LSQ and the loops' answers,
+    ``curve_fit_records`` of them (their cost per record does not depend on the batch). The floor
+    and the batched LSQ are timed in turn in each of ``rounds`` rounds (:func:`interleaved_best`).
+    Each row also holds the largest difference in R between the batched LSQ and the loops' answers,
     relative to the largest |R|.
     """
     from scipy.optimize import curve_fit
@@ -163,7 +181,8 @@ def lsq_costs(n_values=(100, 300, 1000, 3000, 10000), *, records: int = 1000, lo
         lstsq_R = np.array([np.linalg.lstsq(H, r, rcond=None)[0][0] for r in loop])
         cf_R = np.array([curve_fit(model, t, r, p0=(0.0, 0.01, 0.01))[0][0] for r in few])
         scale = np.max(np.abs(batch_R))
-        paired = interleaved_best({"floor": lambda: psi.sum(axis=1), "LSQ batch": lambda: fit_lsq(psi, _DT, _OMEGA)})
+        paired = interleaved_best({"floor": lambda: psi.sum(axis=1), "LSQ batch": lambda: fit_lsq(psi, _DT, _OMEGA)},
+                                  rounds=rounds)
         rows.append({
             "n": n,
             "records": m,
@@ -177,15 +196,17 @@ def lsq_costs(n_values=(100, 300, 1000, 3000, 10000), *, records: int = 1000, lo
     return rows
 
 
-def lsq_batch_scaling(m_values=(1, 10, 100, 1000, 10000), *, n: int = 1000, seed: int = 0) -> list:
-    """Seconds per batch of the batched LSQ and of the floor as the number of records m grows."""
+def lsq_batch_scaling(m_values=(1, 10, 100, 1000, 10000), *, n: int = 1000, rounds: int = 25, seed: int = 0) -> list:
+    """Seconds per batch of the batched LSQ and of the floor as the number of records m grows (the two
+    timed in turn in each of ``rounds`` rounds, :func:`interleaved_best`)."""
     from gyrograv.estimators.lsq import fit_lsq
 
     rows = []
     for m in m_values:
         psi = _records(m, n, seed)
         fit_lsq(psi, _DT, _OMEGA)
-        paired = interleaved_best({"floor": lambda: psi.sum(axis=1), "LSQ batch": lambda: fit_lsq(psi, _DT, _OMEGA)})
+        paired = interleaved_best({"floor": lambda: psi.sum(axis=1), "LSQ batch": lambda: fit_lsq(psi, _DT, _OMEGA)},
+                                  rounds=rounds)
         rows.append({"m": m, "n": n, **paired})
     return rows
 
@@ -227,7 +248,10 @@ def kalman_costs(n_values=(420, 1260, 2520), *, records: int = 200, filterpy_rec
     for n in n_values:
         psi = _records(records, n, seed)
         few, fewer = psi[:filterpy_records], psi[:ukf_filterpy_records]
-        fast = fit_kalman(few, _DT, _OMEGA, noise_sd=sd).state
+        # each record's filter is its own (the batch only runs them side by side), so the timed run over
+        # the batch gives the states of the records that filterpy's loop runs on
+        seconds_fast, fast = timed_best(lambda: fit_kalman(psi, _DT, _OMEGA, noise_sd=sd).state, repeat=3)
+        fast = fast[:filterpy_records]
         # filterpy's loop is timed on the same runs whose final states are compared: it is the slow
         # part of this benchmark, and a second run would only repeat it
         seconds, slow = _timed_once(lambda: np.stack([fit_kalman(r, _DT, _OMEGA, noise_sd=sd, engine="filterpy").state
@@ -235,17 +259,18 @@ def kalman_costs(n_values=(420, 1260, 2520), *, records: int = 200, filterpy_rec
         row = {
             "n": n,
             "floor": best_time(lambda: psi.sum(axis=1)) / records,
-            "KF vectorised": best_time(lambda: fit_kalman(psi, _DT, _OMEGA, noise_sd=sd), repeat=3) / records,
+            "KF vectorised": seconds_fast / records,
             "KF filterpy loop": seconds / len(few),
             "KF difference": float(np.max(np.abs(fast - slow)) / np.max(np.abs(slow))),
         }
         if ukf:
             options = dict(noise_sd=sd, variant="ukf")
-            fast = fit_kalman(fewer, _DT, _OMEGA, **options).state
+            seconds_fast, fast = timed_best(lambda: fit_kalman(psi, _DT, _OMEGA, **options).state, repeat=2)
+            fast = fast[:ukf_filterpy_records]
             seconds, slow = _timed_once(lambda: np.stack([fit_kalman(r, _DT, _OMEGA, engine="filterpy", **options).state
                                                           for r in fewer]))
             row.update({
-                "UKF vectorised": best_time(lambda: fit_kalman(psi, _DT, _OMEGA, **options), repeat=2, min_seconds=0.0) / records,
+                "UKF vectorised": seconds_fast / records,
                 "UKF filterpy loop": seconds / len(fewer),
                 "UKF R difference": float(np.max(np.abs(fast[:, 0] - slow[:, 0])) / np.max(np.abs(slow[:, 0]))),
             })
@@ -278,17 +303,17 @@ def joint_costs(periods=(1.5, 3.0, 6.0), *, records: int = 30, seed: int = 3) ->
         def cold_fits():
             return [fit_joint(r, dt, omega) for r in psi]
 
-        cold = cold_fits()
-        warm = fit_joint_batch(psi, dt, omega)
-        cf = [by_curve_fit(r) for r in psi]
+        seconds_cold, cold = timed_best(cold_fits)
+        seconds_batch, warm = timed_best(lambda: fit_joint_batch(psi, dt, omega))
+        seconds_cf, cf = timed_best(lambda: [by_curve_fit(r) for r in psi])
         se = np.array([f.standard_errors["R"] for f in cold])
         cold_R = np.array([f.R for f in cold])
         rows.append({
             "periods": P,
             "n": t.size,
-            "joint cold": best_time(cold_fits, repeat=2, min_seconds=0.0) / records,
-            "joint batch": best_time(lambda: fit_joint_batch(psi, dt, omega), repeat=2, min_seconds=0.0) / records,
-            "curve_fit": best_time(lambda: [by_curve_fit(r) for r in psi], repeat=2, min_seconds=0.0) / records,
+            "joint cold": seconds_cold / records,
+            "joint batch": seconds_batch / records,
+            "curve_fit": seconds_cf / records,
             "batch difference / se": float(np.max(np.abs(np.array([f.R for f in warm]) - cold_R) / se)),
             "curve_fit elsewhere": int(np.sum(np.abs(np.array([p[0] for p in cf]) - cold_R) > 1e-3 * se)),
         })
@@ -310,14 +335,14 @@ def linearised_costs(records: int = 1000, *, periods: float = 3.0, compare: int 
     def by_curve_fit(r):
         return _joint_by_curve_fit(r, t, dt, omega)
 
-    batch = fit_joint_linearised(psi, dt, omega)
     some = psi[:compare]
-    cold = [fit_joint(r, dt, omega) for r in some]
+    seconds_batch, batch = timed_best(lambda: fit_joint_linearised(psi, dt, omega), repeat=3)
+    seconds_cold, cold = timed_best(lambda: [fit_joint(r, dt, omega) for r in some])
     diff = max(abs(batch.R[i] - f.R) / f.standard_errors["R"] for i, f in enumerate(cold))
     return {"records": records, "n": t.size,
-            "linearised batch": best_time(lambda: fit_joint_linearised(psi, dt, omega), repeat=3, min_seconds=0.0) / records,
+            "linearised batch": seconds_batch / records,
             "curve_fit": best_time(lambda: [by_curve_fit(r) for r in some], repeat=2, min_seconds=0.0) / compare,
-            "joint cold": best_time(lambda: [fit_joint(r, dt, omega) for r in some], repeat=2, min_seconds=0.0) / compare,
+            "joint cold": seconds_cold / compare,
             "linearised share": float(batch.linearised.mean()), "difference / se": float(diff)}
 
 
