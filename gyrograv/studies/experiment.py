@@ -34,10 +34,11 @@ from typing import Any
 import numpy as np
 
 from .. import _validation as v
+from .._display import to_uncertainty
 from ..units import ARCSEC
 
 __all__ = ["LSQ", "Kalman", "Compensated", "TrueCompensated", "PerRecord", "Joint", "MaximumLikelihood",
-           "monte_carlo", "run_tasks", "bias_rms", "nearest", "first_reaching", "settled_from", "predicted_rms"]
+           "monte_carlo", "run_tasks", "bias_rms", "bias_rms_se", "to_uncertainty", "nearest", "first_reaching", "settled_from", "predicted_rms"]
 
 
 @dataclass(frozen=True)
@@ -237,7 +238,9 @@ class Joint:
     """The warm-started joint fit of a batch (:func:`gyrograv.joint.fit_joint_batch`) with ``options``
     (``disturbance=True``, ...); NaN where a fit does not converge. With ``fallback=True`` (only
     with the disturbance modelled) every record whose fit did not converge (most often: D and tau
-    cannot be identified) is fitted again without the disturbance.
+    cannot be identified) is fitted again without the disturbance. Every search starts from the
+    fit of one reference record: the batch's mean, unless the caller passes another
+    (:func:`monte_carlo` passes the mean of the whole batch, also when it fits only some records).
 
     Parameters
     ----------
@@ -276,17 +279,22 @@ class Joint:
         if self.fallback and not self.options.get("disturbance"):
             raise ValueError("fallback=True falls back from disturbance=True: pass options={'disturbance': True}")
 
-    def _fit(self, records, omega, options):
+    def _fit(self, records, omega, options, reference):
         from ..estimators.joint import fit_joint_batch
-        fits = fit_joint_batch(records, self.dt, omega, raise_on_failure=False, **options)
+        fits = fit_joint_batch(records, self.dt, omega, raise_on_failure=False, reference=reference, **options)
         return np.array([f.R if f.converged else np.nan for f in fits])
 
-    def __call__(self, records, omega):
+    def __call__(self, records, omega, reference=None):
+        """R of each record; every search starts from the fit of ``reference`` (default the records'
+        mean), the refits of the fallback too."""
         records = np.atleast_2d(records)
-        R = self._fit(records, omega, self.options)
+        if reference is None:
+            reference = records.mean(axis=0)
+        R = self._fit(records, omega, self.options, reference)
         failed = np.isnan(R)
         if self.fallback and failed.any():
-            R[failed] = self._fit(records[failed], omega, {k: x for k, x in self.options.items() if k != "disturbance"})
+            R[failed] = self._fit(records[failed], omega, {k: x for k, x in self.options.items() if k != "disturbance"},
+                                  reference)
         return R
 
 
@@ -313,13 +321,16 @@ class MaximumLikelihood:
     """
     dt: float
 
-    def __call__(self, records, omega):
+    def __call__(self, records, omega, reference=None):
+        """R of each record; the searches start from the fit of ``reference`` (default the records' mean)."""
         from ..estimators.joint import fit_joint_batch
-        fits = fit_joint_batch(records, self.dt, omega, nonnegative_damping=False, raise_on_failure=False)
+        fits = fit_joint_batch(records, self.dt, omega, nonnegative_damping=False, raise_on_failure=False,
+                               reference=reference)
         return np.array([f.R if f.converged else np.nan for f in fits])
 
 
-def monte_carlo(scenario, estimators: dict, periods, *, records: int, seed: int, sources=None, executor=None):
+def monte_carlo(scenario, estimators: dict, periods, *, records: int, seed: int, sources=None, indices=None,
+                executor=None):
     """Every estimator on the same seeded noise records of ``scenario``, at each observation time.
 
     Parameters
@@ -337,6 +348,13 @@ def monte_carlo(scenario, estimators: dict, periods, *, records: int, seed: int,
     sources : tuple of str, optional
         The error sources switched on in the simulated motion (:meth:`Scenario.simulate_record`); default
         all of them.
+    indices : sequence of int, optional
+        Only these records of each observation time (0 to ``records`` - 1, each once), default
+        all. The noise is drawn as for the whole study, and an estimator whose call takes a
+        keyword ``reference`` (:class:`Joint`, :class:`MaximumLikelihood`: where the searches
+        start) is passed the mean of the whole batch, so that a record's answer does not
+        depend on which others are asked for (tested): how a stored study is checked against
+        the code, a few records at a time.
     executor : concurrent.futures.Executor, optional
         Where the estimator calls run, one task per (observation time, estimator). Default: a
         process pool over the machine's cores, made and shut down by this call (the estimators
@@ -349,8 +367,8 @@ def monte_carlo(scenario, estimators: dict, periods, *, records: int, seed: int,
     -------
     pandas.DataFrame
         One row per observation time, estimator and record, in that order: ``periods``,
-        ``estimator``, ``record`` (0 .. records-1), ``R`` and ``error`` (R - truth), both in
-        radians.
+        ``estimator``, ``record`` (0 .. records-1, or the sorted ``indices``), ``R`` and ``error``
+        (R - truth), both in radians.
 
     Examples
     --------
@@ -369,7 +387,8 @@ def monte_carlo(scenario, estimators: dict, periods, *, records: int, seed: int,
         raise ValueError("estimators must be a non-empty dict of name -> callable(records, omega)")
     if isinstance(records, bool) or not isinstance(records, (int, np.integer)) or records < 1:
         raise ValueError(f"records must be a positive integer, got {records!r}")
-    m = int(records)
+    index = _indices(indices, int(records))
+    m = index.size
     periods = [v.positive_finite(P, "periods") for P in np.atleast_1d(np.asarray(periods, dtype=float))]
     rng = np.random.default_rng(seed)
     kwargs = {} if sources is None else {"sources": tuple(sources)}
@@ -377,9 +396,15 @@ def monte_carlo(scenario, estimators: dict, periods, *, records: int, seed: int,
     tasks, labels = [], []
     for P in periods:
         t, clean, omega = scenario.simulate_record(P, **kwargs)
-        batch = clean + rng.normal(0.0, scenario.noise_sd, size=(m, t.size))
+        batch = clean + rng.normal(0.0, scenario.noise_sd, size=(int(records), t.size))
+        chosen = batch if indices is None else batch[index]
+        mean = None
         for name, estimate in estimators.items():
-            tasks.append((estimate, (batch, omega)))
+            if _takes_reference(estimate):
+                mean = batch.mean(axis=0) if mean is None else mean
+                tasks.append((_with_reference, (estimate, chosen, omega, mean)))
+            else:
+                tasks.append((estimate, (chosen, omega)))
             labels.append((P, name))
     for (P, name), R in zip(labels, run_tasks(tasks, executor)):
         R = np.asarray(R, dtype=float)
@@ -387,11 +412,39 @@ def monte_carlo(scenario, estimators: dict, periods, *, records: int, seed: int,
             raise ValueError(f"estimator {name!r} returned shape {R.shape} for {m} records")
         columns["periods"].extend([P] * m)
         columns["estimator"].extend([name] * m)
-        columns["record"].extend(range(m))
+        columns["record"].extend(index.tolist())
         columns["R"].extend(R)
     table = pd.DataFrame(columns)
     table["error"] = table["R"] - scenario.R
     return table
+
+
+def _indices(indices, records: int) -> np.ndarray:
+    """The records :func:`monte_carlo` is asked for, sorted; all of them for None."""
+    if indices is None:
+        return np.arange(records)
+    index = np.asarray(indices)
+    if index.ndim != 1 or index.size == 0 or index.dtype.kind not in "iu":
+        raise ValueError(f"indices must be a non-empty sequence of integers, got {indices!r}")
+    index = np.sort(index.astype(np.int64))
+    if index[0] < 0 or index[-1] >= records or np.any(np.diff(index) == 0):
+        raise ValueError(f"indices must be distinct records 0 to {records - 1}, got {indices!r}")
+    return index
+
+
+def _takes_reference(estimate) -> bool:
+    """Whether ``estimate`` takes the keyword ``reference`` (the record its searches start from)."""
+    import inspect
+
+    try:
+        return "reference" in inspect.signature(estimate).parameters
+    except (TypeError, ValueError):   # a callable without a signature (a builtin)
+        return False
+
+
+def _with_reference(estimate, records, omega, reference):
+    """One task of :func:`monte_carlo`: ``estimate(records, omega, reference=reference)``."""
+    return estimate(records, omega, reference=reference)
 
 
 def run_tasks(tasks, executor=None) -> list:
@@ -484,6 +537,46 @@ def bias_rms(table, unit: float = ARCSEC):
         bias[name] = np.array([np.mean(e) for e in errors])
         rms[name] = np.array([np.sqrt(np.mean(e ** 2)) for e in errors])
     return bias, rms
+
+
+def bias_rms_se(table, unit: float = ARCSEC):
+    """The Monte Carlo standard errors of :func:`bias_rms`'s bias and RMS error, per estimator and
+    observation time: what the statistics would scatter by from one seed to another.
+
+    The bias's is sd(e) / sqrt(m); the RMS's, by the delta method, sd(e^2) / (2 RMS sqrt(m)), over
+    the m records of the batch (NaN where any record is NaN, as in :func:`bias_rms`). A statistic
+    printed to the leading digit of its standard error (:func:`to_uncertainty`) prints the same for
+    every seed's last bits and every processor's.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        A :func:`monte_carlo` table.
+    unit : float
+        The unit of the results, rad (default one arcsecond).
+
+    Returns
+    -------
+    tuple of dict
+        (bias standard errors, RMS standard errors), estimator name -> array over the observation times.
+
+    Examples
+    --------
+    >>> import gyrograv as gg
+    >>> from gyrograv.studies.experiment import LSQ, bias_rms_se, monte_carlo
+    >>> sc = gg.Scenario(precession_period=100.0)
+    >>> table = monte_carlo(sc, {"LSQ": LSQ(sc.sampling_step)}, [3.0], records=8, seed=1)
+    >>> bias_se, rms_se = bias_rms_se(table)
+    >>> bool(0 < bias_se["LSQ"][0] < 1)
+    True
+    """
+    bias_se, rms_se = {}, {}
+    for name in dict.fromkeys(table["estimator"]):
+        rows = table[table["estimator"] == name]
+        errors = [np.asarray(group["error"], dtype=float) / unit for _, group in rows.groupby("periods", sort=False)]
+        bias_se[name] = np.array([np.std(e) / math.sqrt(e.size) for e in errors])
+        rms_se[name] = np.array([np.std(e ** 2) / (2 * math.sqrt(np.mean(e ** 2)) * math.sqrt(e.size)) for e in errors])
+    return bias_se, rms_se
 
 
 def nearest(grid, value) -> int:

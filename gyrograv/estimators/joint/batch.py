@@ -79,11 +79,11 @@ def _single_fits(n, t, omega_guess, omega_search, tau_guess, *, damping, disturb
 def fit_joint_batch(records, dt: float | None = None, omega_guess: float | None = None, *, t=None,
                     damping: bool = True, disturbance: bool = False,
                     tau_guess: float | None = None, omega_search: float = 0.05, raise_on_failure: bool = True,
-                    nonnegative_damping: bool = True, chunk: int = 64) -> list:
+                    nonnegative_damping: bool = True, chunk: int = 64, reference=None) -> list:
     """:func:`fit_joint` for a batch of records of the same motion, all at once: for Monte Carlo sweeps.
 
-    The mean of the records (noise averaged away) is fitted first by :func:`fit_joint`, with
-    the omega scan; from that solution every record is then refined by one Levenberg-Marquardt
+    The mean of the records (noise averaged away), or the record ``reference``, is fitted first
+    by :func:`fit_joint`, with the omega scan; from that solution every record is then refined by one Levenberg-Marquardt
     iteration run on all records together (numpy over the batch, ``chunk`` records at a time to
     bound memory: about 8 (p + q + 2) n ``chunk`` bytes). Bounds and flags are those of
     :func:`fit_joint`; a record that does not converge within 100 iterations is fitted again
@@ -99,6 +99,10 @@ def fit_joint_batch(records, dt: float | None = None, omega_guess: float | None 
         As :func:`fit_joint` (``t``: the times shared by every record).
     chunk : int
         Records refined together.
+    reference : array_like, shape (n,), optional
+        The record whose fit starts every record's refinement, default the mean of ``records``.
+        A Monte Carlo study that fits some of its records again passes the mean of all of them,
+        so that a record's answer does not depend on which others are fitted with it.
 
     Returns
     -------
@@ -130,9 +134,15 @@ def fit_joint_batch(records, dt: float | None = None, omega_guess: float | None 
         raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
     v.boolean(raise_on_failure, "raise_on_failure")
     t, epoch, _ = v.time_grid(batch.shape[1], dt, t)
+    if reference is None:
+        reference = batch.mean(axis=0)
+    else:
+        reference = v.checked_record(reference, "reference")
+        if reference.shape != batch.shape[1:]:
+            raise ValueError(f"reference must be one record of {batch.shape[1]} samples, got shape {reference.shape}")
     single = _single_fits(batch.shape[1], t, omega_guess, omega_search, tau_guess, damping=damping,
                           disturbance=disturbance, nonnegative_damping=nonnegative_damping)
-    shared = single(batch.mean(axis=0), raise_on_failure=False)
+    shared = single(reference, raise_on_failure=False)
     if not shared.converged:  # no common start: every record from scratch
         return [_on_clock(single(r, raise_on_failure=raise_on_failure), epoch) for r in batch]
     T = t[-1]
