@@ -1,5 +1,5 @@
-"""Chapter 7's Monte Carlo studies (and the unit tests' two coverage studies), made once by the code and
-stored, then checked against it on every run.
+"""The book's Monte Carlo studies (chapter 7's, chapters 4 and 5's, and the unit tests' two coverage
+studies), made once by the code and stored, then checked against it on every run.
 
     python -m gyrobook.stored [--force] [NAME ...]      (``make studies``)
 
@@ -26,6 +26,13 @@ fails the test run instead of being remade in it.
 
 Printed from stored answers, the chapters' statistics are the same on every processor; only the
 check runs on the reader's kernels, and its tolerances say how far they may move an answer.
+
+Chapters 4 and 5's studies are made the same way by :func:`gyrograv.studies.experiment.monte_carlo`
+(a study with ``"maker": "monte_carlo"`` in :data:`STUDIES`): each record's R-hat of every estimator
+of a set of :mod:`gyrobook.estimator_sets` at every observation time. Their files hold the
+description of every estimator as well, :func:`load` returns the table ``monte_carlo`` returns, and
+:func:`check` recomputes a seeded few records of every observation time with every estimator
+(``monte_carlo(..., indices=...)``, which gives a record the answer the whole study gives it).
 """
 
 from __future__ import annotations
@@ -57,12 +64,31 @@ STUDIES = {
                             "records": 100, "seed": 7, "periods": 3.5, "frequency_error": 0.01},
     "unit-outside-coverage": {"cases": "OUTSIDE_CASES", "estimators": ("joint",),
                               "records": 20, "seed": 23, "periods": 3.25, "frequency_error": 0.01},
+    "ch4-exact-model": {"maker": "monte_carlo", "set": "chapter 4, exact model",
+                        "periods": (0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0), "records": 200, "seed": 2011, "sources": (),
+                        "searched": ("UKF (omega, xi)", "ML (omega, xi)")},
+    "ch4-nominal": {"maker": "monte_carlo", "set": "chapter 4, nominal",
+                    "periods": (0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0), "records": 200, "seed": 7,
+                    "sources": ("nonlinearity", "damping", "frequency_mismatch", "disturbance"),
+                    "searched": ("UKF (omega, xi)", "ML (omega, xi)")},
+    "ch5-comparison": {"maker": "monte_carlo", "set": "chapter 5",
+                       "periods": (1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0), "records": 100, "seed": 2011, "sources": None,
+                       "searched": ("joint (omega, xi)", "joint (omega, xi, D, tau)")},
 }
-"""The stored studies by name: the arguments of :func:`gyrograv.studies.departures.answers`
-(``cases`` names a tuple of that module, or is a tuple of cases). Chapter 7 reads ``departures``, chapter 7b
-``outside-the-family``; the unit tests' coverage of the joint route reads ``unit-joint-coverage``
-(tests/test_recording.py) and ``unit-outside-coverage`` (tests/test_departures.py), 420 fits of
-fit_recording (some 45 CPU-seconds) that every test run would otherwise repeat."""
+"""The stored studies by name. Without a ``maker``: the arguments of
+:func:`gyrograv.studies.departures.answers` (``cases`` names a tuple of that module, or is a tuple of
+cases). Chapter 7 reads ``departures``, chapter 7b ``outside-the-family``; the unit tests' coverage of
+the joint route reads ``unit-joint-coverage`` (tests/test_recording.py) and ``unit-outside-coverage``
+(tests/test_departures.py), 420 fits of fit_recording (some 45 CPU-seconds) that every test run would
+otherwise repeat.
+
+With ``"maker": "monte_carlo"``: a study of :func:`gyrograv.studies.experiment.monte_carlo` on the
+nominal scenario, with the estimators of :data:`gyrobook.estimator_sets.SETS` named by ``set`` and
+its ``periods``, ``records``, ``seed`` and ``sources``; ``searched`` names the estimators whose answer
+is where a search or a nonlinear filter's path stops, checked with the wider of the tolerances of
+:data:`MONTE_CARLO_TOLERANCE`. Chapter 4 reads ``ch4-exact-model``
+and ``ch4-nominal`` (1,400 records each, with the unscented filter some 20 CPU-seconds together),
+chapter 5 ``ch5-comparison`` (800 records of six estimators, some 20 CPU-seconds)."""
 
 TOLERANCE = {"R": 1e-4, "se": 1e-4, "chaotic R": 1.0, "chaotic se": 0.1}
 """How far a recomputed answer may be from the stored one: R-hat in units of its stored standard
@@ -78,8 +104,28 @@ X86_V2 baseline, its R-hat moved on 1,048 of 1,800 records, by up to 0.35 SE (it
 by up to a few per cent), so its check allows 1 SE and a tenth of the SE; whether a result was
 warned must agree exactly for every estimator."""
 
+MONTE_CARLO_TOLERANCE = {"R": 1e-8, "searched R": 1e-2}
+"""How far a recomputed answer of a Monte Carlo study of :func:`gyrograv.studies.experiment.monte_carlo`
+may be from the stored one, in units of the spread (standard deviation) of the estimator's stored
+answers at that observation time, which is one record's error from noise. Measured on every record
+of the three studies (3,600 per estimator set), made on this machine (OpenBLAS's Haswell kernels,
+numpy's X86_V3 loops) and again under OpenBLAS's Prescott kernels with numpy at its X86_V2 baseline:
+the closed-form estimators (LSQ, its compensation, the static and oscillator filters, turning
+points, transits) moved by at most 2.1e-10 of the spread, so ``"R"``, 1e-8, holds them 50 times
+over. Those of ``searched`` stop where a search meets its tolerance or follow a nonlinear path:
+the unscented filter (told the frequency 0.1 % off it is not chaotic here, unlike chapter 7's 1 %)
+moved by up to 9.0e-6, maximum likelihood by 7.4e-6, the joint fit by 1.8e-6 and with the
+disturbance by 3.8e-4 (its poorly identified records of one and a half periods), so ``"searched
+R"``, 1e-2, holds them 26 times over; a record moved by that much moves a bias or an RMS over 100
+records by 1e-4 of the spread, a thousandth of its Monte Carlo standard error, so the printed
+statistics cannot tell. A record refused (NaN) must be refused again."""
+
 PER_CASE = 3
 """Records per case that :func:`check` recomputes by default (with every estimator)."""
+
+PER_PERIOD = 2
+"""Records per observation time that :func:`check` recomputes by default in a Monte Carlo study (with
+every estimator, at every observation time)."""
 
 
 class StaleStudy(RuntimeError):
@@ -146,11 +192,30 @@ def _digest(root: Path, paths: list) -> str:
     return h.hexdigest()
 
 
+def _is_monte_carlo(name: str) -> bool:
+    return STUDIES[name].get("maker") == "monte_carlo"
+
+
+def _monte_carlo_arguments(name: str) -> dict:
+    """The arguments of :func:`gyrograv.studies.experiment.monte_carlo` for study ``name``."""
+    from gyrograv.model.scenario import NOMINAL
+
+    from .estimator_sets import SETS
+
+    study = STUDIES[name]
+    sources = study["sources"]
+    return {"scenario": NOMINAL, "estimators": SETS[study["set"]](), "periods": tuple(float(P) for P in study["periods"]),
+            "records": int(study["records"]), "seed": int(study["seed"]),
+            "sources": None if sources is None else tuple(sources)}
+
+
 def _arguments(name: str) -> dict:
     from gyrograv.studies import departures
 
     if name not in STUDIES:
         raise ValueError(f"study must be one of {tuple(STUDIES)}, got {name!r}")
+    if _is_monte_carlo(name):
+        return _monte_carlo_arguments(name)
     arguments = dict(STUDIES[name])
     cases = arguments["cases"]
     arguments["cases"] = tuple(getattr(departures, cases) if isinstance(cases, str) else cases)
@@ -161,6 +226,14 @@ def _arguments(name: str) -> dict:
 def _parameters(name: str) -> dict:
     """The study's arguments as they are written to, and compared with, its file."""
     arguments = _arguments(name)
+    if _is_monte_carlo(name):
+        from .estimator_sets import describe
+
+        study = STUDIES[name]
+        return {"maker": "gyrograv.studies.experiment.monte_carlo", "scenario": "gyrograv.NOMINAL",
+                "set": study["set"], "estimators": {k: describe(e) for k, e in arguments["estimators"].items()},
+                "periods": list(arguments["periods"]), "records": arguments["records"], "seed": arguments["seed"],
+                "sources": None if arguments["sources"] is None else list(arguments["sources"])}
     return {key: list(value) if isinstance(value, tuple) else value for key, value in arguments.items()}
 
 
@@ -208,11 +281,21 @@ def make(name: str, *, store: Path | None = None, executor=None) -> Path:
     if os.path.lexists(target) and (target.is_symlink() or not target.is_file()):
         raise ValueError(f"{target} is not a regular file: refusing to replace it")
     digest = code_digest()
-    found = departures.answers(**_arguments(name), executor=executor)
-    answers = {case: {estimator: {"R": _floats(a["R"]), "se": _floats(a["se"]),
-                                  "warned": [bool(w) for w in a["warned"]]}
-                      for estimator, a in by_estimator.items()}
-               for case, by_estimator in found.items()}
+    if _is_monte_carlo(name):
+        from gyrograv.studies import experiment
+
+        arguments = _arguments(name)
+        table = experiment.monte_carlo(**arguments, executor=executor)
+        # per estimator, one list of R-hat (rad) per observation time, in the order of the study's periods
+        answers = {estimator: [_floats(table[(table.estimator == estimator) & (table.periods == P)].R)
+                               for P in arguments["periods"]]
+                   for estimator in arguments["estimators"]}
+    else:
+        found = departures.answers(**_arguments(name), executor=executor)
+        answers = {case: {estimator: {"R": _floats(a["R"]), "se": _floats(a["se"]),
+                                      "warned": [bool(w) for w in a["warned"]]}
+                          for estimator, a in by_estimator.items()}
+                   for case, by_estimator in found.items()}
     document = {"study": name, "made_by": "python -m gyrobook.stored (make studies)",
                 "made_on": datetime.date.today().isoformat(), "code_digest": digest,
                 "parameters": _parameters(name), "answers": answers}
@@ -244,9 +327,11 @@ def load(name: str, *, store: Path | None = None) -> dict:
 
     Returns
     -------
-    dict
+    dict or pandas.DataFrame
         As :func:`gyrograv.studies.departures.answers` returns them (radians; NaN where the
-        estimator refused a record), for every record of the study.
+        estimator refused a record), for every record of the study; for a Monte Carlo study the
+        table :func:`gyrograv.studies.experiment.monte_carlo` returns (the same rows in the same
+        order).
 
     Raises
     ------
@@ -264,6 +349,8 @@ def load(name: str, *, store: Path | None = None) -> dict:
     if document.get("code_digest") != code_digest():
         raise StaleStudy(f"study {name!r} was made by other code (made on {document.get('made_on')}): {hint}")
     records = STUDIES[name]["records"]
+    if _is_monte_carlo(name):
+        return _table(name, document["answers"])
     found = {}
     for case, by_estimator in document["answers"].items():
         found[case] = {}
@@ -272,6 +359,29 @@ def load(name: str, *, store: Path | None = None) -> dict:
             found[case][estimator] = {"index": np.arange(records), **values,
                                       "warned": np.array(a["warned"], dtype=bool)}
     return found
+
+
+def _table(name: str, answers: dict):
+    """A Monte Carlo study's stored answers as the table of :func:`gyrograv.studies.experiment.monte_carlo`."""
+    import pandas as pd
+    from gyrograv.model.scenario import NOMINAL
+
+    study = STUDIES[name]
+    periods, records = [float(P) for P in study["periods"]], int(study["records"])
+    columns = {"periods": [], "estimator": [], "record": [], "R": []}
+    for i, P in enumerate(periods):
+        for estimator, by_period in answers.items():
+            R = np.array(by_period[i], dtype=float)
+            if R.shape != (records,):
+                raise StaleStudy(f"study {name!r} holds {R.shape} answers of {estimator!r} at {P:g} T0, not {records}: "
+                                 "run `make studies` to make it again")
+            columns["periods"].extend([P] * records)
+            columns["estimator"].extend([estimator] * records)
+            columns["record"].extend(range(records))
+            columns["R"].extend(R)
+    table = pd.DataFrame(columns)
+    table["error"] = table["R"] - NOMINAL.R
+    return table
 
 
 @dataclass(frozen=True)
@@ -290,7 +400,10 @@ class Check:
         Per estimator, the largest difference of R-hat in units of the stored SE (``"R"``) and of
         the SE relative to itself (``"se"``); NaN answers must be NaN in both.
     warned_agree : bool
-        Whether every recomputed record was warned exactly as stored.
+        Whether every recomputed record was warned exactly as stored (in a Monte Carlo study, which
+        holds no warnings: whether every record refused, NaN, is refused again and no other).
+    skipped : tuple of str
+        Estimators not recomputed (``check``'s ``skip``).
     """
 
     study: str
@@ -298,43 +411,70 @@ class Check:
     total: int
     largest: dict
     warned_agree: bool
+    skipped: tuple = ()
 
     @property
     def agree(self) -> bool:
-        """True when every recomputed answer is within :data:`TOLERANCE` of the stored one."""
+        """True when every recomputed answer is within :data:`TOLERANCE` (:data:`MONTE_CARLO_TOLERANCE` for a
+        Monte Carlo study) of the stored one."""
         from gyrograv.studies.departures import CHAOTIC
 
+        if _is_monte_carlo(self.study):
+            wide, kind, tolerance, keys = STUDIES[self.study]["searched"], "searched", MONTE_CARLO_TOLERANCE, ("R",)
+        else:
+            wide, kind, tolerance, keys = CHAOTIC, "chaotic", TOLERANCE, ("R", "se")
+
         def within(estimator, key):
-            limit = TOLERANCE[f"chaotic {key}" if estimator in CHAOTIC else key]
+            limit = tolerance[f"{kind} {key}" if estimator in wide else key]
             return self.largest[estimator][key] <= limit
 
-        return self.warned_agree and all(within(e, k) for e in self.largest for k in ("R", "se"))
+        return self.warned_agree and all(within(e, k) for e in self.largest for k in keys)
 
     def __str__(self) -> str:
         verdict = "agree with" if self.agree else "DO NOT agree with"
+        if _is_monte_carlo(self.study):
+            periods = len(STUDIES[self.study]["periods"])
+            which = "each estimator" if not self.skipped else f"each estimator but {', '.join(self.skipped)}"
+            return (f"{self.records} of the {self.total} records of {which} recomputed ({self.records // periods} "
+                    f"at each of the {periods} observation times, seeded): they {verdict} the stored answers "
+                    "within the stated tolerances")
         return (f"{self.records} of the {self.total} records of each estimator recomputed ({self.records // len(_arguments(self.study)['cases'])} "
                 f"per case, seeded): they {verdict} the stored answers within the stated tolerances")
 
 
-def check(name: str, stored: dict, *, per_case: int = PER_CASE, seed: int = 0, executor=None) -> Check:
+def check(name: str, stored, *, per_case: int | None = None, seed: int = 0, skip=(), executor=None) -> Check:
     """Recompute ``per_case`` seeded records of every case of study ``name`` and compare them with ``stored``.
+
+    For a Monte Carlo study, ``per_case`` seeded records of every observation time, with every
+    estimator (:func:`gyrograv.studies.experiment.monte_carlo` with ``indices``), each difference
+    in units of the spread of the estimator's stored answers at that observation time; a NaN
+    (a refused record) must be recomputed as NaN.
 
     Parameters
     ----------
     name : str
         A key of :data:`STUDIES`.
-    stored : dict
+    stored : dict or pandas.DataFrame
         What :func:`load` returned.
-    per_case : int
-        Records of each case to recompute, with every estimator.
+    per_case : int, optional
+        Records of each case (each observation time) to recompute, with every estimator; default
+        :data:`PER_CASE` (:data:`PER_PERIOD`).
     seed : int
         Picks the records.
+    skip : tuple of str
+        Estimators of a Monte Carlo study not to recompute (a chapter that cannot afford one says
+        why, and where else it is checked); they are named in the check's report.
     executor : concurrent.futures.Executor, optional
 
     Returns
     -------
     Check
     """
+    if name in STUDIES and _is_monte_carlo(name):
+        return _check_monte_carlo(name, stored, PER_PERIOD if per_case is None else per_case, seed, tuple(skip), executor)
+    if skip:
+        raise ValueError("skip is for the Monte Carlo studies; a study of departures.answers recomputes every estimator")
+    per_case = PER_CASE if per_case is None else per_case
     from gyrograv.studies import departures
 
     arguments = _arguments(name)
@@ -362,6 +502,39 @@ def check(name: str, stored: dict, *, per_case: int = PER_CASE, seed: int = 0, e
     return Check(name, per_case * len(arguments["cases"]), records * len(arguments["cases"]), largest, warned_agree)
 
 
+def _check_monte_carlo(name, stored, per_period, seed, skip, executor) -> Check:
+    from gyrograv.studies import experiment
+
+    arguments = _arguments(name)
+    records = arguments["records"]
+    if isinstance(per_period, bool) or not isinstance(per_period, int) or not 1 <= per_period <= records:
+        raise ValueError(f"per_case must be an integer from 1 to {records}, got {per_period!r}")
+    unknown = set(skip) - set(arguments["estimators"])
+    if unknown or len(set(skip)) == len(arguments["estimators"]):
+        raise ValueError(f"skip must name some, not all, of the estimators {tuple(arguments['estimators'])}, got {skip!r}")
+    arguments["estimators"] = {k: e for k, e in arguments["estimators"].items() if k not in skip}
+    index = np.sort(np.random.default_rng(seed).choice(records, size=per_period, replace=False))
+    again = experiment.monte_carlo(**arguments, indices=index, executor=executor)
+    largest, nan_agree = {}, True
+    for estimator in arguments["estimators"]:
+        dR = 0.0
+        for P in arguments["periods"]:
+            old = stored[(stored.estimator == estimator) & (stored.periods == P)]
+            R_all = old.R.to_numpy()
+            R0 = R_all[index]
+            R1 = again[(again.estimator == estimator) & (again.periods == P)].R.to_numpy()
+            if not np.array_equal(np.isnan(R0), np.isnan(R1)):
+                nan_agree, dR = False, math.inf
+                continue
+            ok = np.isfinite(R0)
+            spread = float(np.std(R_all[np.isfinite(R_all)])) if np.isfinite(R_all).sum() > 1 else math.nan
+            if ok.any():
+                dR = max(dR, float(np.max(np.abs(R1[ok] - R0[ok]))) / spread if spread > 0 else math.inf)
+        largest[estimator] = {"R": dR}
+    periods = len(arguments["periods"])
+    return Check(name, per_period * periods, records * periods, largest, nan_agree, tuple(skip))
+
+
 def stale(store: Path | None = None) -> list:
     """The names of the studies that :func:`load` would refuse."""
     out = []
@@ -375,7 +548,7 @@ def stale(store: Path | None = None) -> list:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m gyrobook.stored",
-                                     description="Make chapter 7's stored studies that are missing or stale.")
+                                     description="Make the book's stored studies that are missing or stale.")
     parser.add_argument("names", nargs="*", help=f"studies to make (default: every stale one of {', '.join(STUDIES)})")
     parser.add_argument("--force", action="store_true", help="make them even when they are up to date")
     options = parser.parse_args(argv)
