@@ -130,3 +130,56 @@ def test_true_compensation_subtracts_only_the_simulated_sources():
     assert abs(ideal) < 0.05 * abs(raw)
     with pytest.raises(ValueError, match="unknown sources"):
         E.TrueCompensated(quiet, sources=("wind",))
+
+
+def test_some_records_alone_get_the_answers_the_whole_study_gives_them():
+    """monte_carlo(indices=) draws the noise as the whole study does and starts the joint fits (and the
+    fallback's refits) from the fit of the whole batch's mean: the chosen records' rows are the study's.
+    The joint fits and the per-record methods agree to the bit; LSQ and the filters, whose products over a
+    batch of another size may round otherwise, to 1e-9'' (measured: 9e-13'')."""
+    estimators = {"LSQ": E.LSQ(DT), "KF": E.Kalman(DT, SC.noise_sd), "turning points": E.PerRecord(classical.fit_turning_points, DT),
+                  "ML": E.MaximumLikelihood(DT), "joint D tau": E.Joint(DT, {"disturbance": True}, fallback=True)}
+    with ThreadPoolExecutor(2) as threads:
+        full = E.monte_carlo(SC, estimators, [1.0, 3.0], records=12, seed=5, executor=threads)
+        some = E.monte_carlo(SC, estimators, [1.0, 3.0], records=12, seed=5, executor=threads, indices=[9, 2, 5])
+    assert some.record.tolist() == [2, 5, 9] * 10 and list(some.columns) == list(full.columns)
+    for name in estimators:
+        for P in (1.0, 3.0):
+            a = full[(full.estimator == name) & (full.periods == P) & full.record.isin([2, 5, 9])].R.to_numpy()
+            b = some[(some.estimator == name) & (some.periods == P)].R.to_numpy()
+            if name in ("LSQ", "KF"):
+                np.testing.assert_allclose(b, a, rtol=0, atol=1e-9 * ARCSEC)
+            else:
+                np.testing.assert_array_equal(b, a)
+    for bad in ([], [12], [1, 1], [0.5]):
+        with pytest.raises(ValueError, match="indices must"):
+            E.monte_carlo(SC, {"LSQ": E.LSQ(DT)}, [1.5], records=12, seed=0, indices=bad)
+
+
+def test_the_standard_errors_of_bias_and_rms_mean_what_they_say():
+    """Over 40 seeds, the bias and the RMS of 50 exact-model records scatter as bias_rms_se says: the sd
+    of each over the seeds within 30 % of the mean reported SE (the sd of 40 draws is known to about
+    11 %, so this is near 3 sigma); and the formulas are those the docstring states."""
+    estimators = {"LSQ": E.LSQ(DT)}
+    tables = [E.monte_carlo(SC, estimators, [3.0], records=50, seed=s, sources=()) for s in range(40)]
+    biases, rmses, bias_ses, rms_ses = [], [], [], []
+    for table in tables:
+        (b, r), (bs, rs) = E.bias_rms(table), E.bias_rms_se(table)
+        biases.append(b["LSQ"][0]), rmses.append(r["LSQ"][0]), bias_ses.append(bs["LSQ"][0]), rms_ses.append(rs["LSQ"][0])
+    assert np.std(biases, ddof=1) == pytest.approx(np.mean(bias_ses), rel=0.3)
+    assert np.std(rmses, ddof=1) == pytest.approx(np.mean(rms_ses), rel=0.3)
+    e = tables[0].error.to_numpy() / ARCSEC
+    assert bias_ses[0] == pytest.approx(np.std(e) / math.sqrt(50), rel=1e-12)
+    assert rms_ses[0] == pytest.approx(np.std(e ** 2) / (2 * math.sqrt(np.mean(e ** 2)) * math.sqrt(50)), rel=1e-12)
+    assert E.to_uncertainty(11.9023, 0.004) == "11.902" and E.to_uncertainty(1.0912, 0.11) == "1.1"
+
+
+def test_a_joint_batch_starts_from_the_reference_it_is_given():
+    t, clean, omega = SC.simulate_record(3.0)
+    batch = clean + np.random.default_rng(8).normal(0.0, SC.noise_sd, size=(4, t.size))
+    default = [f.R for f in fit_joint_batch(batch, DT, omega)]
+    assert [f.R for f in fit_joint_batch(batch, DT, omega, reference=batch.mean(axis=0))] == default
+    other = [f.R for f in fit_joint_batch(batch, DT, omega, reference=clean)]   # another start, the same minima
+    np.testing.assert_allclose(other, default, rtol=0, atol=1e-4 * 0.1 * ARCSEC)
+    with pytest.raises(ValueError, match="reference must be one record of"):
+        fit_joint_batch(batch, DT, omega, reference=clean[:-1])
