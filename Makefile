@@ -7,7 +7,7 @@
 #               execution of each per test run) and the book build of the outputs nbval verified
 #               (no execution) with warnings as errors, side by side; then every built page opened
 #               in headless Chromium (installed by .ci/ensure-chromium if missing)
-#   make studies  make chapter 7's Monte Carlo studies (and the unit tests' two coverage studies) that
+#   make studies  make the Monte Carlo studies of chapters 4, 5 and 7 (and the unit tests' two coverage studies) that
 #               are missing or were made by other code (book/gyrobook/stored.py; the chapters and
 #               the tests refuse a stale one and check a few records)
 #   make bench  the benchmark suite (tests/benchmarks): measured cost ratios, no assertions

@@ -20,7 +20,7 @@ def section(title):
 
 @pytest.mark.parametrize("claim, quoted", [
     ("lsq-kf-adequate", ["11.9''"]),
-    ("joint-estimator", ["11.9''", "3.8''", "0.10''", "1.09 times"]),
+    ("joint-estimator", ["11.9''", "3.8''", "0.101''", "1.09 times"]),
     ("real-recordings", ["92%", "94%", "90%", "1.54 times", "2.24 times"]),
     ("twofold-gain", ["×1.77"]),
     ("outside-the-family", ["94%", "96%", "88%", "92%", "60%", "32%"]),
