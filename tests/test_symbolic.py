@@ -130,6 +130,29 @@ def test_amplitude_phase_rule_matches_library(Ac, As):
 
 def test_determinant_factors():
     """The two factors of det c, their readings as centred sums, and which vanishes at k pi (chapter 1's text)."""
-    f = S.determinant_factors(ns=(3, 4))
+    f = S.determinant_factors(ns=(3, 4, 5, 6))
     assert f["product_ok"] and f["readings_ok"]
-    assert f["limits"] == {(3, 0): (0, 0), (3, sp.pi): (0, 16), (4, 0): (0, 0), (4, sp.pi): (2, 0)}
+    assert f["limits"] == {(3, 0): (0, 0), (3, sp.pi): (0, 16), (4, 0): (0, 0), (4, sp.pi): (2, 0),
+                           (5, 0): (0, 0), (5, sp.pi): (0, 48), (6, 0): (0, 0), (6, sp.pi): (3, 0)}
+
+
+def test_determinant_factor_limits_by_chebyshev_equal_sympys_limits():
+    """The limits come from the factors' Chebyshev forms (continuous in gamma) evaluated at k pi; sympy's own
+    limit of the 0/0 quotients agrees (three of the four at n = 4; the fourth takes sympy seconds)."""
+    f = S.determinant_factors(ns=(4,))
+    first = f["first"].subs(s.n, 4)
+    second = f["second"].subs(s.n, 4)
+    assert sp.limit(first, s.gamma, 0) == f["limits"][(4, 0)][0]
+    assert sp.limit(first, s.gamma, sp.pi) == f["limits"][(4, sp.pi)][0]
+    assert sp.limit(second, s.gamma, sp.pi) == f["limits"][(4, sp.pi)][1]
+    assert not S._dirichlet_polynomials(f["second"], 5).has(sp.sin)
+
+
+def test_is_identity_handles_tan_sec_and_exp():
+    g, n = s.gamma, s.n
+    assert S.is_identity(sp.tan(g) * sp.cos(g), sp.sin(g))
+    assert S.is_identity(sp.sec(n * g) ** 2 - sp.tan(n * g) ** 2, 1)
+    assert S.is_identity(sp.exp(sp.I * n * g), sp.cos(n * g) + sp.I * sp.sin(n * g))
+    assert not S.is_identity(sp.exp(sp.I * g), sp.cos(g) - sp.I * sp.sin(g))
+    with pytest.raises(ValueError, match="integer combination"):
+        S.is_identity(sp.exp(g), 1)   # a real exponent is not an angle of this problem

@@ -115,14 +115,21 @@ def symbols() -> Symbols:
 # --- exact identity test ----------------------------------------------------------------
 
 def _to_rational(expr):
-    """Rewrite trig functions of integer combinations of n*gamma/2 and gamma/2 as rationals in x, y."""
+    """Rewrite trig functions of integer combinations of n*gamma/2 and gamma/2 as rationals in x, y.
+
+    With theta = gamma/2, x = exp(i theta) and y = exp(i n theta): sin(a n theta + b theta) =
+    (y^a x^b - y^-a x^-b)/(2i), cos likewise, exp(i (a n + b) theta) = y^a x^b (tan, cot, sec and csc
+    are first written in sin and cos). Each function is replaced directly, which is the map that
+    ``rewrite(sp.exp)`` followed by a substitution makes, without its general rewriting of powers.
+    """
     s = symbols()
     theta = sp.Dummy("theta", positive=True)
     x, y = sp.symbols("x y", nonzero=True)
-    e = sp.sympify(expr).subs(s.gamma, 2 * theta).rewrite(sp.exp)
+    e = sp.sympify(expr).subs(s.gamma, 2 * theta)
 
-    def exp_to_xy(arg):
-        a = sp.expand(arg / (sp.I * theta))
+    def monomial(multiple, arg):
+        """y^a x^b for arg = multiple * (a n + b) theta, a and b integers."""
+        a = sp.expand(arg / (multiple * theta))
         p = sp.Poly(a, s.n)
         if p.degree() > 1:
             raise ValueError(f"angle {arg} is not linear in n")
@@ -132,12 +139,25 @@ def _to_rational(expr):
             raise ValueError(f"angle {arg} is not an integer combination of n*theta and theta")
         return y**cn * x**c1
 
-    e = e.replace(lambda z: isinstance(z, sp.exp), lambda z: exp_to_xy(z.args[0]))
+    def sin(arg):
+        z = monomial(1, arg)
+        return (z - 1 / z) / (2 * sp.I)
+
+    def cos(arg):
+        z = monomial(1, arg)
+        return (z + 1 / z) / 2
+
+    e = e.replace(sp.tan, lambda u: sp.sin(u) / sp.cos(u)).replace(sp.cot, lambda u: sp.cos(u) / sp.sin(u))
+    e = e.replace(sp.sec, lambda u: 1 / sp.cos(u)).replace(sp.csc, lambda u: 1 / sp.sin(u))
+    e = e.replace(sp.sin, sin).replace(sp.cos, cos).replace(sp.exp, lambda u: monomial(sp.I, u))
     return e, x, y
 
 
 def is_identity(lhs, rhs) -> bool:
     """True when lhs == rhs identically in n and gamma (exact; see module docstring).
+
+    The difference, a rational function of x, y and n, is brought over one denominator; it is
+    zero exactly when its numerator expands to the zero polynomial.
 
     Parameters
     ----------
@@ -156,7 +176,8 @@ def is_identity(lhs, rhs) -> bool:
     (True, False)
     """
     e, _, _ = _to_rational(sp.sympify(lhs) - sp.sympify(rhs))
-    return sp.cancel(sp.together(e)) == 0
+    numerator, _ = sp.fraction(sp.together(e))
+    return sp.expand(numerator) == 0
 
 
 # --- from (2) to (4) ----------------------------------------------------------------------
@@ -397,8 +418,11 @@ def closed_form_normal_matrix() -> sp.Matrix:
     ])
 
 
+@cache
 def closed_form_determinant():
     """det c_{n,gamma} in factored form, proved equal to the determinant of (8).
+
+    Derived once (the result is immutable); :func:`determinant_factors` builds on it.
 
     det c = (1/4) (n - sin(n gamma)/sin(gamma)) (n (n + sin(n gamma)/sin(gamma))
     - 2 sin^2(n gamma/2)/sin^2(gamma/2)). The first factor is the centred
@@ -475,9 +499,34 @@ def determinant_factors(ns=(3, 4, 5, 6), seed: int = 3):
         twice_gram = 2 * (n * np.sum(np.cos(centred) ** 2) - np.sum(np.cos(centred)) ** 2)
         readings_ok &= bool(np.isclose(float(first.subs({n_sym: n, g_sym: g})), half_sin2, rtol=1e-12))
         readings_ok &= bool(np.isclose(float(second.subs({n_sym: n, g_sym: g})), twice_gram, rtol=1e-12))
-    limits = {(n, g0): (sp.limit(first.subs(n_sym, n), g_sym, g0), sp.limit(second.subs(n_sym, n), g_sym, g0))
-              for n in ns for g0 in (0, sp.pi)}
+    limits = {}
+    for n in ns:
+        first_n, second_n = _dirichlet_polynomials(first, n), _dirichlet_polynomials(second, n)
+        if not (is_identity(first_n, first.subs(n_sym, n)) and is_identity(second_n, second.subs(n_sym, n))):
+            raise AssertionError(f"the Chebyshev forms of the factors at n = {n} are not identical to them")  # pragma: no cover
+        for g0 in (0, sp.pi):
+            limits[(n, g0)] = (first_n.subs(g_sym, g0), second_n.subs(g_sym, g0))
     return {"first": first, "second": second, "product_ok": product_ok, "readings_ok": readings_ok, "limits": limits}
+
+
+def _dirichlet_polynomials(expr, n: int):
+    """expr at a concrete n with its Dirichlet quotients written as polynomials: continuous in gamma.
+
+    sin(n u)/sin(u) = U_{n-1}(cos u), the Chebyshev polynomial of the second kind, for u = gamma and
+    u = gamma/2. The quotients are 0/0 at multiples of pi; the polynomials are continuous, so their
+    values there are the limits (:func:`determinant_factors` proves each form identical to the
+    factor it replaces with :func:`is_identity` before using it).
+    """
+    s = symbols()
+    g = s.gamma
+    quotients = {sp.sin(n * g) / sp.sin(g): sp.chebyshevu(n - 1, sp.cos(g)),
+                 sp.sin(n * g / 2) / sp.sin(g / 2): sp.chebyshevu(n - 1, sp.cos(g / 2))}
+    e = expr.subs(s.n, n)
+    for quotient, polynomial in quotients.items():
+        e = e.subs(quotient, polynomial)
+    if e.has(sp.sin):  # a quotient that subs did not find (sympy matches products by their factors)
+        raise ValueError(f"{expr} at n = {n} is not a polynomial in the Dirichlet quotients")
+    return sp.expand(e)
 
 
 def cramer_solution():
@@ -589,10 +638,12 @@ def error_symbols():
     }
 
 
+@cache
 def power_sums():
     """sum_{k=0}^{n-1} w^k (by sympy) and sum_{k=0}^{n-1} k w^k = w d/dw of it, for w != 1.
 
-    Returns (G0, G1, True if G1 matches sympy's own summation of k w^k).
+    Returns (G0, G1, True if G1 matches sympy's own summation of k w^k). Derived once (the result
+    is immutable): :func:`closed_sum` uses it for every term.
 
     Returns
     -------
@@ -693,6 +744,13 @@ def first_order_perturbations():
     >>> list(perturbation)
     ['nonlinearity', 'damping', 'nonisochronism', 'frequency_mismatch', 'disturbance']
     """
+    phi, terms = _first_order_perturbations()
+    return phi, dict(terms)  # derived once; the caller gets its own dict
+
+
+@cache
+def _first_order_perturbations():
+    """:func:`first_order_perturbations`, derived once."""
     s, e = symbols(), error_symbols()
     eps = sp.symbols("epsilon_1:5")
     t = s.k * e["dt"]
@@ -764,11 +822,12 @@ def verify_error_sums(n_values=(3, 4, 7)) -> bool:
     closed = error_right_hand_sides()
     regressors = (1, sp.sin(s.gamma * s.k), sp.cos(s.gamma * s.k))
     with mpmath.workdps(30):
-        for N in n_values:
-            for name, term in terms.items():
-                for j, r in enumerate(regressors):
-                    explicit = sum((term * r).subs(point).subs(s.k, kk) for kk in range(N))
-                    value = sp.N(closed[name][j].subs(point).subs(s.n, N), 30)
+        for name, term in terms.items():
+            for j, r in enumerate(regressors):
+                summand, form = (term * r).subs(point), closed[name][j].subs(point)  # the point once, then each n
+                for N in n_values:
+                    explicit = sum(summand.subs(s.k, kk) for kk in range(N))
+                    value = sp.N(form.subs(s.n, N), 30)
                     if abs(sp.N(explicit, 30) - value) > sp.Float(10) ** -25:
                         return False
     return True
