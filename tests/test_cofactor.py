@@ -136,3 +136,28 @@ def test_paper_readings_and_R_from_coefficients():
     k1, k2, k3, K = derived
     assert readings["k2, k3 without 4 cos(gamma/2)"] == pytest.approx((k1, k2 / (4 * np.cos(gamma / 2)), k3 / (4 * np.cos(gamma / 2)), K))
     assert readings["K without sin(gamma/2)"][:3] == derived[:3] and readings["K without sin(gamma/2)"][3] != K
+
+
+def test_memoised_coefficients_change_no_result():
+    """fit_lsq_cofactor keeps (det c)^-1 adj c and kappa(H) per (n, gamma): read-only, the same numbers as a
+    fresh multiple-precision evaluation, and a repeated fit gives identical estimates and standard errors."""
+    from gyrograv.estimators import cofactor
+
+    n, gamma = 401, 0.37
+    cofactor._accurate_inverse.cache_clear()
+    cofactor._closed_form_condition.cache_clear()
+    fresh = cofactor._accurate_inverse.__wrapped__(n, gamma)
+    M = cofactor._accurate_inverse(n, gamma)
+    assert M is cofactor._accurate_inverse(n, gamma) and not M.flags.writeable
+    np.testing.assert_array_equal(M, fresh)
+    rng = np.random.default_rng(5)
+    psi = 0.01 + 0.05 * np.sin(gamma * np.arange(n) + 0.4) + 1e-5 * rng.standard_normal(n)
+    first, second = g.fit_lsq_cofactor(psi, 1.0, gamma), g.fit_lsq_cofactor(psi, 1.0, gamma)
+    assert (first.R, first.Ac, first.As, first.standard_error) == (second.R, second.Ac, second.As, second.standard_error)
+    qr = g.fit_lsq(psi, 1.0, gamma)
+    # the residual standard error from the regressors fit_lsq_cofactor already formed equals the QR fit's: the two
+    # estimates differ by dx <= COFACTOR_RTOL * 0.06 rad, and since the residual is orthogonal to H the residual sum
+    # of squares moves by |H dx|^2 only, a relative ~ (1e-11 / 1e-5)^2 = 1e-12 here; 1e-9 leaves room for rounding
+    assert first.standard_error == pytest.approx(qr.standard_error, rel=1e-9)
+    with pytest.raises(ValueError):
+        M[0, 0] = 1.0

@@ -232,10 +232,11 @@ def test_the_operator_memo_is_bounded_in_bytes():
     memo = lsq.memoised_operators()
     held = sum(op.nbytes for op in memo.values())
     assert 0 < held <= lsq.OPERATOR_MEMO_BYTES and len(memo) < 32
+    assert lsq._memo_bytes == held   # the running count the eviction reads is the memo's true size
     again = lsq.lsq_operator(n, 1.0 + 31e-3, 2 * np.pi / 420)
     assert again is lsq.memoised_operators()[(n, 1.0 + 31e-3, 2 * np.pi / 420)]  # the most recent is kept
     lsq.clear_operator_memo()
-    assert lsq.memoised_operators() == {}
+    assert lsq.memoised_operators() == {} and lsq._memo_bytes == 0
 
 
 def test_a_batch_changed_in_place_before_its_standard_error_is_read_is_refused():

@@ -35,13 +35,14 @@ estimate, so it is accurate wherever it answers.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import mpmath
 import numpy as np
 
 from .. import _validation as v
 from .._precision import EPS, until_double_accurate
-from .lsq import LSQEstimate, check_gamma, design_matrix, make_estimate, regressors, require_conditioning, \
+from .lsq import LSQEstimate, check_gamma, make_estimate, regressors, require_conditioning, \
     residual_standard_error
 
 __all__ = [
@@ -276,15 +277,30 @@ def _cramer_inverse(n, gamma, dps):
         return np.array([[float(e) for e in row] for row in inverse]), float(det)
 
 
+@lru_cache(maxsize=4096)
 def _accurate_inverse(n: int, gamma: float) -> np.ndarray:
-    """M = c^-1 correct to double precision, raising the mpmath precision until it is."""
-    return until_double_accurate(
+    """M = c^-1 correct to double precision, raising the mpmath precision until it is.
+
+    Memoised (read-only; a pure function of n and gamma, so the memo changes no result): the
+    multiple-precision evaluation costs milliseconds, and a study or a map asks again for the same
+    (n, gamma), once per record or once for the naive route's error and once for the fit.
+    """
+    M = until_double_accurate(
         lambda dps: _cramer_inverse(n, gamma, dps)[0],
         agree=lambda a, b: bool(np.all(np.abs(b - a) <= 4 * EPS * np.abs(b))),
         start_dps=_START_DPS, max_dps=_MAX_DPS,
         failure=(f"the closed forms (8) cannot be evaluated accurately at n={n}, gamma={gamma!r} "
                  f"even with {_MAX_DPS} digits; use fit_lsq"),
     )
+    M.flags.writeable = False
+    return M
+
+
+@lru_cache(maxsize=4096)
+def _closed_form_condition(n: int, gamma: float) -> float:
+    """kappa(H) = sqrt(kappa_2(c)) = sqrt(||c|| ||c^-1||), both norms accurate from the closed forms (memoised)."""
+    C = np.array(_normal_matrix(n, gamma, _START_DPS), dtype=float)
+    return float(np.sqrt(np.linalg.norm(C, 2) * np.linalg.norm(_accurate_inverse(n, gamma), 2)))
 
 
 def paper_R_coefficients(n: int, gamma: float, dps: int | None = None):
@@ -523,9 +539,7 @@ def fit_lsq_cofactor(psi, dt: float, omega: float) -> LSQEstimate:
         M = _accurate_inverse(n, gamma)
     except ZeroDivisionError:  # the normal matrix is singular even in multiple precision
         require_conditioning(math.inf, n, gamma)
-    # kappa(H)^2 = kappa_2(c) = ||c|| ||c^-1||, both norms accurate from the closed forms.
-    C = np.array(_normal_matrix(n, gamma, _START_DPS), dtype=float)
-    require_conditioning(float(np.sqrt(np.linalg.norm(C, 2) * np.linalg.norm(M, 2))), n, gamma)
+    require_conditioning(_closed_form_condition(n, gamma), n, gamma)
     s, c = regressors(n, gamma)
     with np.errstate(over="ignore", invalid="ignore"):  # overflow is caught just below
         x = _data_sums(batch, s, c) @ M.T
@@ -546,7 +560,7 @@ def fit_lsq_cofactor(psi, dt: float, omega: float) -> LSQEstimate:
         )
     # computed now: the closed-form route keeps no linear map to recheck a changed batch against
     return make_estimate(x, single, omega=float(omega), unit_covariance=M,
-                         standard_error=residual_standard_error(psi, x, design_matrix(n, gamma), float(M[0, 0])))
+                         standard_error=residual_standard_error(psi, x, np.column_stack([np.ones(n), s, c]), float(M[0, 0])))
 
 
 def naive_double_error(n: int, gamma: float) -> float:

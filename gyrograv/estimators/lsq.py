@@ -849,6 +849,7 @@ about 1.2 million samples of grid."""
 
 _memo: OrderedDict[tuple, LSQOperator] = OrderedDict()
 _memo_lock = threading.Lock()
+_memo_bytes = 0   # sum of nbytes over _memo, kept with it under _memo_lock (a sum over the memo per insertion was quadratic)
 
 
 def memoised_operators() -> dict:
@@ -882,8 +883,10 @@ def clear_operator_memo() -> None:
     >>> memoised_operators()
     {}
     """
+    global _memo_bytes
     with _memo_lock:
         _memo.clear()
+        _memo_bytes = 0
 
 
 def _operator(n: int, dt: float, omega: float) -> LSQOperator:
@@ -903,6 +906,7 @@ def _stamped_memoised(t: np.ndarray, omega: float) -> LSQOperator:
 
 
 def _memoised(key, build) -> LSQOperator:
+    global _memo_bytes
     with _memo_lock:
         op = _memo.get(key)
         if op is not None:
@@ -911,9 +915,14 @@ def _memoised(key, build) -> LSQOperator:
     op = build()
     if op.nbytes <= OPERATOR_MEMO_BYTES:
         with _memo_lock:
+            replaced = _memo.pop(key, None)   # another thread may have built it meanwhile
+            if replaced is not None:
+                _memo_bytes -= replaced.nbytes
             _memo[key] = op
-            while sum(o.nbytes for o in _memo.values()) > OPERATOR_MEMO_BYTES:
-                _memo.popitem(last=False)
+            _memo_bytes += op.nbytes
+            while _memo_bytes > OPERATOR_MEMO_BYTES:
+                _, evicted = _memo.popitem(last=False)
+                _memo_bytes -= evicted.nbytes
     return op
 
 

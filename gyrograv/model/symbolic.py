@@ -120,12 +120,11 @@ def _to_rational(expr):
     With theta = gamma/2, x = exp(i theta) and y = exp(i n theta): sin(a n theta + b theta) =
     (y^a x^b - y^-a x^-b)/(2i), cos likewise, exp(i (a n + b) theta) = y^a x^b (tan, cot, sec and csc
     are first written in sin and cos). Each function is replaced directly, which is the map that
-    ``rewrite(sp.exp)`` followed by a substitution makes, without its general rewriting of powers.
+    ``rewrite(sp.exp)`` and the substitution gamma = 2 theta make, without their general rewriting.
     """
     s = symbols()
-    theta = sp.Dummy("theta", positive=True)
     x, y = sp.symbols("x y", nonzero=True)
-    e = sp.sympify(expr).subs(s.gamma, 2 * theta)
+    theta = s.gamma / 2
 
     def monomial(multiple, arg):
         """y^a x^b for arg = multiple * (a n + b) theta, a and b integers."""
@@ -147,6 +146,7 @@ def _to_rational(expr):
         z = monomial(1, arg)
         return (z + 1 / z) / 2
 
+    e = sp.sympify(expr)
     e = e.replace(sp.tan, lambda u: sp.sin(u) / sp.cos(u)).replace(sp.cot, lambda u: sp.cos(u) / sp.sin(u))
     e = e.replace(sp.sec, lambda u: 1 / sp.cos(u)).replace(sp.csc, lambda u: 1 / sp.sin(u))
     e = e.replace(sp.sin, sin).replace(sp.cos, cos).replace(sp.exp, lambda u: monomial(sp.I, u))
@@ -156,8 +156,8 @@ def _to_rational(expr):
 def is_identity(lhs, rhs) -> bool:
     """True when lhs == rhs identically in n and gamma (exact; see module docstring).
 
-    The difference, a rational function of x, y and n, is brought over one denominator; it is
-    zero exactly when its numerator expands to the zero polynomial.
+    The difference, a rational function of x, y and n, is formed in sympy's field of rational
+    functions over the Gaussian integers, where it is zero exactly when it is identically zero.
 
     Parameters
     ----------
@@ -175,9 +175,11 @@ def is_identity(lhs, rhs) -> bool:
     >>> is_identity(sp.sin(2 * g), 2 * sp.sin(g) * sp.cos(g)), is_identity(sp.sin(g), sp.cos(g))
     (True, False)
     """
+    from sympy.polys.fields import sfield
+
     e, _, _ = _to_rational(sp.sympify(lhs) - sp.sympify(rhs))
-    numerator, _ = sp.fraction(sp.together(e))
-    return sp.expand(numerator) == 0
+    _, difference = sfield(e)
+    return difference == 0
 
 
 # --- from (2) to (4) ----------------------------------------------------------------------
