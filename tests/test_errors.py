@@ -248,3 +248,47 @@ def test_projected_error_states_of_some_sources_are_those_of_all():
     for bad in ("hail", (), ("damping", "hail")):
         with pytest.raises(ValueError, match="sources must be names of"):
             projected_error_states(301, 1.0, 2 * np.pi / 100, sources=bad, **kwargs)
+
+
+def test_disturbance_error_states_equal_projected_error_states_one_at_a_time():
+    """The sweep of chapter 3 (every record length, six taus, one fit per length) is the projection of
+    projected_error_states(..., sources=("disturbance",)) taken one (n, tau) at a time. Both apply the same
+    memoised LSQ weights W to the same samples D exp(-t/tau): as a batch and as one record the products may
+    sum in other orders, and numpy's exp may take another kernel for a column of taus (a few ulps), so each
+    component differs by at most (2 gamma_n + 8 eps) sum_i |W_ji| |e_i| (gamma_n = n eps / (1 - n eps))."""
+    from gyrograv.estimators.lsq import lsq_operator
+
+    errors = E
+    dt, omega, D = 1.0, 2 * np.pi / 420, 10 * gg.ARCSEC
+    ns = [105, 106, 420, 421, 1260, 3361]
+    taus = np.array([0.05, 0.5, 2.0]) * 420
+    sweep = errors.disturbance_error_states(ns, dt, omega, D=D, taus=taus)
+    assert sweep.shape == (taus.size, len(ns), 3)
+    eps = np.finfo(float).eps
+    for i, n in enumerate(ns):
+        W = lsq_operator(n, dt, omega).weights[:3]
+        for j, tau in enumerate(taus):
+            one = errors.projected_error_states(n, dt, omega, A=0.02, beta=0.6, D=D, tau=float(tau),
+                                                sources=("disturbance",))["disturbance"]
+            e = D * np.exp(-np.arange(n) * dt / tau)
+            bound = (2 * n * eps / (1 - n * eps) + 8 * eps) * (np.abs(W) @ np.abs(e))
+            assert np.all(np.abs(sweep[j, i] - one) <= bound)
+
+
+def test_disturbance_error_states_validates():
+    from gyrograv.estimators.lsq import lsq_operator
+
+    errors = E
+    with pytest.raises(ValueError, match="taus"):
+        errors.disturbance_error_states([100], 1.0, 0.01, D=1e-5, taus=[-1.0])
+    with pytest.raises(ValueError, match="taus"):
+        errors.disturbance_error_states([100], 1.0, 0.01, D=1e-5, taus=[])
+    with pytest.raises(ValueError, match="n"):
+        errors.disturbance_error_states([2], 1.0, 0.01, D=1e-5, taus=[10.0])
+    # no decay: the constant D, as projected_error_states projects it (the bound of the test above); R absorbs it,
+    # W 1 = e_1 up to the rounding of the QR, about kappa(H) n eps, far below 1e-12 for this H of 2.4 periods
+    W = lsq_operator(300, 1.0, 0.05).weights[:3]
+    one = errors.projected_error_states(300, 1.0, 0.05, A=0.0, beta=0.0, D=1e-5, tau=math.inf, sources="disturbance")
+    bound = (2 * 300 * np.finfo(float).eps / (1 - 300 * np.finfo(float).eps)) * np.abs(W).sum(axis=1) * 1e-5
+    got = errors.disturbance_error_states([300], 1.0, 0.05, D=1e-5, taus=[np.inf])[0, 0]
+    assert np.all(np.abs(got - one["disturbance"]) <= bound) and abs(got[0] - 1e-5) < 1e-12 * 1e-5
