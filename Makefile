@@ -25,7 +25,7 @@ JB     := $(BIN)/jupyter-book build . --config book/_config.yml $(JB_OPTS)
 FRESH  := rm -rf book/_build/html book/_build/jupyter_execute book/_build/.doctrees
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
-.PHONY: studies book book-stored book-browsed test venv lint unit nbval nbval-studies nbval-rest browser chromium bench notebooks portability clean
+.PHONY: studies book book-stored book-browsed test venv lint unit unit-a unit-b nbval nbval-studies nbval-rest browser chromium bench notebooks portability clean
 
 # uv (pinned in environment.txt, installed by pip) installs the pinned environment from its cache
 # in seconds where pip takes a minute, and byte-compiles it on every core.
@@ -74,6 +74,17 @@ lint: $(STAMP)
 unit: $(STAMP) chromium lint
 	$(BIN)/python -m pytest tests gyrograv
 
+# The test command's unit tests in two halves of about equal cost (measured per file), side by side:
+# the files test_a* to test_f* (the browser, the CLI, the departures, the fuzzing), and the rest with
+# the doctests. Together they are exactly `make unit`'s tests (tests/test_layout.py checks the split).
+UNIT_A := $(sort $(wildcard tests/test_[a-f]*.py))
+UNIT_B := $(filter-out $(UNIT_A),$(sort $(wildcard tests/test_*.py))) gyrograv
+unit-a: $(STAMP) chromium lint
+	$(BIN)/python -m pytest $(UNIT_A)
+
+unit-b: $(STAMP)
+	$(BIN)/python -m pytest $(UNIT_B)
+
 NBVAL := $(BIN)/python -m pytest --nbval --nbval-sanitize-with tests/nbval_sanitize.cfg -W default
 nbval: $(STAMP)
 	$(NBVAL) notebooks
@@ -97,12 +108,12 @@ notebooks: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python tests/benchmarks/run.py
 
-# The unit tests, nbval (the one execution of every notebook, in two halves) and the book build of
+# The unit tests (in two halves), nbval (the one execution of every notebook, in two halves) and the book build of
 # the stored outputs are independent: they run side by side, each on one BLAS thread so that two cores are not
 # oversubscribed (--output-sync keeps each one's log in one piece); the browser check needs only the
 # built book, so it follows the book build in the same job, while the others still run.
 test: $(STAMP) chromium
-	OPENBLAS_NUM_THREADS=1 $(MAKE) --no-print-directory -j4 --output-sync=target unit nbval-studies nbval-rest book-browsed
+	OPENBLAS_NUM_THREADS=1 $(MAKE) --no-print-directory -j5 --output-sync=target unit-a unit-b nbval-studies nbval-rest book-browsed
 
 book-browsed: book-stored chromium
 	$(BIN)/python tests/browser_check.py book/_build/html
