@@ -25,16 +25,29 @@ JB     := $(BIN)/jupyter-book build . --config book/_config.yml $(JB_OPTS)
 FRESH  := rm -rf book/_build/html book/_build/jupyter_execute book/_build/.doctrees
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
-.PHONY: studies book book-stored book-browsed test venv lint unit unit-a unit-b nbval nbval-studies nbval-rest browser chromium bench notebooks portability clean
+.PHONY: studies book book-stored book-browsed test venv lint unit unit-tests nbval nbval-studies nbval-rest browser chromium bench notebooks portability clean
 
-# uv (pinned in environment.txt, installed by pip) installs the pinned environment from its cache
-# in seconds where pip takes a minute, and byte-compiles it on every core.
+# uv (pinned in environment.txt, installed into the venv by Python 3.11's own pip, so that the venv
+# needs no pip of its own: ensurepip costs 10 s) installs the pinned environment from its cache
+# in seconds where pip takes a minute. It is not byte-compiled as a whole (uv's --compile-bytecode:
+# 9,400 files, some 65 CPU-seconds, a third of them test suites nothing here imports): the recipes
+# below write the bytecode of the modules they import as they import them (PYTHONDONTWRITEBYTECODE,
+# which some images set, is unexported for them), and two processes import the modules that every
+# test run and book build needs once, side by side, before anything runs in parallel (about 15
+# CPU-seconds); a module imported later is compiled by the first process that imports it.
+unexport PYTHONDONTWRITEBYTECODE
+IMPORT := import importlib, sys; [importlib.import_module(m) for m in sys.argv[1:]]
+WARM_A := numpy scipy.optimize scipy.linalg scipy.stats pandas matplotlib.pyplot matplotlib_inline.backend_inline \
+          filterpy.kalman gyrograv.recordings.recording gyrograv.studies.departures gyrograv.cli.command
+WARM_B := sympy mpmath IPython ipykernel.kernelapp nbclient nbval pytest hypothesis jupyter_cache sphinx myst_nb \
+          jupyter_book.cli.main
 $(STAMP): environment.txt pyproject.toml
 	@$(PYTHON) -c 'import sys; v = sys.version_info[:2]; sys.exit(0 if v == (3, 11) else "gyrograv pins its environment for Python 3.11, found %d.%d (set PYTHON=...)" % v)'
-	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check "$$(grep '^uv==' environment.txt)"
-	$(BIN)/uv pip install --quiet --python $(BIN)/python --compile-bytecode -r environment.txt
+	$(PYTHON) -m venv --without-pip $(VENV)
+	$(PYTHON) -m pip --python $(BIN)/python install --quiet --disable-pip-version-check "$$(grep '^uv==' environment.txt)"
+	$(BIN)/uv pip install --quiet --python $(BIN)/python -r environment.txt
 	$(BIN)/uv pip install --quiet --python $(BIN)/python --no-deps --no-build-isolation -e .
+	$(BIN)/python -c '$(IMPORT)' $(WARM_A) & a=$$!; $(BIN)/python -c '$(IMPORT)' $(WARM_B); b=$$?; wait $$a && test $$b = 0
 	touch $(STAMP)
 
 venv: $(STAMP)
@@ -71,19 +84,12 @@ chromium:
 lint: $(STAMP)
 	$(BIN)/ruff check .
 
-unit: $(STAMP) chromium lint
+unit: $(STAMP) chromium lint unit-tests
+
+# the unit tests alone (make test runs lint and chromium first, so that they start at once)
+unit-tests: $(STAMP)
 	$(BIN)/python -m pytest tests gyrograv
 
-# The test command's unit tests in two halves of about equal cost (measured per file), side by side:
-# the files test_a* to test_f* (the browser, the CLI, the departures, the fuzzing), and the rest with
-# the doctests. Together they are exactly `make unit`'s tests (tests/test_layout.py checks the split).
-UNIT_A := $(sort $(wildcard tests/test_[a-f]*.py))
-UNIT_B := $(filter-out $(UNIT_A),$(sort $(wildcard tests/test_*.py))) gyrograv
-unit-a: $(STAMP) chromium lint
-	$(BIN)/python -m pytest $(UNIT_A)
-
-unit-b: $(STAMP)
-	$(BIN)/python -m pytest $(UNIT_B)
 
 NBVAL := $(BIN)/python -m pytest --nbval --nbval-sanitize-with tests/nbval_sanitize.cfg -W default
 nbval: $(STAMP)
@@ -108,12 +114,15 @@ notebooks: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python tests/benchmarks/run.py
 
-# The unit tests (in two halves), nbval (the one execution of every notebook, in two halves) and the book build of
-# the stored outputs are independent: they run side by side, each on one BLAS thread so that two cores are not
-# oversubscribed (--output-sync keeps each one's log in one piece); the browser check needs only the
-# built book, so it follows the book build in the same job, while the others still run.
-test: $(STAMP) chromium
-	OPENBLAS_NUM_THREADS=1 $(MAKE) --no-print-directory -j5 --output-sync=target unit-a unit-b nbval-studies nbval-rest book-browsed
+# The unit tests, nbval (the one execution of every notebook, in two halves) and the book build of
+# the stored outputs are independent: they run side by side on the two cores, each on one BLAS
+# thread (--output-sync keeps each one's log in one piece). The unit tests are the longest job (one
+# pytest process: split in two, each half pays the collection and the imports again), so they start
+# first, on one core, and the rest follow one another on the other; more jobs than cores only slow
+# each other (measured: all five at once took more CPU and no less time). The browser check needs
+# only the built book, so it follows the book build in the same job.
+test: $(STAMP) chromium lint
+	OPENBLAS_NUM_THREADS=1 $(MAKE) --no-print-directory -j2 --output-sync=target unit-tests nbval-studies nbval-rest book-browsed
 
 book-browsed: book-stored chromium
 	$(BIN)/python tests/browser_check.py book/_build/html

@@ -145,17 +145,3 @@ def test_the_top_level_holds_only_what_is_not_a_layer():
                    "plots", "sample"}   # record: the checked record every layer's kernels take
     assert {p.name for p in LIBRARY.iterdir() if p.is_dir() and p.name != "__pycache__"} == {*SUBPACKAGES, "data"}
 
-
-def test_the_test_command_s_two_halves_of_unit_tests_are_exactly_make_unit_s():
-    """`make test` runs the unit tests in two pytest processes (unit-a, unit-b) side by side: together
-    they must collect every file `make unit` does (tests/ and the doctests of gyrograv/), each once."""
-    shown = subprocess.run(["make", "--no-print-directory", "-n", "-B", "unit-a", "unit-b"], cwd=ROOT,
-                           capture_output=True, text=True, check=True).stdout
-    halves = [line.split("-m pytest", 1)[1].split() for line in shown.splitlines() if "-m pytest" in line]
-    assert len(halves) == 2 and all(halves)
-    a, b = (set(h) for h in halves)
-    files = {f"tests/{p.name}" for p in (ROOT / "tests").glob("test_*.py")}
-    assert not a & b
-    assert a | b == files | {"gyrograv"}
-    # pytest collects only test_*.py here (its default *_test.py pattern matches no file)
-    assert not list((ROOT / "tests").glob("*_test.py"))
