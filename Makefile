@@ -25,7 +25,7 @@ JB     := $(BIN)/jupyter-book build . --config book/_config.yml $(JB_OPTS)
 FRESH  := rm -rf book/_build/html book/_build/jupyter_execute book/_build/.doctrees
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
-.PHONY: studies book book-stored book-browsed test venv lint unit unit-tests nbval nbval-studies nbval-rest browser chromium bench notebooks portability clean
+.PHONY: studies book book-stored book-browsed test venv lint unit unit-tests unit-browser nbval nbval-studies nbval-rest browser chromium bench notebooks portability clean
 
 # uv (pinned in environment.txt, installed into the venv by Python 3.11's own pip, so that the venv
 # needs no pip of its own: ensurepip costs 10 s) installs the pinned environment from its cache
@@ -84,11 +84,16 @@ chromium:
 lint: $(STAMP)
 	$(BIN)/ruff check .
 
-unit: $(STAMP) chromium lint unit-tests
+unit: $(STAMP) chromium lint unit-tests unit-browser
 
-# the unit tests alone (make test runs lint and chromium first, so that they start at once)
+# the unit tests alone (make test runs lint and chromium first, so that they start at once), but for
+# the tests of the browser check (some 16 CPU-seconds in Chromium), which make test runs on its other
+# job slot, after the book build, to balance the two
 unit-tests: $(STAMP)
-	$(BIN)/python -m pytest tests gyrograv
+	$(BIN)/python -m pytest tests gyrograv --ignore=tests/test_browser_check.py
+
+unit-browser: $(STAMP) chromium
+	$(BIN)/python -m pytest tests/test_browser_check.py
 
 
 NBVAL := $(BIN)/python -m pytest --nbval --nbval-sanitize-with tests/nbval_sanitize.cfg -W default
@@ -118,11 +123,11 @@ bench: $(STAMP)
 # the stored outputs are independent: they run side by side on the two cores, each on one BLAS
 # thread (--output-sync keeps each one's log in one piece). The unit tests are the longest job (one
 # pytest process: split in two, each half pays the collection and the imports again), so they start
-# first, on one core, and the rest follow one another on the other; more jobs than cores only slow
-# each other (measured: all five at once took more CPU and no less time). The browser check needs
-# only the built book, so it follows the book build in the same job.
+# first, on one core, and the rest follow one another on the other (the tests of the browser check
+# last); more jobs than cores only slow each other (measured: five at once took more CPU and no less
+# time). The browser check of the book needs only the built book, so it follows the book build.
 test: $(STAMP) chromium lint
-	OPENBLAS_NUM_THREADS=1 $(MAKE) --no-print-directory -j2 --output-sync=target unit-tests nbval-studies nbval-rest book-browsed
+	OPENBLAS_NUM_THREADS=1 $(MAKE) --no-print-directory -j2 --output-sync=target unit-tests nbval-studies nbval-rest book-browsed unit-browser
 
 book-browsed: book-stored chromium
 	$(BIN)/python tests/browser_check.py book/_build/html
