@@ -259,6 +259,21 @@ def integer(value, name: str, low: int, high: int) -> int:
     return k
 
 
+
+def record_indices(indices, records: int) -> np.ndarray:
+    """The records a study is asked for (``indices``: distinct integers 0 to records - 1), sorted, as
+    int64; all of them for None (:func:`gyrograv.studies.experiment.monte_carlo`,
+    :func:`gyrograv.studies.departures.answers`)."""
+    if indices is None:
+        return np.arange(records)
+    index = np.asarray(indices)
+    if index.ndim != 1 or index.size == 0 or index.dtype.kind not in "iu":
+        raise ValueError(f"indices must be a non-empty sequence of integers, got {indices!r}")
+    index = np.sort(index.astype(np.int64))
+    if index[0] < 0 or index[-1] >= records or np.any(np.diff(index) == 0):
+        raise ValueError(f"indices must be distinct records 0 to {records - 1}, got {indices!r}")
+    return index
+
 MIN_TIME_CONSTANT, MAX_TIME_CONSTANT = 1e-100, 1e150
 """Shortest and longest finite time constant tau, s, taken: t / tau^2, the derivative's factor, must stay
 finite for any record's times (1e-300 made it inf, and 0 * inf NaN); math.inf means no decay."""

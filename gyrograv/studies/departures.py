@@ -56,6 +56,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import _validation as v
 from ..model.scenario import NOMINAL
 from ..units import ARCSEC
 
@@ -500,7 +501,7 @@ def answers(cases=CASES, estimators=tuple(ESTIMATORS), *, records: int = 200, se
 
     _check_study(cases, estimators, records)
     records = int(records)
-    index = _indices(indices, records)
+    index = v.record_indices(indices, records)
     tasks, labels = [], []
     for case in cases:
         for name in estimators:
@@ -585,18 +586,6 @@ def _check_study(cases, estimators, records):
             raise ValueError(f"estimator must be one of {tuple(ESTIMATORS)}, got {name!r}")
     if isinstance(records, bool) or not isinstance(records, (int, np.integer)) or records < 1:
         raise ValueError(f"records must be a positive integer, got {records!r}")
-
-
-def _indices(indices, records: int) -> np.ndarray:
-    if indices is None:
-        return np.arange(records)
-    index = np.asarray(indices)
-    if index.ndim != 1 or index.size == 0 or index.dtype.kind not in "iu":
-        raise ValueError(f"indices must be a non-empty sequence of integers, got {indices!r}")
-    index = np.sort(index.astype(np.int64))
-    if index[0] < 0 or index[-1] >= records or np.any(np.diff(index) == 0):
-        raise ValueError(f"indices must be distinct records 0 to {records - 1}, got {indices!r}")
-    return index
 
 
 CHUNK = 50

@@ -387,7 +387,7 @@ def monte_carlo(scenario, estimators: dict, periods, *, records: int, seed: int,
         raise ValueError("estimators must be a non-empty dict of name -> callable(records, omega)")
     if isinstance(records, bool) or not isinstance(records, (int, np.integer)) or records < 1:
         raise ValueError(f"records must be a positive integer, got {records!r}")
-    index = _indices(indices, int(records))
+    index = v.record_indices(indices, int(records))
     m = index.size
     periods = [v.positive_finite(P, "periods") for P in np.atleast_1d(np.asarray(periods, dtype=float))]
     rng = np.random.default_rng(seed)
@@ -417,19 +417,6 @@ def monte_carlo(scenario, estimators: dict, periods, *, records: int, seed: int,
     table = pd.DataFrame(columns)
     table["error"] = table["R"] - scenario.R
     return table
-
-
-def _indices(indices, records: int) -> np.ndarray:
-    """The records :func:`monte_carlo` is asked for, sorted; all of them for None."""
-    if indices is None:
-        return np.arange(records)
-    index = np.asarray(indices)
-    if index.ndim != 1 or index.size == 0 or index.dtype.kind not in "iu":
-        raise ValueError(f"indices must be a non-empty sequence of integers, got {indices!r}")
-    index = np.sort(index.astype(np.int64))
-    if index[0] < 0 or index[-1] >= records or np.any(np.diff(index) == 0):
-        raise ValueError(f"indices must be distinct records 0 to {records - 1}, got {indices!r}")
-    return index
 
 
 def _takes_reference(estimate) -> bool:
@@ -502,6 +489,14 @@ def run_tasks(tasks, executor=None) -> list:
         return run_tasks(tasks, pool)
 
 
+
+def _errors(table, unit: float):
+    """(estimator, [its errors at each observation time, in ``unit``]) for every estimator of a
+    :func:`monte_carlo` table, in the table's order."""
+    for name in dict.fromkeys(table["estimator"]):
+        rows = table[table["estimator"] == name]
+        yield name, [np.asarray(group["error"], dtype=float) / unit for _, group in rows.groupby("periods", sort=False)]
+
 def bias_rms(table, unit: float = ARCSEC):
     """Bias and RMS error of each estimator at each observation time of a :func:`monte_carlo` table.
 
@@ -531,9 +526,7 @@ def bias_rms(table, unit: float = ARCSEC):
     True
     """
     bias, rms = {}, {}
-    for name in dict.fromkeys(table["estimator"]):
-        rows = table[table["estimator"] == name]
-        errors = [np.asarray(group["error"], dtype=float) / unit for _, group in rows.groupby("periods", sort=False)]
+    for name, errors in _errors(table, unit):
         bias[name] = np.array([np.mean(e) for e in errors])
         rms[name] = np.array([np.sqrt(np.mean(e ** 2)) for e in errors])
     return bias, rms
@@ -571,9 +564,7 @@ def bias_rms_se(table, unit: float = ARCSEC):
     True
     """
     bias_se, rms_se = {}, {}
-    for name in dict.fromkeys(table["estimator"]):
-        rows = table[table["estimator"] == name]
-        errors = [np.asarray(group["error"], dtype=float) / unit for _, group in rows.groupby("periods", sort=False)]
+    for name, errors in _errors(table, unit):
         bias_se[name] = np.array([np.std(e) / math.sqrt(e.size) for e in errors])
         rms_se[name] = np.array([np.std(e ** 2) / (2 * math.sqrt(np.mean(e ** 2)) * math.sqrt(e.size)) for e in errors])
     return bias_se, rms_se
