@@ -7,7 +7,8 @@ prints one line per problem and exits 1, or prints "N pages checked, no problems
 
 Chromium is driven with Playwright's synchronous API (playwright, pinned in environment.txt), which
 launches Debian's chromium executable: Playwright's own browser downloads are never used.  One
-browser serves all pages; every page gets a fresh tab, so its network log is its own.  All name
+browser serves all pages, in one tab emptied to about:blank between pages (a new tab after a page
+that timed out), each page with listeners of its own, so its network log is its own.  All name
 resolution is mapped to NOTFOUND, so a page that reaches for the network is reported and never
 actually reaches it.
 
@@ -315,9 +316,14 @@ class Browser:
     """One headless Chromium, launched through Playwright, that checks page after page.  Use as a
     context manager (or call start and close).
 
-    The pages are tabs of one window of one browser context (as they were tabs of one window
-    before this used Playwright): a context per page would open a window per page, and Chromium
-    loads its omnibox WebUI into every window, which nearly doubled the CPU time of a run."""
+    The pages are loaded one after another into one tab of one window of one browser context: a
+    context per page would open a window per page (Chromium loads its omnibox WebUI into every
+    window, which nearly doubled the CPU time of a run), and a tab per page starts a renderer
+    process per page (measured: about 0.5 CPU-seconds a page, a quarter of the book's check).
+    Between two pages the tab is emptied to about:blank, which ends the last page's document, its
+    timers and its requests, before the next page's listeners are attached, so that each page's
+    network log is its own. A tab that timed out or failed (a page stuck in a loop holds its
+    renderer) is closed, and the next page gets a new one."""
 
     def __init__(self, executable: str | None = None, *, startup_timeout: float = 30.0):
         self.executable = executable or find_chromium()
@@ -325,6 +331,7 @@ class Browser:
         self._playwright = None
         self._browser = None
         self._context = None
+        self._tab = None
 
     def __enter__(self) -> Browser:
         self.start()
@@ -346,14 +353,14 @@ class Browser:
                 executable_path=self.executable, args=CHROMIUM_ARGS, chromium_sandbox=False,
                 timeout=self.startup_timeout * 1000)
             self._context = self._browser.new_context(viewport=VIEWPORT)
-            self._context.new_page()  # a blank tab that keeps the window open between pages
+            self._tab = self._new_tab()
         except PlaywrightError as e:
             self.close()
             raise BrowserError(f"Chromium ({self.executable}) did not start ({INSTALL_HINT}): {e.message}") from None
 
     def close(self) -> None:
         """Shut the browser and Playwright's driver down; idempotent."""
-        browser, self._browser, self._context = self._browser, None, None
+        browser, self._browser, self._context, self._tab = self._browser, None, None, None
         playwright, self._playwright = self._playwright, None
         try:
             if browser is not None:
@@ -372,18 +379,44 @@ class Browser:
         name = _rel(page, root)
         if self._context is None or not self._browser.is_connected():
             raise BrowserError("browser is not running")
-        tab = None
+        reusable = False
         try:
-            tab = self._context.new_page()
-            return _check(tab, page.as_uri(), name, root, timeout, js_errors)
+            if self._tab is None or self._tab.is_closed():
+                self._tab = self._new_tab()
+            problems = _check(self._tab, page.as_uri(), name, root, timeout, js_errors)
+            # a page that timed out may still hold its renderer: its tab is not reused
+            reusable = not any(f"{name}: timeout: " in line for line in problems)
+            return problems
         except PlaywrightError as e:
             message = e.message.strip().partition("\n")[0]  # not Playwright's call log after it
             if not self._browser.is_connected():
                 raise BrowserError(f"browser exited: {message}") from None
             return [f"{name}: browser error: {message}"]
         finally:
-            if tab is not None and self._browser.is_connected():
-                tab.close()
+            self._empty_tab(reusable)
+
+    def _new_tab(self) -> Page:
+        tab = self._context.new_page()
+        tab.add_init_script(STAY_JS)
+        return tab
+
+    def _empty_tab(self, reusable: bool) -> None:
+        """End the checked page's document (about:blank), or close its tab if it cannot be reused
+        or does not empty within a few seconds; the next page then gets a new tab."""
+        tab = self._tab
+        if tab is None or not self._browser.is_connected():
+            return
+        if reusable:
+            try:
+                tab.goto("about:blank", wait_until="load", timeout=5000)
+                return
+            except PlaywrightError:
+                pass
+        self._tab = None
+        try:
+            tab.close()
+        except PlaywrightError:
+            pass
 
 
 class _Traffic:
@@ -396,10 +429,17 @@ class _Traffic:
         self.failed: list[tuple[str, str, str]] = []  # (url, resource type, error text)
         self.page_errors: list[PlaywrightError] = []
         # (Playwright tags each handler with an attribute, so no bound builtins like list.append.)
-        tab.on("request", self._on_request)
-        tab.on("requestfailed", self._on_failed)
-        tab.on("websocket", lambda ws: self.remote.setdefault(ws.url, "websocket"))
-        tab.on("pageerror", lambda error: self.page_errors.append(error))
+        self._tab = tab
+        self._handlers = {"request": self._on_request, "requestfailed": self._on_failed,
+                          "websocket": lambda ws: self.remote.setdefault(ws.url, "websocket"),
+                          "pageerror": lambda error: self.page_errors.append(error)}
+        for event, handler in self._handlers.items():
+            tab.on(event, handler)
+
+    def detach(self) -> None:
+        """Stop listening: the tab goes on to other pages."""
+        for event, handler in self._handlers.items():
+            self._tab.remove_listener(event, handler)
 
     def _on_request(self, request: Request) -> None:
         if _is_remote(request.url):
@@ -410,9 +450,17 @@ class _Traffic:
 
 
 def _check(tab: Page, url: str, name: str, root: Path, timeout: float, js_errors: bool) -> list[str]:
-    """Load url in the new tab, wait for MathJax, inspect the page and its traffic."""
-    tab.add_init_script(STAY_JS)
+    """Load url in the tab (empty, with STAY_JS as its init script), wait for MathJax, inspect the
+    page and its traffic."""
     traffic = _Traffic(tab)
+    try:
+        return _load_and_inspect(tab, url, name, root, timeout, js_errors, traffic)
+    finally:
+        traffic.detach()
+
+
+def _load_and_inspect(tab: Page, url: str, name: str, root: Path, timeout: float, js_errors: bool,
+                      traffic: _Traffic) -> list[str]:
     try:
         tab.goto(url, wait_until="load", timeout=timeout * 1000)
     except PlaywrightTimeoutError:

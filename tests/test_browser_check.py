@@ -249,6 +249,27 @@ def test_page_that_stops_answering(browser, tmp_path, monkeypatch):
     page = write_page(tmp_path, "p.html", "<p>busy later</p>",
                       "<script>addEventListener('load', () => setTimeout(() => { for (;;) {} }, 0))</script>")
     assert "page stopped answering" in only(bc.check_page(browser, page, root=tmp_path, timeout=1), "timeout")
+    # its tab is given up (the renderer still spins), and the next page is checked in a new one
+    clean = write_page(tmp_path, "clean.html", "<p>fine</p>")
+    assert check(browser, clean) == []
+
+
+def test_pages_share_one_tab_and_each_has_its_own_network_log(browser, tmp_path):
+    # A page that would reach for the network a second after it loaded: its document is ended
+    # (about:blank) before the next page is loaded into the same tab, so the request is never made
+    # and the next page's log stays its own.
+    late = write_page(tmp_path, "late.html", "<p>late</p>",
+                      "<script>addEventListener('load', () => setTimeout("
+                      "() => fetch('https://late.example.com/x').catch(() => {}), 1000))</script>")
+    clean = write_page(tmp_path, "clean.html", "<p>fine</p>")
+    assert check(browser, late) == []
+    tab = browser._tab
+    assert tab is not None and tab.url == "about:blank"
+    assert check(browser, clean) == []
+    assert browser._tab is tab   # the same tab: no renderer started per page
+    page = write_page(tmp_path, "now.html", "<p>now</p>",
+                      "<script>fetch('https://now.example.com/y').catch(() => {})</script>")
+    assert "https://now.example.com/y" in only(check(browser, page), "remote request")
 
 
 def test_page_that_never_loads(browser, tmp_path):
