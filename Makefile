@@ -126,7 +126,11 @@ bench: $(STAMP)
 # first, on one core, and the rest follow one another on the other (the tests of the browser check
 # last); more jobs than cores only slow each other (measured: five at once took more CPU and no less
 # time). The browser check of the book needs only the built book, so it follows the book build.
-test: $(STAMP) chromium lint
+# The set-up and Chromium's install (.ci/ensure-chromium: apt-get on a machine without it, as CI's
+# are) wait on different things (uv's cache, the package mirror), so they run side by side first.
+test:
+	$(MAKE) --no-print-directory -j2 --output-sync=target venv chromium
+	$(MAKE) --no-print-directory lint
 	OPENBLAS_NUM_THREADS=1 $(MAKE) --no-print-directory -j2 --output-sync=target unit-tests nbval-studies nbval-rest book-browsed unit-browser
 
 book-browsed: book-stored chromium
