@@ -80,12 +80,55 @@ def test_stamped_costs_run_and_the_grids_agree():
     assert row["joint dt vs t difference / se"] < 1e-6   # the same uniform grid given as dt or as t
 
 
-def test_cli_batch_costs_run():
+def _forked_tool(args, *, check=False, capture_output=False, env=None):
+    """subprocess.run for ``python -m gyrograv ARGS``, with the tool's main() in a forked child process.
+
+    The two tests below check that the CLI benchmarks run: that they write files the tool takes, give
+    it arguments it accepts (an exit status other than 0 raises, as check=True does) and make their
+    rows of the times and the child's CPU-seconds. A fresh interpreter for each call (some 1.5
+    CPU-seconds of imports, four calls) proves none of that; the forked child is still a child
+    process (its CPU-seconds are in RUSAGE_CHILDREN) that runs main() on the same arguments, with its
+    output discarded. ``python -m gyrograv`` itself is run as a true subprocess in tests/test_cli.py
+    (test_version_and_python_dash_m) and tests/test_cli_outputs.py."""
+    import multiprocessing
+    import subprocess
+    import sys
+
+    assert list(args[:3]) == [sys.executable, "-m", "gyrograv"] and capture_output and env["OPENBLAS_NUM_THREADS"] == "1"
+
+    def child():
+        import os
+
+        from gyrograv.cli import command
+
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, 1)
+        os.dup2(null, 2)
+        sys.exit(command.main([str(a) for a in args[3:]]))
+
+    process = multiprocessing.get_context("fork").Process(target=child)
+    process.start()
+    process.join()
+    if check and process.exitcode != 0:
+        raise subprocess.CalledProcessError(process.exitcode, args)
+    return subprocess.CompletedProcess(args, process.exitcode)
+
+
+@pytest.fixture
+def forked_tool(monkeypatch):
+    import subprocess
+
+    from gyrograv.cli import command  # noqa: F401  (imported once here, not in each child)
+
+    monkeypatch.setattr(subprocess, "run", _forked_tool)
+
+
+def test_cli_batch_costs_run(forked_tool):
     row = B.cli_batch_costs(files=1, separate=1)
     assert row["files"] == 1 and row["one call, per file"] > 0 and row["separate calls, per file"] > 0
 
 
-def test_cli_day_costs_run():
+def test_cli_day_costs_run(forked_tool):
     row = B.cli_day_costs(files=1, separate=1)
     assert row["files"] == 1 and row["one call"] > 0 and row["separate calls, cpu"] > 0
 
