@@ -74,16 +74,18 @@ def test_rows_do_not_depend_on_the_executor(monkeypatch):
     draws its records from the case's seed, and the joint route's start from the whole case's mean.
 
     Nothing in the claim depends on the chunk's size or the records' length, only on a case being
-    cut into several chunks: CHUNK is set to 3 and each case has 7 records of 2 periods, so the
-    per-record estimators (the joint route, turning points) run in three tasks per case (3, 3 and a
+    cut into several chunks: CHUNK is set to 2 and each case has 5 records of 1.5 periods, so the
+    per-record estimators (the joint route, turning points) run in three tasks per case (2, 2 and a
     short last one) beside one batch task (the paper's LSQ) and the bound, in study()'s cost order.
+    (It was 7 records of 2 periods in chunks of 3: the same three tasks per case, at 40 % more
+    CPU-seconds of fits that prove nothing more.)
     The same rows come out again with CHUNK = 50 (one chunk per case) on two threads: the work shared
     out otherwise, which a start taken from a chunk's mean instead of the case's would fail."""
     from concurrent.futures import ThreadPoolExecutor
 
-    monkeypatch.setattr(dp, "CHUNK", 3)
-    kwargs = dict(cases=("white", "gaps"), estimators=("lsq (paper)", "joint", "turning points"), records=7, seed=1,
-                  periods=2.0)
+    monkeypatch.setattr(dp, "CHUNK", 2)
+    kwargs = dict(cases=("white", "gaps"), estimators=("lsq (paper)", "joint", "turning points"), records=5, seed=1,
+                  periods=1.5)
     a = dp.study(**kwargs)
     with ThreadPoolExecutor(1) as one:
         b = dp.study(**kwargs, executor=one)
@@ -94,7 +96,7 @@ def test_rows_do_not_depend_on_the_executor(monkeypatch):
         assert [(r["case"], r["estimator"]) for r in a] == [(r["case"], r["estimator"]) for r in other]
         assert all(np.array_equal(x["errors"], y["errors"], equal_nan=True) for x, y in zip(a, other))
         assert all(np.array_equal(x["ses"], y["ses"], equal_nan=True) and x["bound"] == y["bound"] for x, y in zip(a, other))
-    assert len(a) == 6 and all(r["records"] == 7 for r in a)
+    assert len(a) == 6 and all(r["records"] == 5 for r in a)
 
 
 def test_study_refuses_unknown_names():
