@@ -20,6 +20,14 @@ def records():
     return t, clean, clean + np.random.default_rng(7).normal(0.0, S.noise_sd, size=(4, t.size)), omega
 
 
+@pytest.fixture(scope="module")
+def first_record_results(records):
+    """every_result on the first record, made once for the tests that read the same results (fitted(t),
+    summary() and the properties compute nothing that a later reader would see differently)."""
+    t, _, psi, omega = records
+    return every_result(t, psi[0], omega)
+
+
 def every_result(t, psi, omega, more=True):
     """One result of every estimator on the record psi (and a batch result of the batched ones); with
     ``more`` False, without those whose result types the others already give (a second JointEstimate, a
@@ -67,9 +75,9 @@ the Schuler route fits the damped model's A and q only to shape the alternation 
 NO_CURVE = {"turning points", "transit", "schuler", "damped"}
 
 
-def test_every_result_has_the_shared_interface(records):
+def test_every_result_has_the_shared_interface(records, first_record_results):
     t, _, psi, omega = records
-    results = every_result(t, psi[0], omega) | reading_results()
+    results = first_record_results | reading_results()
     for name, result in results.items():
         assert isinstance(result, Result) and is_result(result), name
         shape = np.shape(result.R)
@@ -120,9 +128,9 @@ def test_a_result_without_one_of_the_names_is_not_a_result(missing):
         assert not is_result(_duck(partial, as_fields)), (missing, as_fields)
 
 
-def test_the_fitted_curves_are_the_models(records):
+def test_the_fitted_curves_are_the_models(records, first_record_results):
     t, _, psi, omega = records
-    r = every_result(t, psi[0], omega)
+    r = first_record_results
     lsq, joint = r["lsq"], r["joint"]
     np.testing.assert_array_equal(lsq.fitted(t), signal(t, lsq.R, lsq.Ac, lsq.As, omega))
     np.testing.assert_array_equal(joint.fitted(t), signal(t, joint.R, joint.Ac, joint.As, joint.omega, joint.xi))
@@ -232,7 +240,7 @@ def test_a_value_is_printed_to_a_tenth_of_its_standard_error_at_every_magnitude(
         assert se / 50 < step * (1 + 1e-9) and step <= se / 5 * (1 + 1e-9), (value, se, text)
 
 
-def test_every_summary_prints_R_and_the_parameters_to_their_precision(records):
+def test_every_summary_prints_R_and_the_parameters_to_their_precision(records, first_record_results):
     """The issue's case: R = 1923.48'' +/- 0.091'' printed as 1923''. Every 'x +/- se' in every summary,
     on records scaled over 8 orders of magnitude, is within a tenth of its se of the value it shows."""
     import re
@@ -243,8 +251,11 @@ def test_every_summary_prints_R_and_the_parameters_to_their_precision(records):
     assert re.search(r"^R\s+19\d\d\.\d\d'' \+/- 0\.0\d+''$", fit.summary(), re.M), fit.summary()  # not 1983''
     # up to 1e2: fit_recording refuses a swing over pi rad as an angle in other units (1.5 deg * 1e6 is one)
     for scale in (1e-6, 1.0, 1e2):
-        results = every_result(t, psi[0] * scale, omega, more=False)
-        results["recording"] = gg.fit_recording(psi[0] * scale, t, period=420.0, disturbance=False)
+        if scale == 1.0:  # psi[0] * 1.0 is psi[0] to the bit: the same fits as the shared ones
+            results = {k: r for k, r in first_record_results.items() if k not in MORE}
+        else:
+            results = every_result(t, psi[0] * scale, omega, more=False)
+            results["recording"] = gg.fit_recording(psi[0] * scale, t, period=420.0, disturbance=False)
         for name, result in results.items():
             R_text = result.summary().split("\nR ", 1)[1].split("\n")[0]
             if np.ndim(result.R):  # a batch: its mean to a tenth of the median standard error
