@@ -26,6 +26,7 @@ files and paths are in ``tests/test_cli_outputs.py`` and ``tests/test_cli_fuzz.p
 from __future__ import annotations
 
 import collections
+import functools
 import math
 import time
 
@@ -344,33 +345,51 @@ def agrees_with_lstsq(name, result, kwargs):
     omega = float(kwargs["omega"])
     n = psi.shape[-1]
     records = np.atleast_2d(psi)
+    if "t" in kwargs:
+        H, normal, largest, kappa, sv = _exact_design(omega, n, None, np.asarray(kwargs["t"], dtype=float).tobytes())
+    else:
+        H, normal, largest, kappa, sv = _exact_design(omega, n, float(kwargs["dt"]), None)
     with mpmath.workdps(40):
-        if "t" in kwargs:
-            t = np.asarray(kwargs["t"], dtype=float)
-            phases = [mpmath.mpf(omega) * (mpmath.mpf(float(x)) - mpmath.mpf(float(t[0]))) for x in t]
-        else:
-            gamma = mpmath.mpf(omega * float(kwargs["dt"]))
-            phases = [gamma * k for k in range(n)]
-        H = mpmath.matrix([[1, mpmath.sin(p), mpmath.cos(p)] for p in phases])
-        normal = H.T * H
         exact, residual = [], []
         for y in records:
             ym = mpmath.matrix([mpmath.mpf(float(v)) for v in y])
             x = mpmath.lu_solve(normal, H.T * ym)
             exact.append([float(v) for v in x])
             residual.append(float(mpmath.norm(ym - H * x)))
-        largest = float(max(abs(p) for p in phases))
-        Hf = np.array(H.tolist(), dtype=float)
     exact, residual = np.array(exact), np.array(residual)
-    kappa = np.linalg.cond(Hf)
     with np.errstate(over="ignore"):  # records near 1e150: a bound beyond double range bounds nothing
-        sv = np.linalg.svd(Hf, compute_uv=False)
         norm_psi = np.linalg.norm(records, axis=1)
         bound = 100 * np.finfo(float).eps * kappa * (np.max(np.abs(exact), axis=1) + kappa * residual / sv[0]
                                                      + norm_psi / sv[-1])
         bound = bound * (1 + largest) * (n if name == "fit_kalman" else 1)
     error = np.abs(np.atleast_1d(result.R) - exact[:, 0])
     assert np.all(error <= bound + 1e-300), (name, result.R, exact[:, 0], bound)
+
+
+@functools.cache
+def _exact_design(omega, n, dt, t_bytes):
+    """agrees_with_lstsq's 40-digit design H = [1, sin, cos] on the record's grid (dt, or the stamps t
+    as bytes), its normal matrix, the largest phase, and cond(H) and the singular values of H in
+    double precision. Most of the calls that reach agrees_with_lstsq share a few grids: each is
+    made once, at the same 40 digits, so the same numbers come out as if made again (each solve
+    works on a copy of the normal matrix: nothing cached is changed)."""
+    import mpmath
+
+    with mpmath.workdps(40):
+        if t_bytes is not None:
+            t = np.frombuffer(t_bytes, dtype=float)
+            phases = [mpmath.mpf(omega) * (mpmath.mpf(float(x)) - mpmath.mpf(float(t[0]))) for x in t]
+        else:
+            gamma = mpmath.mpf(omega * dt)
+            phases = [gamma * k for k in range(n)]
+        H = mpmath.matrix([[1, mpmath.sin(p), mpmath.cos(p)] for p in phases])
+        normal = H.T * H
+        largest = float(max(abs(p) for p in phases))
+        Hf = np.array(H.tolist(), dtype=float)
+    kappa = np.linalg.cond(Hf)
+    with np.errstate(over="ignore"):
+        sv = np.linalg.svd(Hf, compute_uv=False)
+    return H, normal, largest, kappa, sv
 
 
 # --- the properties ------------------------------------------------------------------------------
