@@ -2,13 +2,15 @@
 
 - :func:`run`: the command-line tool in this process, as a subprocess would see it;
 - :func:`examples` and :data:`PROFILE`: the Hypothesis settings of the fuzz profile (``GYROGRAV_FUZZ``);
-- :func:`random_well_conditioned_cases`: (n, gamma) pairs for which least squares is well conditioned.
+- :func:`random_well_conditioned_cases`: (n, gamma) pairs for which least squares is well conditioned;
+- :func:`rows_without_bounds`: the rows of a stored study of departures, without the Cramer-Rao bounds.
 """
 
 from __future__ import annotations
 
 import contextlib
 import io
+import math
 import os
 import types
 
@@ -50,3 +52,21 @@ def random_well_conditioned_cases(count, seed):
         if (n - 1) * gamma >= 2 * np.pi / 10:
             cases.append((n, gamma, rng))
     return cases
+
+
+def rows_without_bounds(found, spec):
+    """dp.rows of the stored answers, with each case's Cramer-Rao bound left NaN: the tests read the
+    coverage, the unwarned far answers, the mean SE and the RMS, which the bound does not enter (only the
+    rows' "bound" and "rms_over_bound" do; see dp._row), and each case's dense true-noise bound costs
+    a few tenths of a CPU-second.
+    rows() with its bounds is tested in tests/test_departures.py (test_study_is_the_rows_of_its_answers)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    import pytest
+
+    from gyrograv.studies import departures as dp
+
+    with pytest.MonkeyPatch.context() as mp, ThreadPoolExecutor(1) as here:
+        mp.setattr(dp, "_bound", lambda *_: math.nan)
+        return dp.rows(found, seed=spec["seed"], periods=spec["periods"], frequency_error=spec["frequency_error"],
+                       executor=here)

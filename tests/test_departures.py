@@ -10,6 +10,7 @@ from gyrograv.estimators import crlb
 from gyrograv.studies import departures as dp
 from gyrograv.model.scenario import NOMINAL
 from gyrograv.units import ARCSEC
+from support import rows_without_bounds
 
 
 def test_each_case_is_the_departure_it_names():
@@ -210,8 +211,8 @@ def outside_rows():
     found = stored.load(OUTSIDE_STUDY)
     check = stored.check(OUTSIDE_STUDY, found)
     assert check.agree, (str(check), check.largest)
-    return {r["case"]: r for r in dp.rows(found, seed=spec["seed"], periods=spec["periods"],
-                                          frequency_error=spec["frequency_error"])}
+    return {r["case"]: r for r in rows_without_bounds(found, spec)}
+
 
 
 @pytest.mark.parametrize("case", [pytest.param(c, marks=pytest.mark.xfail(strict=True, reason=SHORT[c]))

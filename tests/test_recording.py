@@ -11,6 +11,7 @@ from gyrograv.studies import departures as dp
 from gyrograv.recordings.recording import Fit, fit_recording
 from gyrograv.model.scenario import NOMINAL
 from gyrograv.units import ARCSEC
+from support import rows_without_bounds
 
 
 @pytest.fixture(scope="module")
@@ -218,8 +219,9 @@ def coverage_rows():
     found = stored.load(COVERAGE_STUDY)
     check = stored.check(COVERAGE_STUDY, found)
     assert check.agree, (str(check), check.largest)
-    return {row["case"]: row for row in dp.rows(found, seed=spec["seed"], periods=spec["periods"],
-                                                 frequency_error=spec["frequency_error"])}
+    # the bounds left NaN: this test reads coverage, mean_se and rms, which they do not enter (see
+    # tests/test_departures.py, rows_without_bounds)
+    return {row["case"]: row for row in rows_without_bounds(found, spec)}
 
 
 @pytest.mark.parametrize("case", COVERAGE_CASES)
