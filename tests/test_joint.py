@@ -371,7 +371,8 @@ def test_single_record_projection_equals_the_batch_projection(whitened):
     delta = joint.chirp_phase(t, -1e-4, 2e-4)
     for damping, disturbance, drift, harmonic in [(False, False, False, False), (True, False, False, False),
                                                   (True, True, False, False), (False, True, True, False),
-                                                  (True, False, True, True), (True, True, True, True)]:
+                                                  (True, False, True, True), (True, True, True, True),
+                                                  (True, False, 3, False), (True, True, 3, True)]:
         z = np.array([0.3] + ([0.02] if damping else []) + ([2.0] if disturbance else []))
         batch = joint._batch_projection(target[None], t, om, damping, disturbance, z[None], whiten=whiten, drift=drift,
                                         harmonic=harmonic, delta=delta)

@@ -228,7 +228,7 @@ def test_joint_signal_is_the_signal_with_the_drift_and_its_jacobian_signal_jacob
 
 
 def test_joint_signal_jacobian_is_the_derivative_of_the_joint_signal():
-    """With the third harmonic, the chirp, the drift and the transient: every column is the central difference
+    """With the third harmonic, the chirp, the drift (to the cubic) and the transient: every column is the central difference
     of :func:`joint_signal` by its parameter (the chirp's delta(t) held fixed, as the fit treats it), to the
     difference's own error (step h = 1e-5 of the parameter: truncation h^2 ~ 1e-10, rounding ~1e-11 of the
     signal over h)."""
@@ -236,16 +236,17 @@ def test_joint_signal_jacobian_is_the_derivative_of_the_joint_signal():
 
     t = np.linspace(0.0, 1500.0, 61)
     x = {"R": 1e-4, "Ac": 0.15, "As": -0.08, "omega": W0, "xi": 4e-5, "D": 5e-4, "tau": 300.0, "r": 2e-9,
-         "H3s": 3e-5, "H3c": -1e-5}
+         "r2": 3e-12, "r3": -2e-15, "H3s": 3e-5, "H3c": -1e-5}
     chirp = (-W0 * 0.17**2 / 16, 4e-5)
 
     def curve(p):
         return joint_signal(t, p["R"], math.hypot(p["Ac"], p["As"]), math.atan2(p["As"], p["Ac"]), p["omega"], p["xi"],
-                            p["D"], p["tau"], r=p["r"], h3=(p["H3s"], p["H3c"]), chirp=chirp)
+                            p["D"], p["tau"], r=p["r"], r2=p["r2"], r3=p["r3"], h3=(p["H3s"], p["H3c"]),
+                            chirp=chirp)
 
     value, J = joint_signal_jacobian(t, JOINT_PARAMETERS, x["R"], math.hypot(x["Ac"], x["As"]),
                                      math.atan2(x["As"], x["Ac"]), x["omega"], x["xi"], x["D"], x["tau"], r=x["r"],
-                                     h3=(x["H3s"], x["H3c"]), chirp=chirp)
+                                     r2=x["r2"], r3=x["r3"], h3=(x["H3s"], x["H3c"]), chirp=chirp)
     np.testing.assert_allclose(value, curve(x), rtol=0, atol=1e-17)
     for k, name in enumerate(JOINT_PARAMETERS):
         h = 1e-5 * abs(x[name])

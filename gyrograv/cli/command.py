@@ -549,7 +549,7 @@ def _scaled(name, value, scale):
     return value / scale if name in _ANGLES else value
 
 
-_ANGLES = {"R", "A", "D", "Ac", "As", "residual_rms", "standard_error", "H3s", "H3c", "r"}  # r: the unit per second
+_ANGLES = {"R", "A", "D", "Ac", "As", "residual_rms", "standard_error", "H3s", "H3c", "r", "r2", "r3"}  # r, r2, r3: the unit per s, s^2, s^3
 
 
 def _report(fit, unit, row) -> str:

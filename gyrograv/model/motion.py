@@ -460,14 +460,17 @@ def _harmonic(t, omega, xi, h3s, h3c, delta=0.0):
     return np.exp(-3 * xi * t) * (h3s * np.sin(3 * theta) + h3c * np.cos(3 * theta))
 
 
-JOINT_PARAMETERS = ("R", "Ac", "As", "omega", "xi", "D", "tau", "r", "H3s", "H3c")
+JOINT_PARAMETERS = ("R", "Ac", "As", "omega", "xi", "D", "tau", "r", "r2", "r3", "H3s", "H3c")
 """The parameters of the joint fit's signal (:func:`joint_signal`): those of :data:`SIGNAL_PARAMETERS`,
-the drift's rate r and the third harmonic's H3s and H3c, in the order of the joint fit's covariance."""
+the zero's drift rate r and its curvature's r2 and r3 (a zero R + r t + r2 t^2 + r3 t^3), and the third
+harmonic's H3s and H3c, in the order of the joint fit's covariance."""
 
 
 def joint_signal(t, R: float, A: float, beta: float, omega: float, xi: float = 0.0, D: float = 0.0,
-                 tau: float = math.inf, *, r: float = 0.0, h3=(0.0, 0.0), chirp=(0.0, 0.0)) -> np.ndarray:
-    """The joint fit's signal: :func:`signal` with a drift of the zero r t, the pendulum's third harmonic
+                 tau: float = math.inf, *, r: float = 0.0, r2: float = 0.0, r3: float = 0.0, h3=(0.0, 0.0),
+                 chirp=(0.0, 0.0)) -> np.ndarray:
+    """The joint fit's signal: :func:`signal` with a drift of the zero r t (and a curving zero's r2 t^2 + r3 t^3),
+    the pendulum's third harmonic
     e^{-3 xi t} (H3s sin 3 theta + H3c cos 3 theta), and the swing's phase theta = omega t + delta(t) bent by
     the chirp (c, xi_c) of :func:`chirp_phase` (the first-order Lindstedt solution of a large swing).
 
@@ -482,6 +485,8 @@ def joint_signal(t, R: float, A: float, beta: float, omega: float, xi: float = 0
         As :func:`signal`, with the oscillation's amplitude and phase (rad, rad).
     r : float
         The drift's rate, rad/s.
+    r2, r3 : float
+        The zero's quadratic and cubic coefficients, rad/s^2 and rad/s^3.
     h3 : (float, float)
         The third harmonic's (H3s, H3c), rad.
     chirp : (float, float)
@@ -512,18 +517,19 @@ def joint_signal(t, R: float, A: float, beta: float, omega: float, xi: float = 0
     else:
         out = signal(t, R, Ac, As, omega, xi, D, tau)
     out = out + r * t if r != 0.0 else out
+    out = out + t * t * (r2 + r3 * t) if (r2 != 0.0 or r3 != 0.0) else out
     with np.errstate(over="ignore", invalid="ignore"):
         return out + _harmonic(t, omega, xi, h3[0], h3[1], delta)
 
 
 def joint_signal_jacobian(t, names, R: float, A: float, beta: float, omega: float, xi: float = 0.0, D: float = 0.0,
-                          tau: float = math.inf, *, r: float = 0.0, h3=(0.0, 0.0),
-                          chirp=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+                          tau: float = math.inf, *, r: float = 0.0, r2: float = 0.0, r3: float = 0.0,
+                          h3=(0.0, 0.0), chirp=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
     """:func:`joint_signal` and its Jacobian over ``names`` at one point, in one evaluation: what a fit
     needs at its solution (the residuals, and the covariance from the Jacobian).
 
     The columns are :func:`signal_gradient`'s (as :func:`signal_jacobian`'s, the same numbers where the
-    signal has neither the harmonic nor the chirp), with the drift's column t, the harmonic's columns and
+    signal has neither the harmonic nor the chirp), with the drift's columns t, t^2 and t^3, the harmonic's columns and
     its share of the omega and xi columns; with the chirp, the swing's columns are taken at the bent
     phase and its derivatives by omega and xi treat delta(t) as fixed. Nothing is validated; overflow
     (a damping far out of scale) is left in the values, as inf or NaN, for the caller to refuse.
@@ -534,7 +540,7 @@ def joint_signal_jacobian(t, names, R: float, A: float, beta: float, omega: floa
         Times from the first sample, s.
     names : sequence of str
         The parameters of the columns, of :data:`JOINT_PARAMETERS`.
-    R, A, beta, omega, xi, D, tau, r, h3, chirp
+    R, A, beta, omega, xi, D, tau, r, r2, r3, h3, chirp
         As :func:`joint_signal`.
 
     Returns
@@ -551,7 +557,7 @@ def joint_signal_jacobian(t, names, R: float, A: float, beta: float, omega: floa
     >>> bool(np.array_equal(J, signal_jacobian(t, R=0.0, A=0.01, beta=0.3, omega=0.1, case="frequency_unknown")))
     True
     """
-    curve = joint_signal(t, R, A, beta, omega, xi, D, tau, r=r, h3=h3, chirp=chirp)
+    curve = joint_signal(t, R, A, beta, omega, xi, D, tau, r=r, r2=r2, r3=r3, h3=h3, chirp=chirp)
     Ac, As = A * math.cos(beta), A * math.sin(beta)
     g = signal_gradient(t, R, Ac, As, omega, xi, D, tau if math.isfinite(tau) else 1.0)
     delta = chirp_phase(t, *chirp)
@@ -561,7 +567,7 @@ def joint_signal_jacobian(t, names, R: float, A: float, beta: float, omega: floa
             sn, cs = np.sin(omega * t + delta), np.cos(omega * t + delta)
             g.update(Ac=decay * sn, As=decay * cs, omega=t * decay * (Ac * cs - As * sn),
                      xi=-t * decay * (Ac * sn + As * cs))
-        g["r"] = t
+        g["r"], g["r2"], g["r3"] = t, t * t, t * t * t
         if "H3s" in names:
             d3 = np.exp(-3 * xi * t)
             s3, c3 = d3 * np.sin(3 * (omega * t + delta)), d3 * np.cos(3 * (omega * t + delta))

@@ -268,7 +268,8 @@ def fit_recording(psi, t=None, *, dt: float | None = None, period: float | None 
         it saves the scan and most iterations.
     drift : "auto", True or False
         ``"joint"`` only: fit a linear drift of the zero, R + r (t - t0), if the BIC supports it
-        (``"auto"``), always, or never. With the drift, R is the zero at the first sample.
+        (``"auto"``, which also weighs a slowly curving zero, the cubic R + r (t - t0) + r2 (t - t0)^2
+        + r3 (t - t0)^3), always, or never. With the drift, R is the zero at the first sample.
     check_bias : bool
         The linear methods (``"lsq"``, ``"cofactor"``, ``"kalman"``) only: also make the joint fit of the
         same record and warn where the linear R differs from it by more than three of the joint fit's

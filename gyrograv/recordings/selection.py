@@ -2,7 +2,7 @@
 
 The default route (:func:`gyrograv.recording.fit_recording`, method ``"joint"``) fits every
 candidate signal model (with or without the settling transient D exp(-t/tau), with or without a
-drift of the zero R + r t) under every candidate noise model of :mod:`gyrograv.noise`, scores each
+drift of the zero R + r t, or a curving zero R + r t + r2 t^2 + r3 t^3) under every candidate noise model of :mod:`gyrograv.noise`, scores each
 pair by the BIC of signal and noise model together, and reports the best one's R, or the
 BIC-weighted average where close rivals disagree (:func:`model_average`). :func:`select` does
 that on a checked record and returns a :class:`Selection`; :mod:`gyrograv.recording` turns it into
@@ -10,8 +10,9 @@ a :class:`gyrograv.recording.Fit`, with the checks and warnings of :mod:`gyrogra
 
 The rules, each where it is applied below:
 
-- the transient and the drift are candidates only on records of at least
-  :data:`MIN_PERIODS_DISTURBANCE` periods, and both at once only when asked for;
+- the transient, the drift and the curving zero (a cubic, :data:`CURVING`) are candidates only on records of
+  at least :data:`MIN_PERIODS_DISTURBANCE` periods, a transient with a drift only when asked for, and the
+  curving zero only where the drift is weighed by the criterion (``drift="auto"``);
 - the transient's time constant is at most :data:`LONGEST_TAU` record lengths (a slower
   "transient" is a drift, and its asymptote is not determined by the record);
 - a swing whose third harmonic exceeds :data:`LINEAR_SWING_FRACTION` of the SE of R is fitted with
@@ -20,12 +21,14 @@ The rules, each where it is applied below:
   residuals (Ljung-Box p >= :data:`ADEQUATE_P`); the random walk is always a candidate of the
   signal model without the transient;
 - a zero that moves from the first sample (the walk, or the drift under two-component noise) needs
-  a BIC margin of :data:`gyrograv.noise.WALK_EVIDENCE`;
+  a BIC margin of :data:`gyrograv.noise.WALK_EVIDENCE`, the curving zero one of :data:`CURVING_EVIDENCE`,
+  and the curving zero is fitted under the one-component noise models only;
 - where the whitened residuals fail the whiteness test, the SE is the larger of the model's and the
   HAC sandwich's (:func:`gyrograv.noise.hac_standard_error`);
 - a rival of BIC weight >= :data:`MODEL_WEIGHT` that disagrees on R by more than the two SEs makes R
   the models' average; by more than twice that, a warning names both; a drift chosen under
-  coloured noise where a settling transient puts R more than twice the two SEs away is warned of.
+  coloured noise where a settling transient puts R more than twice the two SEs away is warned of, and
+  so is a settling transient where the curving zero, within half its margin, does.
 """
 from __future__ import annotations
 
@@ -42,8 +45,24 @@ from .noise import (KINDS, WALK_EVIDENCE, WHITE, NoiseModel, _fit_rw_white, esti
                     bic, whiteness)
 from ..units import ARCSEC
 
-__all__ = ["Selection", "Candidate", "select", "model_average", "warm_starts", "LONGEST_TAU", "MODEL_WEIGHT",
+__all__ = ["Selection", "Candidate", "select", "model_average", "warm_starts", "LONGEST_TAU", "MODEL_WEIGHT", "CURVING",
            "ADEQUATE_P", "MIN_PERIODS_DISTURBANCE", "SOLVER_TOLERANCE", "LINEAR_SWING_FRACTION"]
+
+CURVING = 3
+"""The degree of the curving zero's polynomial, R + r t + r2 t^2 + r3 t^3: the signal model the default route
+weighs beside the linear drift for a zero that wanders slowly. A cubic, not a quadratic: R is the zero at the
+first sample, an end of the record, where a polynomial's error is largest. A sinusoidal wander of period at
+least 1.8 record lengths (chapter 7's, 6-10 T0 over 3.25 T0) leaves a quadratic's fit off at the first sample
+by up to 27 % of its amplitude (2 of its SE at 3'' over 2'' white noise), a cubic's by under 7 %."""
+
+CURVING_EVIDENCE = 10.0
+"""BIC margin by which the curving zero must beat the other signal models to be chosen: 'very strong'
+evidence on the scale of Kass & Raftery (1995). It is outside the instrument's own model, and its cubic
+follows a settling transient's decay from the transient's first level, so that R (the zero at the first
+sample) lands a transient's size D from its asymptote: with the random walk's margin of 6 it won one of
+chapter 7's 200 transient records (R 2'' off after the average, against a bound of 0.08''). It is fitted
+under the one-component noise models only (white, AR(1)): a two-component model's slow part already
+describes a slowly moving zero, and a cubic on AR(1) plus white noise outscored a 30'' transient."""
 
 MIN_PERIODS_DISTURBANCE = 2.0
 """Shortest record, in periods, on which the settling transient D e^{-t/tau} is fitted: over one
@@ -90,8 +109,9 @@ class Candidate:
 
     Attributes
     ----------
-    key : tuple of bool
-        (transient, drift): whether the signal model has the settling transient, the drift.
+    key : tuple
+        (transient, drift): whether the signal model has the settling transient (bool), and the degree of
+        its zero's polynomial (False none, True a linear drift, :data:`CURVING` the curving zero).
     fit : JointEstimate
         The joint fit under this noise model (generalised least squares where it is coloured).
     model : NoiseModel
@@ -178,7 +198,8 @@ def _signal_name(key) -> str:
     """A signal model (transient, drift) in words."""
     transient, drift = key
     return {(False, False): "no transient", (True, False): "transient D exp(-t/tau)",
-            (False, True): "drift R + r t", (True, True): "transient and drift"}[key]
+            (False, True): "drift R + r t", (True, True): "transient and drift",
+            (False, CURVING): "curving zero R + r t + r2 t^2 + r3 t^3"}[key]
 
 
 def _design(t, j: JointEstimate, model: NoiseModel = WHITE) -> np.ndarray:
@@ -193,7 +214,7 @@ def _design(t, j: JointEstimate, model: NoiseModel = WHITE) -> np.ndarray:
     case = "frequency_damping_disturbance_unknown" if disturbance else "frequency_and_damping_unknown"
     J = signal_jacobian(t, R=j.R, A=j.A, beta=j.beta, omega=j.omega, xi=j.xi, D=j.D,
                         tau=j.tau if disturbance else math.inf, case=case)
-    J = np.column_stack([J, t]) if "r" in j.names else J
+    J = np.column_stack([J] + [t**k for k, name in enumerate(("r", "r2", "r3"), 1) if name in j.names])
     whiten = model.whitener(t)
     return J if whiten is None else whiten(J.T).T
 
@@ -227,7 +248,7 @@ def warm_starts(start, T: float) -> dict:
     p = start.parameters
     tau = min(p.get("tau", T / 3), 0.9 * LONGEST_TAU * T)
     plain, slow = Start(p["omega"], p["xi"]), Start(p["omega"], p["xi"], tau)
-    return {(False, False): plain, (True, False): slow, (False, True): plain, (True, True): slow}
+    return {(False, False): plain, (True, False): slow, (False, True): plain, (True, True): slow, (False, CURVING): plain}
 
 
 def candidate_keys(disturbance, drift, periods: float):
@@ -236,7 +257,7 @@ def candidate_keys(disturbance, drift, periods: float):
     Parameters
     ----------
     disturbance, drift : "auto", True or False
-        As :func:`select`.
+        As :func:`select` ("auto" drift: the linear drift and the curving zero of degree :data:`CURVING`).
     periods : float
         The record's length in told periods.
 
@@ -249,7 +270,7 @@ def candidate_keys(disturbance, drift, periods: float):
     --------
     >>> from gyrograv.recordings.selection import candidate_keys
     >>> candidate_keys("auto", "auto", 3.5)
-    ([(False, False), (False, True), (True, False)], [])
+    ([(False, False), (False, True), (True, False), (False, 3)], [])
     """
     notes = []
     long_enough = periods >= MIN_PERIODS_DISTURBANCE
@@ -261,6 +282,8 @@ def candidate_keys(disturbance, drift, periods: float):
                      f"periods, fewer than the {MIN_PERIODS_DISTURBANCE:g} they need")
     keys = [(d, r) for d in transients for r in drifts
             if not (d and r and disturbance == "auto" and drift == "auto")]  # both at once only when asked for
+    if drift == "auto" and long_enough and disturbance is not True:
+        keys.append((False, CURVING))   # the curving zero, weighed where the drift is
     return keys, notes
 
 
@@ -334,9 +357,9 @@ class _Fitter:
         # A zero that moves from the first sample needs WALK_EVIDENCE more than the rest: the walk (as in
         # gyrograv.noise: a settling transient on AR(1) noise reads as the first steps of a walk), and the drift
         # under a two-component noise model, whose slow part already describes a slowly moving zero (there a
-        # settling transient on coloured noise reads as a drift, and R as the transient's starting level)
-        slow = model.kind == "rw+white" or (key[1] and model.kind == "ar1+white")   # as _slow() of the candidate
-        score = bic(raw, t, model, len(j.names)) + (WALK_EVIDENCE if slow else 0.0)
+        # settling transient on coloured noise reads as a drift, and R as the transient's starting level), and
+        # the curving zero, whose cubic follows a settling transient's decay from its first level (_moves)
+        score = bic(raw, t, model, len(j.names)) + _margin(key, model.kind)
         return Candidate(key=key, fit=j, model=model, bic=score, p=p, R=float(j.R), se=se, hac=se > model_se)
 
 
@@ -375,12 +398,14 @@ def _candidates(fitter, white_fits, noise) -> list:
     """Every candidate signal x noise model, best first, one per (signal model, noise model)."""
     allowed = kinds(noise)
     one = tuple(k for k in allowed if k in ("white", "ar1")) if noise == "auto" else allowed
-    options = [o for o in (fitter.candidate(d, j, one) for d, j in white_fits.items()) if o is not None]
+    options = [o for o in (fitter.candidate(d, j, one) for d, j in white_fits.items()
+                           if d[1] != CURVING or set(one) <= {"white", "ar1"}) if o is not None]
     # The two-component noise models (a two-parameter search each) only when no signal model's best
     # one-component description leaves white residuals (Ljung-Box p >= ADEQUATE_P): then for every
     # signal model, since a walk can stand in for a transient and the criterion must compare them.
     if noise == "auto" and (not options or min(options, key=lambda o: o.bic).p < ADEQUATE_P):
-        options += [o for o in (fitter.candidate(d, j, allowed) for d, j in white_fits.items()) if o is not None]
+        options += [o for o in (fitter.candidate(d, j, allowed) for d, j in white_fits.items() if d[1] != CURVING)
+                    if o is not None]
     # A wandering zero that the residuals' whiteness test does not see (a slow curve under the noise) is
     # what the walk describes, with R as the zero at the first sample: the walk is always a candidate
     # of the signal model without the transient, so that the criterion weighs it against a drift.
@@ -412,7 +437,10 @@ def _choice_notes(options, keys, disturbance) -> list:
             notes.append(f"disturbance D exp(-t/tau) {'kept' if best.key[0] else 'not kept'}: the BIC of signal and "
                          f"noise model together is lower by {other[0].bic - best.bic:.3g} "
                          f"{'with' if best.key[0] else 'without'} it")
-    if best.key[1]:
+    if best.key[1] == CURVING:
+        notes.append("R is the zero at the first sample (the model's curving zero R + r (t - t0) + r2 (t - t0)^2 + "
+                     "r3 (t - t0)^3 has no other level a record can define)")
+    elif best.key[1]:
         notes.append("R is the zero at the first sample (the model's drift R + r (t - t0) has no other level a record "
                      "can define)")
     elif best.key[0]:
@@ -468,7 +496,7 @@ def _moving_zero(options, R: float, se: float):
     (the walk's R within its own SE of the truth).
     """
     best = options[0]
-    tied = [o for o in options[1:] if _slow(o) and o.bic - WALK_EVIDENCE - best.bic < MOVING_ZERO_TIE
+    tied = [o for o in options[1:] if _slow(o) and o.bic - _margin(o.key, o.model.kind) - best.bic < MOVING_ZERO_TIE
             and math.isfinite(o.se)]
     if not tied or _slow(best) or best.key[0] or not math.isfinite(se):
         # a best model with the settling transient describes the start itself: a walk tied with it is the
@@ -481,9 +509,10 @@ def _moving_zero(options, R: float, se: float):
     if wide <= se:
         return se, [], []
     o = min(tied, key=lambda o: o.bic)
+    margin = _margin(o.key, o.model.kind)
     notes = [f"a zero that moves from the first sample ({o.name}, {o.model.kind} noise: R {o.R / ARCSEC:.4g}'' +/- "
-             f"{o.se / ARCSEC:.2g}'') fits about as well as the best once its margin of {WALK_EVIDENCE:g} is set aside "
-             f"(BIC {o.bic - WALK_EVIDENCE - best.bic:+.2g}): the standard error is widened to cover both models' "
+             f"{o.se / ARCSEC:.2g}'') fits about as well as the best once its margin of {margin:g} is set aside "
+             f"(BIC {o.bic - margin - best.bic:+.2g}): the standard error is widened to cover both models' "
              "intervals, as the record cannot tell a moving zero from a stationary wander"]
     warnings = []
     if abs(o.R - best.R) > 2 * (o.se + best.se):
@@ -495,7 +524,21 @@ def _moving_zero(options, R: float, se: float):
 
 def _slow(o) -> bool:
     """Whether a candidate's zero moves from the first sample (its BIC carries the WALK_EVIDENCE margin)."""
-    return o.model.kind == "rw+white" or (o.key[1] and o.model.kind == "ar1+white")
+    return _moves(o.key, o.model.kind)
+
+
+def _margin(key, kind: str) -> float:
+    """The BIC margin a candidate's zero needs (:func:`_moves`): CURVING_EVIDENCE for the curving zero,
+    WALK_EVIDENCE for the other moving zeros, 0 for the rest."""
+    return CURVING_EVIDENCE if key[1] == CURVING else WALK_EVIDENCE if _moves(key, kind) else 0.0
+
+
+def _moves(key, kind: str) -> bool:
+    """Whether the zero of a signal model (transient, drift) under a noise model ``kind`` moves from the first
+    sample in a way a settling transient can pass for, and so needs the WALK_EVIDENCE margin: the walk, the drift
+    under a two-component noise model (whose slow part already describes a slowly moving zero), and the curving
+    zero under any (a cubic follows a transient's decay from its first level)."""
+    return kind == "rw+white" or key[1] == CURVING or bool(key[1] and kind == "ar1+white")
 
 
 def _drift_or_transient(options, white_fits) -> list:
@@ -524,6 +567,34 @@ def _drift_or_transient(options, white_fits) -> list:
             f"+/- {best.se / ARCSEC:.2g}'', a transient D exp(-t/tau) ({how}) its asymptote at {R / ARCSEC:.4g}'' "
             f"+/- {se / ARCSEC:.2g}''; the record cannot tell which R is meant (a longer record, or the instrument's "
             "known settling, can)"]
+
+
+def _transient_or_curving(options) -> list:
+    """The warning where a settling transient was chosen and the curving zero, kept out by less than one and a
+    half times its margin, puts R elsewhere.
+
+    A segment of a slow wander of the zero reads as a settling transient on white noise (chapter 7's slow
+    wander: the transient won 7 of 200 records, R its asymptote 2.4-5.6'' from the zero at the first sample,
+    up to 25 SE). The curving zero describes the same records about as well: its BIC less its margin of
+    CURVING_EVIDENCE is within half that margin of the transient's (on 5 of those 7 it is lower). Where its
+    R then differs from the transient's by more than twice their standard errors together, a warning names
+    both, as the record cannot tell which R is meant (on 1 % of chapter 7's transient records, where the
+    transient is right; a whole margin of 10 would warn on 4.5 %).
+    """
+    best = options[0]
+    if not best.key[0]:
+        return []
+    far = [o for o in options if o.key[1] == CURVING and o.bic - CURVING_EVIDENCE - best.bic < CURVING_EVIDENCE / 2
+           and abs(o.R - best.R) > 2.0 * (o.se + best.se)]
+    if not far:
+        return []
+    o = min(far, key=lambda o: o.bic)
+    return [f"a settling transient and a slowly curving zero describe this record's slow part about equally well but "
+            f"put R apart: the transient D exp(-t/tau) ({best.model.kind} noise) its asymptote at {best.R / ARCSEC:.4g}'' "
+            f"+/- {best.se / ARCSEC:.2g}'', the curving zero (R the zero at the first sample, {o.model.kind} noise) "
+            f"{o.R / ARCSEC:.4g}'' +/- {o.se / ARCSEC:.2g}'' (BIC {o.bic - CURVING_EVIDENCE - best.bic:+.2g} without its "
+            f"margin of {CURVING_EVIDENCE:g}); the record cannot tell which R is meant (a longer record, or the "
+            "instrument's known settling, can)"]
 
 
 def select(psi, t, omega: float, *, disturbance="auto", noise: str = "auto", start=None, drift="auto") -> Selection:
@@ -574,7 +645,7 @@ def select(psi, t, omega: float, *, disturbance="auto", noise: str = "auto", sta
     notes += _choice_notes(options, keys, disturbance)
     R, standard_error, more_notes, warnings = _model_uncertainty(options)
     notes += more_notes
-    warnings += _drift_or_transient(options, white_fits)
+    warnings += _drift_or_transient(options, white_fits) + _transient_or_curving(options)
     if best.hac:
         notes.append("the whitened residuals fail the whiteness test (Ljung-Box p < "
                      f"{ADEQUATE_P:g}): the standard error is the larger of the noise model's and the HAC sandwich's")

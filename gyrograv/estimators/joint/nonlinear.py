@@ -293,9 +293,11 @@ def fit_joint(psi, dt: float | None = None, omega_guess: float | None = None, *,
         [machine epsilon 2.2e-16, 1): a smaller one disables the solver's stopping tests. 1e-10
         stops a warm start in about a third of the evaluations with R within 1e-5 of its standard
         error of the tight answer (tested); :func:`gyrograv.recording.fit_recording` uses that.
-    drift : bool
-        Also estimate a linear drift of the zero, R + r t: R is then the zero at the first sample
-        (the only level a drifting zero leaves a record to define) and ``r`` its rate, rad/s.
+    drift : bool or int
+        Also estimate a drift of the zero: True (or 1) a linear one, R + r t, so that R is the zero at the
+        first sample (the only level a drifting zero leaves a record to define) and ``r`` its rate, rad/s;
+        2 or 3 a curving zero, a polynomial of that degree in t (``r2`` in rad/s^2, ``r3`` in rad/s^3),
+        whose R is the zero at the first sample too.
     longest_tau : float, optional
         The longest time constant of the disturbance, in units of the record's length (default
         100): a fit whose tau runs to it is flagged as not identifiable (``converged=False``).
@@ -345,7 +347,7 @@ def fit_joint(psi, dt: float | None = None, omega_guess: float | None = None, *,
     psi = v.checked_record(psi)
     if psi.ndim != 1:
         raise ValueError("fit_joint takes one record of shape (n,)")
-    v.boolean(drift, "drift")
+    drift = _drift_degree(drift)
     v.boolean(harmonic, "harmonic")
     omega_guess, omega_search = _checked_model(psi.size, omega_guess, omega_search, damping, disturbance,
                                                nonnegative_damping, drift + 2 * harmonic)
@@ -388,8 +390,10 @@ def fit_joint_checked(psi, t, omega_guess: float, *, disturbance: bool, drift: b
         The record (rad) and its times from the first sample (s), checked.
     omega_guess : float
         Start of the frequency, rad/s.
-    disturbance, drift : bool
-        Whether the model has the settling transient, the drift.
+    disturbance : bool
+        Whether the model has the settling transient.
+    drift : bool or int
+        The drift of the zero, as :func:`fit_joint`'s (checked by the caller).
     whiten : callable or None
         The noise model's whitening map.
     tolerance : float
@@ -469,6 +473,16 @@ def _checked_whitener(whiten, n):
     return checked
 
 
+def _drift_degree(drift) -> int:
+    """The degree of the zero's polynomial a ``drift=`` argument asks for: False/0 none, True/1 a linear drift,
+    2 or 3 a curving zero."""
+    if isinstance(drift, (bool, np.bool_)):
+        return int(drift)
+    if isinstance(drift, (int, np.integer)) and 0 <= drift <= 3:
+        return int(drift)
+    raise ValueError(f"drift must be True, False or a degree 0-3 of the zero's polynomial in t, got {drift!r}")
+
+
 def _checked_model(n, omega_guess, omega_search, damping, disturbance, nonnegative_damping=True, drift=0):
     """The checks of :func:`fit_joint` on the model asked for: (omega_guess, omega_search) as floats."""
     v.boolean(damping, "damping")
@@ -542,7 +556,7 @@ def _fit_joint(psi, t, omega_guess, omega_search, tau0, *, damping, disturbance,
                    psi=psi, level=level, whiten=whiten, drift=drift, harmonic=harmonic, chirp=chirp, keep=keep)
 
 
-_ANGLE_PARAMETERS = ("R", "Ac", "As", "D", "r", "H3s", "H3c")
+_ANGLE_PARAMETERS = ("R", "Ac", "As", "D", "r", "r2", "r3", "H3s", "H3c")
 
 
 _TAU_LOWER, _TAU_UPPER = 1e-2, 1e3  # bounds of T / tau
@@ -569,16 +583,19 @@ def _package(t, omega, xi, tau, coef, res, *, damping, disturbance, converged, m
     A, beta = math.hypot(Ac, As), math.atan2(As, Ac)
     R, A = float(R) * level, A * level
     D = float(coef[3]) * level if disturbance else 0.0
-    rate = float(coef[3 + int(disturbance)]) * level if drift else 0.0
+    # the drift's coefficients, of the columns t (t/T)^(k-1) (:func:`_single_projection`), as r, r2, r3
+    T = float(t[-1])
+    rates = [float(coef[3 + int(disturbance) + k]) * level / T**k if k < int(drift) else 0.0 for k in range(3)]
+    rate = rates[0]
     h3 = (float(coef[-2]) * level, float(coef[-1]) * level) if harmonic else (0.0, 0.0)
     tau = float(tau) if disturbance else math.inf
     if converged and not all(math.isfinite(x) for x in (R, A, D)):
         raise ValueError(f"psi reaches {level!r}: the fitted offset and amplitude overflow double precision in its units")
     names = ["R", "Ac", "As", "omega"] + (["xi"] if damping else []) + (["D", "tau"] if disturbance else []) \
-        + (["r"] if drift else []) + (["H3s", "H3c"] if harmonic else [])
+        + ["r", "r2", "r3"][:int(drift)] + (["H3s", "H3c"] if harmonic else [])
     with np.errstate(over="ignore", invalid="ignore"):  # a solution far out of scale: refused below as non-finite
-        curve, J = joint_signal_jacobian(t, names, R, A, beta, float(omega), float(xi), D, tau, r=rate, h3=h3,
-                                         chirp=chirp or (0.0, 0.0))
+        curve, J = joint_signal_jacobian(t, names, R, A, beta, float(omega), float(xi), D, tau, r=rate, r2=rates[1],
+                                         r3=rates[2], h3=h3, chirp=chirp or (0.0, 0.0))
         raw = psi - curve
     white = raw
     if whiten is not None:  # one call whitens the Jacobian and the residuals
@@ -597,7 +614,7 @@ def _package(t, omega, xi, tau, coef, res, *, damping, disturbance, converged, m
     arrays = dict(residuals=raw, whitened=white, jacobian=J) if keep else {}
     return JointEstimate(R=R, A=A, beta=beta, omega=float(omega), xi=float(xi), D=D, tau=tau, covariance=covariance,
                          names=tuple(names), standard_errors=se, residual_rms=rms, converged=converged,
-                         message=str(problem), r=rate, h3s=h3[0], h3c=h3[1], chirp=chirp or (0.0, 0.0), **arrays)
+                         message=str(problem), r=rate, r2=rates[1], r3=rates[2], h3s=h3[0], h3c=h3[1], chirp=chirp or (0.0, 0.0), **arrays)
 
 
 def _covariance(J, res, names, converged, problem, finite):
@@ -651,8 +668,10 @@ def _batch_projection(psi, t, omega_start, damping, disturbance, Z, whiten=None,
     if disturbance:
         e = np.exp(-(Z[:, -1] / T)[:, None] * t)
         raw += [e, t * e]
-    if drift:  # the drift's column r t is linear and depends on no searched variable
-        raw.append(np.broadcast_to(t, s.shape))
+    column = t
+    for k in range(int(drift)):  # the drift's columns t (t/T)^k are linear, on no searched variable
+        column = t if k == 0 else column * (t / T)
+        raw.append(np.broadcast_to(column, s.shape))
     if harmonic:  # the pendulum's third harmonic, e^{-3 xi t} (H3s sin 3 omega t + H3c cos 3 omega t)
         decay3 = decay**3
         s3, c3 = decay3 * np.sin(3 * wt), decay3 * np.cos(3 * wt)
@@ -660,7 +679,7 @@ def _batch_projection(psi, t, omega_start, damping, disturbance, Z, whiten=None,
     if whiten is not None:  # one call for every column: a whitening filter's set-up is paid once
         raw = list(W(np.stack(raw)))
     at = 5 + 2 * int(disturbance) + int(drift)
-    cols = raw[:3] + ([raw[5]] if disturbance else []) + ([raw[at - 1]] if drift else []) \
+    cols = raw[:3] + ([raw[5]] if disturbance else []) + raw[at - int(drift):at] \
         + (raw[at:at + 2] if harmonic else [])
     ts, tc = raw[3], raw[4]
     te = raw[6] if disturbance else None
@@ -727,8 +746,8 @@ def _single_projection(psi, t, omega_start, damping, disturbance, z, whiten=None
     if disturbance:
         rows[5] = np.exp(-(z[-1] / T) * t)
         np.multiply(t, rows[5], out=rows[6])
-    if drift:  # the drift's column r t is linear and depends on no searched variable
-        rows[at - 1] = t
+    for k in range(int(drift)):  # the drift's columns t (t/T)^k are linear, on no searched variable
+        rows[at - int(drift) + k] = t if k == 0 else rows[at - int(drift) + k - 1] * (t / T)
     if harmonic:  # the pendulum's third harmonic, e^{-3 xi t} (H3s sin 3 omega t + H3c cos 3 omega t)
         decay3 = decay**3
         np.multiply(decay3, np.sin(3 * wt), out=rows[at])
@@ -737,7 +756,8 @@ def _single_projection(psi, t, omega_start, damping, disturbance, z, whiten=None
         np.multiply(3 * t, rows[at + 1], out=rows[at + 3])
     if whiten is not None:  # one call for every column: a whitening filter's set-up is paid once
         rows = np.asarray(whiten(rows), dtype=float)
-    basis = [0, 1, 2] + ([5] if disturbance else []) + ([at - 1] if drift else []) + ([at, at + 1] if harmonic else [])
+    basis = [0, 1, 2] + ([5] if disturbance else []) + list(range(at - int(drift), at)) \
+        + ([at, at + 1] if harmonic else [])
     p = len(basis)
     qr, tau, _, info = _lapack.dgeqrf(rows[basis].T)               # (n, p), Fortran order
     if info != 0:

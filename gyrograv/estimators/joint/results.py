@@ -25,7 +25,7 @@ __all__ = ["JointEstimate", "JointBatch", "Start"]
 class JointEstimate(Result):
     """Result of :func:`fit_joint` (radians, seconds, rad/s, 1/s).
 
-    ``covariance`` is over ``names`` in that order (R, Ac, As, omega, then xi, D, tau, r, H3s,
+    ``covariance`` is over ``names`` in that order (R, Ac, As, omega, then xi, D, tau, r, r2, r3, H3s,
     H3c as fitted). ``parameters`` holds every parameter the fit reports: those of ``names``, and
     A, beta and the period 2 pi / omega derived from them; ``standard_errors`` has the same keys
     (white noise, or the noise model of ``whiten``), those of A and beta by the delta method on
@@ -66,6 +66,9 @@ class JointEstimate(Result):
         The solver's message, or why the fit is not converged.
     r : float
         Drift rate of the zero, rad/s (0 unless ``drift``).
+    r2, r3 : float
+        A curving zero's quadratic and cubic coefficients, rad/s^2 and rad/s^3 (0 unless ``drift`` is 2 or 3):
+        the zero is R + r t + r2 t^2 + r3 t^3.
     h3s, h3c : float
         The third harmonic's sine and cosine amplitudes at the first sample, radians (0 unless
         ``harmonic``).
@@ -109,6 +112,8 @@ class JointEstimate(Result):
     converged: bool
     message: str
     r: float = 0.0
+    r2: float = 0.0
+    r3: float = 0.0
     h3s: float = 0.0
     h3c: float = 0.0
     chirp: tuple = (0.0, 0.0)
@@ -139,7 +144,7 @@ class JointEstimate(Result):
     def parameters(self) -> dict:
         """Every parameter the fit reports, those of ``names`` and A, beta and the period (class docstring)."""
         values = {"R": self.R, "Ac": self.Ac, "As": self.As, "omega": self.omega, "xi": self.xi, "D": self.D,
-                  "tau": self.tau, "r": self.r, "H3s": self.h3s, "H3c": self.h3c}
+                  "tau": self.tau, "r": self.r, "r2": self.r2, "r3": self.r3, "H3s": self.h3s, "H3c": self.h3c}
         out = {k: float(values[k]) for k in self.names}
         if "Ac" in out:
             out.update(A=float(self.A), beta=float(self.beta))
@@ -164,7 +169,7 @@ class JointEstimate(Result):
         return self.A * math.sin(self.beta)
 
     def fitted(self, t) -> np.ndarray:
-        """The fitted signal R + exp(-xi t) (Ac sin(omega t) + As cos(omega t)) [+ D exp(-t/tau)] [+ r t],
+        """The fitted signal R + exp(-xi t) (Ac sin(omega t) + As cos(omega t)) [+ D exp(-t/tau)] [+ r t [+ r2 t^2 + r3 t^3]],
         t counted from the first sample, at times ``t`` (s, on the input's clock: the stamps the fit was given,
         else from the first sample)."""
         t = v.evaluation_times(t) - self.epoch
@@ -176,7 +181,7 @@ class JointEstimate(Result):
         """:meth:`fitted` at times ``t`` from the first sample (s), for a kernel that has checked ``t``: the
         signal (``gyrograv.model.motion.joint_signal``), unchecked (values that overflow come back as they are)."""
         return joint_signal(t, self.R, self.A, self.beta, self.omega, self.xi, self.D, self.tau, r=self.r,
-                            h3=(self.h3s, self.h3c), chirp=self.chirp)
+                            r2=self.r2, r3=self.r3, h3=(self.h3s, self.h3c), chirp=self.chirp)
 
     def physical_parameters(self) -> tuple[dict, dict]:
         """The parameters as a user reads them, and their standard errors: two dicts over R, A, beta,
@@ -192,9 +197,10 @@ class JointEstimate(Result):
         if "D" in names:
             params.update(D=self.D, tau=self.tau)
             ses.update(D=se["D"], tau=se["tau"])
-        if "r" in names:
-            params["r"] = self.r
-            ses["r"] = se["r"]
+        for name in ("r", "r2", "r3"):
+            if name in names:
+                params[name] = getattr(self, name)
+                ses[name] = se[name]
         if "H3s" in names:
             params.update(H3s=self.h3s, H3c=self.h3c)
             ses.update(H3s=se["H3s"], H3c=se["H3c"])
