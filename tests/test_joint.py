@@ -432,3 +432,26 @@ def test_fitted_far_before_the_record_is_refused_naming_t():
     with pytest.raises(ValueError, match="the fitted curve overflows at some of the times t"):
         fit.fitted(np.full(60, -1000.0 / fit.xi))
     assert np.array_equal(fit.fitted(_FUZZ_T), fit.curve(_FUZZ_T))
+
+
+def test_a_curving_zero_is_fitted_to_the_cubic_and_refused_beyond_it():
+    """drift=3: the zero R + r t + r2 t^2 + r3 t^3, R the zero at the first sample; each coefficient within
+    4 SE of the truth on a seeded record (a chance of about 1e-4 each), and the fitted curve holds the cubic."""
+    import gyrograv as gg
+
+    t = np.arange(0.0, 1400.0)
+    w = 2 * np.pi / 420
+    truth = dict(r=2e-3 * gg.ARCSEC, r2=-4e-6 * gg.ARCSEC, r3=2e-9 * gg.ARCSEC)
+    zero = truth["r"] * t + truth["r2"] * t**2 + truth["r3"] * t**3
+    psi = gg.simulate(t, R=60 * gg.ARCSEC, A=0.02, beta=0.5, omega0=w, xi=2e-5) + zero \
+        + np.random.default_rng(11).normal(0.0, 2 * gg.ARCSEC, t.size)
+    f = fit_joint(psi, t=t, omega_guess=1.01 * w, drift=3)
+    assert f.names[-3:] == ("r", "r2", "r3")
+    assert abs(f.R - 60 * gg.ARCSEC) < 4 * f.standard_error
+    for name, value in truth.items():
+        assert abs(f.parameters[name] - value) < 4 * f.standard_errors[name], name
+    np.testing.assert_allclose(f.fitted(t), psi - f.residuals, rtol=0, atol=1e-12 * np.max(np.abs(psi)))
+    assert fit_joint(psi, t=t, omega_guess=1.01 * w, drift=True).names[-1] == "r"
+    for bad in (4, -1, 1.5, "yes"):
+        with pytest.raises(ValueError, match="drift must be"):
+            fit_joint(psi, t=t, omega_guess=w, drift=bad)

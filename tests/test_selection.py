@@ -96,8 +96,61 @@ def test_a_noise_model_knows_its_parameter_count():
 
 def test_candidate_keys_follow_the_arguments():
     keys, notes = selection.candidate_keys("auto", "auto", 3.5)
-    assert keys == [(False, False), (False, True), (True, False)] and not notes
+    assert keys == [(False, False), (False, True), (True, False), (False, selection.CURVING)] and not notes
+    # the curving zero only where the drift is weighed, and never with a transient asked for
+    assert (False, selection.CURVING) not in selection.candidate_keys("auto", True, 3.5)[0]
+    assert (False, selection.CURVING) not in selection.candidate_keys(True, "auto", 3.5)[0]
     keys, notes = selection.candidate_keys("auto", "auto", 1.5)
     assert keys == [(False, False)] and "fewer than the 2" in notes[0]
     assert selection.candidate_keys(True, True, 3.5)[0] == [(True, True)]
     assert NOMINAL.precession_period > 0 and ARCSEC > 0 and np.isfinite(ARCSEC)
+
+
+def _wander(index):
+    """Record ``index`` of chapter 7b's slow wander (200 records, seed 2011, 3.25 periods), with the study's start."""
+    t, psi, period, R = dp.recordings("slow wander", 200, seed=2011, periods=3.25)
+    return t, psi[index], period, R, fit_recording(psi.mean(axis=0), t, period=period)
+
+
+def test_a_slowly_wandering_zero_is_fitted_as_a_curving_zero_and_covered():
+    """Record 10 of chapter 7b's slow wander: the drift R + r t on white noise puts R, the zero at the first
+    sample, 11 SE off. The cubic beats it by more than its margin, and covers."""
+    t, psi, period, R, start = _wander(10)
+    s = select(psi, t, 2 * math.pi / period, start=start)
+    best = s.candidates[0]
+    assert best.key == (False, selection.CURVING) and best.model.kind == "white"
+    assert set(best.fit.names) >= {"r", "r2", "r3"}
+    drift = next(c for c in s.candidates if c.key == (False, True) and c.model.kind == "white")
+    assert drift.bic - best.bic > 0 and abs(drift.R - R) > 5 * drift.se          # the drift alone: 5+ SE off
+    f = fit_recording(psi, t, period=period, start=start)
+    assert abs(f.R - R) <= 2 * f.standard_error
+    assert any("curving zero" in n and "zero at the first sample" in n for n in f.notes)
+
+
+def test_the_curving_zero_carries_its_margin_and_only_one_component_noise():
+    curving = _candidate((False, selection.CURVING), "white", 0.0, 0.0, 0.1)
+    assert selection._slow(curving) and selection._margin(curving.key, "ar1") == selection.CURVING_EVIDENCE
+    assert selection._margin((False, True), "white") == 0.0
+    assert selection._margin((False, False), "rw+white") == selection.WALK_EVIDENCE
+    # a record with AR(1) plus white noise: the two-component models are tried, never with the cubic
+    t, psi, period, _ = dp.recordings("transient on AR(1)+white", 1, seed=5, periods=3.25)
+    s = select(psi[0], t, 2 * math.pi / period)
+    assert any(c.model.kind in ("ar1+white", "rw+white") for c in s.candidates)
+    assert all(c.model.kind in ("white", "ar1") for c in s.candidates if c.key[1] == selection.CURVING)
+
+
+def test_a_transient_that_the_curving_zero_puts_elsewhere_is_warned():
+    """Record 9 of chapter 7b's slow wander: the settling transient wins on white noise, and its asymptote is
+    2.4'' (24 SE) from the zero at the first sample; the curving zero, better by its BIC once its margin is set
+    aside, puts R within its SE of the truth. The warning names both; it stays silent where they agree."""
+    t, psi, period, R, start = _wander(9)
+    f = fit_recording(psi, t, period=period, start=start)
+    assert abs(f.R - R) > 5 * f.standard_error
+    assert any("slowly curving zero" in w and "cannot tell which R" in w for w in f.warnings)
+    best = _candidate((True, False), "white", 0.0, 1.0, 0.1)
+    near = _candidate((False, selection.CURVING), "white", selection.CURVING_EVIDENCE, 1.2, 0.2)
+    assert selection._transient_or_curving([best, near]) == []                     # within 2 (0.1 + 0.2)
+    apart = _candidate((False, selection.CURVING), "white", selection.CURVING_EVIDENCE, 2.0, 0.2)
+    assert selection._transient_or_curving([best, apart])
+    beyond = _candidate((False, selection.CURVING), "white", 1.5 * selection.CURVING_EVIDENCE + 0.1, 2.0, 0.2)
+    assert selection._transient_or_curving([best, beyond]) == []                   # kept out by more than its tie
