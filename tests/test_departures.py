@@ -190,7 +190,7 @@ def test_each_outside_case_is_the_departure_it_names():
 # probability 0.63): the test is a guard against regressions, and the chapter gives the verdict.
 SHORT = {"1/f noise": "the record holds no measure of the 1/f noise's slowest parts: its SE is too small",
          "slow wander": "a wander that the criterion takes for a transient or a white-noise drift"}
-SHORT_COVERAGE = ("1/f noise", "slow wander")
+SHORT_COVERAGE = ("1/f noise",)   # the slow wander, at 76 % over chapter 7b's 200 records, passes the floor here
 
 
 # The route's answers on those 120 records (some 15 CPU-seconds of fits) are made by `make studies` and

@@ -83,7 +83,7 @@ def test_warm_starts_hold_tau_inside_the_longest():
     t, psi, period, _ = dp.recordings("transient", 1, seed=3)
     f = fit_recording(psi[0], t, period=period)
     starts = selection.warm_starts(f, float(t[-1]))
-    assert set(starts) == {(False, False), (True, False), (False, True), (True, True)}
+    assert set(starts) == {(False, False), (True, False), (False, True), (True, True), (False, selection.CURVING)}
     assert all(isinstance(s, Start) for s in starts.values())
     assert starts[(True, False)].tau <= 0.9 * selection.LONGEST_TAU * float(t[-1])
     assert math.isinf(starts[(False, False)].tau)
