@@ -154,3 +154,21 @@ def test_a_transient_that_the_curving_zero_puts_elsewhere_is_warned():
     assert selection._transient_or_curving([best, apart])
     beyond = _candidate((False, selection.CURVING), "white", 1.5 * selection.CURVING_EVIDENCE + 0.1, 2.0, 0.2)
     assert selection._transient_or_curving([best, beyond]) == []                   # kept out by more than its tie
+
+
+def test_a_drift_under_ar1_noise_within_its_tie_widens_the_error_bar():
+    """DRIFT_TIE: a drift under AR(1) noise that keeps a BIC weight of at least 10 % against the stationary model
+    (a BIC difference under 2 log 9) widens the SE to cover both models' intervals; beyond it, or against a best
+    model that is itself a drift or has the transient, nothing changes."""
+    assert selection.DRIFT_TIE == pytest.approx(2 * math.log(9.0))
+    best = _candidate((False, False), "ar1", 0.0, -2.2, 0.36)          # chapter 7b's drift on AR(1), record 7
+    drift = _candidate((False, True), "ar1", selection.DRIFT_TIE - 0.1, -1.3, 0.7)
+    R, se, notes, warnings = selection._model_uncertainty([best, drift])
+    assert R == -2.2 and se == pytest.approx(-1.3 + 0.7 + 2.2) and not warnings   # covers [-2.56, -0.6]
+    assert any("drift of the zero under ar1 noise" in n and "widened" in n for n in notes)
+    beyond = _candidate((False, True), "ar1", selection.DRIFT_TIE + 0.1, -1.3, 0.7)
+    assert selection._model_uncertainty([best, beyond]) == (-2.2, 0.36, [], [])
+    white = _candidate((False, True), "white", 1.0, -1.3, 0.7)          # under white noise the drift is no tie
+    assert selection._model_uncertainty([_candidate((False, False), "white", 0.0, -2.2, 0.36), white])[1] == 0.36
+    transient = _candidate((True, False), "ar1", 0.0, -2.2, 0.36)
+    assert selection._model_uncertainty([transient, drift])[1] == 0.36

@@ -22,7 +22,9 @@ The rules, each where it is applied below:
   signal model without the transient;
 - a zero that moves from the first sample (the walk, or the drift under two-component noise) needs
   a BIC margin of :data:`gyrograv.noise.WALK_EVIDENCE`, the curving zero one of :data:`CURVING_EVIDENCE`,
-  and the curving zero is fitted under the one-component noise models only;
+  and the curving zero is fitted under the one-component noise models only; where such a zero ties with
+  a stationary best without its margin (:data:`MOVING_ZERO_TIE`), or the linear drift under AR(1) noise
+  with the best without a drift (:data:`DRIFT_TIE`), the SE covers both models' intervals;
 - where the whitened residuals fail the whiteness test, the SE is the larger of the model's and the
   HAC sandwich's (:func:`gyrograv.noise.hac_standard_error`);
 - a rival of BIC weight >= :data:`MODEL_WEIGHT` that disagrees on R by more than the two SEs makes R
@@ -63,6 +65,16 @@ sample) lands a transient's size D from its asymptote: with the random walk's ma
 chapter 7's 200 transient records (R 2'' off after the average, against a bound of 0.08''). It is fitted
 under the one-component noise models only (white, AR(1)): a two-component model's slow part already
 describes a slowly moving zero, and a cubic on AR(1) plus white noise outscored a 30'' transient."""
+
+DRIFT_TIE = 2.0 * math.log(9.0)
+"""BIC difference (4.39) under which the linear drift under AR(1) noise counts as tied with a better-scoring
+stationary model (no transient, no drift): the drift keeps a BIC weight of at least 10 % against it (odds of
+1 to 9 or better, under equal priors). A drift of a few arcseconds over a record and the slow part of AR(1)
+noise trade off, and the two define R differently (the zero at the first sample, a mean level); where they
+tie, the SE covers both models' intervals (:func:`_moving_zero`). Chapter 7b's drift on AR(1): the stationary
+model beat the drift by 2-8 on most of the records it missed, R there half the drift off. The price is paid
+on stationary AR(1) records, where the tie widens the SE several times on about one in ten; a tie of 6 would
+widen it on more than a quarter."""
 
 MIN_PERIODS_DISTURBANCE = 2.0
 """Shortest record, in periods, on which the settling transient D e^{-t/tau} is fitted: over one
@@ -483,7 +495,8 @@ def _model_uncertainty(options):
 
 
 def _moving_zero(options, R: float, se: float):
-    """R's SE, widened where a moving zero was kept out only by its margin: (SE, notes, warnings).
+    """R's SE, widened where a moving zero was kept out only by its margin, or a drift under AR(1) noise only by
+    less than DRIFT_TIE: (SE, notes, warnings).
 
     A zero that moves from the first sample (the walk, the drift under two-component noise) must beat the
     rest by WALK_EVIDENCE (a prior against it, for the opposite mistake's sake). Where such a candidate
@@ -496,7 +509,9 @@ def _moving_zero(options, R: float, se: float):
     (the walk's R within its own SE of the truth).
     """
     best = options[0]
-    tied = [o for o in options[1:] if _slow(o) and o.bic - _margin(o.key, o.model.kind) - best.bic < MOVING_ZERO_TIE
+    stationary = best.key == (False, False)   # a drift is tied with the model without one (DRIFT_TIE)
+    tied = [o for o in options[1:] if (_slow(o) and o.bic - _margin(o.key, o.model.kind) - best.bic < MOVING_ZERO_TIE
+                                       or stationary and _coloured_drift(o) and o.bic - best.bic < DRIFT_TIE)
             and math.isfinite(o.se)]
     if not tied or _slow(best) or best.key[0] or not math.isfinite(se):
         # a best model with the settling transient describes the start itself: a walk tied with it is the
@@ -510,7 +525,10 @@ def _moving_zero(options, R: float, se: float):
         return se, [], []
     o = min(tied, key=lambda o: o.bic)
     margin = _margin(o.key, o.model.kind)
-    notes = [f"a zero that moves from the first sample ({o.name}, {o.model.kind} noise: R {o.R / ARCSEC:.4g}'' +/- "
+    notes = [f"a drift of the zero under {o.model.kind} noise (R the zero at the first sample, {o.R / ARCSEC:.4g}'' "
+             f"+/- {o.se / ARCSEC:.2g}'') scores within {DRIFT_TIE:g} of the best on the BIC ({o.bic - best.bic:+.2g}): "
+             "the standard error is widened to cover both models' intervals, as the record cannot tell a drift from "
+             "the slow part of its coloured noise"] if not _slow(o) else [f"a zero that moves from the first sample ({o.name}, {o.model.kind} noise: R {o.R / ARCSEC:.4g}'' +/- "
              f"{o.se / ARCSEC:.2g}'') fits about as well as the best once its margin of {margin:g} is set aside "
              f"(BIC {o.bic - margin - best.bic:+.2g}): the standard error is widened to cover both models' "
              "intervals, as the record cannot tell a moving zero from a stationary wander"]
@@ -520,6 +538,11 @@ def _moving_zero(options, R: float, se: float):
                         f"({best.name}, {best.model.kind} noise) fit about equally well but put R at "
                         f"{o.R / ARCSEC:.4g}'' and {best.R / ARCSEC:.4g}''; the standard error covers both")
     return wide, notes, warnings
+
+
+def _coloured_drift(o) -> bool:
+    """Whether a candidate is the linear drift under the AR(1) noise model (whose slow part trades off with a drift)."""
+    return o.key == (False, True) and o.model.kind == "ar1"
 
 
 def _slow(o) -> bool:
