@@ -21,16 +21,14 @@ import gyrograv as gg
 from gyrograv.recordings.recording import fit_recording
 from gyrograv.studies import departures as dp
 
-CROSS_MODULE_CEILING = 110
+CROSS_MODULE_CEILING = 100
 """Most calls from one gyrograv module into another that one fit of :func:`_probe_record` may make.
-Raised from 100 to 110 when the curving zero (a cubic, gyrograv.recordings.selection.CURVING) became
-a candidate signal model: measured 107, its two fits (under white noise, and under the record's AR(1)
-noise) adding 15 calls of the work itself (per fit one curve-and-Jacobian evaluation, one delta method,
-one call from the selection into the kernel; 5 whitening steps; the noise model, its whitening map,
-the BIC and the whiteness test of the new candidate), none a repeated check. This passes issue 27's
-goal of 100; a merged BIC-and-whiteness call of the noise module (one per candidate, 5 fewer) and
-skipping the cubic's coloured refit where its white fit does not beat the drift's are the known
-ways back under it. Before the curving zero: measured 92 (87 before the route's plausibility checks and residual diagnostics moved out of
+Measured 98 since the curving zero (a cubic, gyrograv.recordings.selection.CURVING) became a candidate
+signal model: its two fits (under white noise, and under the record's AR(1) noise) added 15 calls of the
+work itself (107), and 9 went again when the selection took each candidate's BIC and whiteness test in
+one call (gyrograv.recordings.noise.criteria) and the refit's whitening map from the noise estimate that
+built it, leaving 2 of the 8 below for other kernels' rounding (measured under the portability variants,
+Prescott and X86_V2). Before the curving zero: measured 92 (87 before the route's plausibility checks and residual diagnostics moved out of
 recording.py into gyrograv.recordings.diagnostics, 343 before the record was checked once, 158
 before the joint fit kept its residuals), with 8, as before, for other kernels' rounding to take a
 few more solver steps (each step of a whitened fit is one call); 100 is also issue 27's goal, which

@@ -303,3 +303,22 @@ def test_bic_counts_the_signal_and_the_noise_parameters():
         assert noise.bic(r, t, model) == pytest.approx(base, rel=1e-15)
         assert noise.bic(r, t, model, 5) - noise.bic(r, t, model) == pytest.approx(5 * math.log(t.size), rel=1e-9)
     assert noise.bic(r, t, NoiseModel("ar1", 10.0), 3) < noise.bic(r, t, noise.WHITE, 3)   # AR(1) residuals: AR(1) wins
+
+
+def test_the_checked_estimate_hands_its_whitening_map_to_the_refit():
+    """estimate_noise_checked's evidence holds the chosen model's whitening map, the same numbers as
+    NoiseModel.whitener on the grid (the selection's refit uses it); the public estimate's evidence does not."""
+    from gyrograv.recordings.noise import estimate_noise, estimate_noise_checked
+
+    t = np.arange(0.0, 800.0)
+    rng = np.random.default_rng(4)
+    e = np.zeros(t.size)
+    for k in range(1, t.size):
+        e[k] = 0.95 * e[k - 1] + rng.normal(0.0, 1e-6)
+    model, evidence = estimate_noise_checked(e, t, dof=t.size)
+    assert model.kind != "white"
+    x = rng.normal(size=(3, t.size))
+    assert np.array_equal(evidence["whitener"](x), model.whitener(t)(x))
+    assert "whitener" not in estimate_noise(e, t)[1]
+    white, evidence = estimate_noise_checked(rng.normal(0.0, 1e-6, t.size), t, dof=t.size)
+    assert white.kind == "white" and evidence["whitener"] is None

@@ -61,7 +61,7 @@ from scipy.special import chdtrc  # the chi-square survival function (scipy.stat
 from .. import _validation as v
 from ..units import ARCSEC
 
-__all__ = ["NoiseModel", "WHITE", "KINDS", "loglikelihood", "bic", "estimate_noise", "whiteness", "ljung_box",
+__all__ = ["NoiseModel", "WHITE", "KINDS", "loglikelihood", "bic", "criteria", "estimate_noise", "whiteness", "ljung_box",
            "hac_standard_error", "ESCALATE_ALPHA", "WALK_EVIDENCE"]
 
 
@@ -447,6 +447,37 @@ def bic(residuals, t, model: NoiseModel, signal_parameters: int = 0) -> float:
     return -2.0 * loglikelihood(residuals, t, model) + k * math.log(np.size(residuals))
 
 
+def criteria(residuals, whitened, t, model: NoiseModel, signal_parameters: int) -> tuple[float, float]:
+    """The two numbers a fit's candidate model is weighed by, in one call: the BIC of its ``residuals`` under
+    ``model`` with ``signal_parameters`` (:func:`bic`), and the Ljung-Box p-value of the residuals ``whitened``
+    under that model (:func:`whiteness`). For a kernel whose inputs are checked (the selection's candidates).
+
+    Parameters
+    ----------
+    residuals, whitened : numpy.ndarray, (n,)
+        A fit's residuals, and the same whitened under ``model``.
+    t : numpy.ndarray, (n,)
+        Their times, s.
+    model : NoiseModel
+    signal_parameters : int
+
+    Returns
+    -------
+    (float, float)
+        (BIC, p-value).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.recordings.noise import WHITE, bic, criteria, whiteness
+    >>> t = np.arange(500.0)
+    >>> r = np.random.default_rng(0).normal(0.0, 1e-6, 500)
+    >>> criteria(r, r, t, WHITE, 3) == (bic(r, t, WHITE, 3), whiteness(r)["whiteness_p_value"])
+    True
+    """
+    return bic(residuals, t, model, signal_parameters), whiteness(whitened)["whiteness_p_value"]
+
+
 class _Likelihood:
     """:func:`loglikelihood` of one record's residuals (and design) as a function of the noise
     parameters, for the searches of :func:`estimate_noise`, which evaluate it a hundred times.
@@ -742,7 +773,9 @@ def estimate_noise(residuals, t, *, dof: int | None = None, design=None, kinds=K
         design = v.real_array(design, "design", "an (n, p) array of real numbers (the fitted model's Jacobian)")
         if design.ndim != 2 or design.shape[0] != n or not 0 < design.shape[1] < n or not np.all(np.isfinite(design)):
             raise ValueError(f"design must be a finite ({n}, p) array with 0 < p < {n}, got shape {design.shape}")
-    return estimate_noise_checked(e, t, dof=dof, design=design, kinds=tuple(kinds))
+    model, evidence = estimate_noise_checked(e, t, dof=dof, design=design, kinds=tuple(kinds))
+    del evidence["whitener"]
+    return model, evidence
 
 
 def estimate_noise_checked(e: np.ndarray, t: np.ndarray, *, dof: int, design=None, kinds=KINDS) -> tuple[NoiseModel, dict]:
@@ -763,7 +796,8 @@ def estimate_noise_checked(e: np.ndarray, t: np.ndarray, *, dof: int, design=Non
     Returns
     -------
     NoiseModel, dict
-        As :func:`estimate_noise`.
+        As :func:`estimate_noise`, the dict with the chosen model's whitening map on ``t`` too (``"whitener"``,
+        what :meth:`NoiseModel.whitener` gives; None for white noise), which its caller's refit under the model uses.
 
     Examples
     --------
@@ -805,9 +839,10 @@ def estimate_noise_checked(e: np.ndarray, t: np.ndarray, *, dof: int, design=Non
         if not forced and chosen == "rw+white" and "ar1+white" in bic and bic["ar1+white"] - bic["rw+white"] < WALK_EVIDENCE:
             chosen = min((k for k in bic if k != "rw+white"), key=bic.get)
     model = models[chosen]
-    w = _filter(model, t)[0](e)
+    whiten = _filter(model, t)[0]
+    w = whiten(e)
     model = NoiseModel._trusted(model.kind, model.correlation_time, model.ratio, math.sqrt(float(w @ w) / dof))
-    evidence = {"loglik": ll, "bic": bic, "chosen": chosen}
+    evidence = {"loglik": ll, "bic": bic, "chosen": chosen, "whitener": None if chosen == "white" else whiten}
     return model, evidence
 
 

@@ -43,8 +43,8 @@ import numpy as np
 from ..estimators.joint.nonlinear import _TAU_AT_BOUND, fit_joint_checked
 from ..estimators.joint.results import JointEstimate, Start
 from ..model.motion import signal_jacobian
-from .noise import (KINDS, WALK_EVIDENCE, WHITE, NoiseModel, _fit_rw_white, estimate_noise_checked, hac_standard_error,
-                    bic, whiteness)
+from .noise import (KINDS, WALK_EVIDENCE, WHITE, NoiseModel, _fit_rw_white, criteria, estimate_noise_checked,
+                    hac_standard_error)
 from ..units import ARCSEC
 
 __all__ = ["Selection", "Candidate", "select", "model_average", "warm_starts", "LONGEST_TAU", "MODEL_WEIGHT", "CURVING",
@@ -343,14 +343,16 @@ class _Fitter:
         # j is a fit under white noise: its residuals and its Jacobian as they are
         if walk:
             model, _ = _fit_rw_white(j.residuals, self.t, _design(self.t, j))
+            whiten = model.whitener(self.t)
         elif allowed != ("white",):
-            model, _ = estimate_noise_checked(j.residuals, self.t, dof=self.n - len(j.names), design=_design(self.t, j),
-                                              kinds=allowed)
+            model, evidence = estimate_noise_checked(j.residuals, self.t, dof=self.n - len(j.names),
+                                                     design=_design(self.t, j), kinds=allowed)
             if model.kind == "white":
                 return (None, None) if j.message.startswith("at the bound") else (j, WHITE)
+            whiten = evidence["whitener"]   # model.whitener(t), as the estimate built it
         else:
             return (None, None) if j.message.startswith("at the bound") else (j, WHITE)
-        j = self.fit(key, model.whitener(self.t), j)
+        j = self.fit(key, whiten, j)
         return (j, model) if j.converged else (None, None)
 
     def candidate(self, key, j, allowed, walk=False) -> Candidate | None:
@@ -360,7 +362,7 @@ class _Fitter:
         if j is None:
             return None
         t, raw, w = self.t, j.residuals, j.whitened   # the fit's residuals, and whitened under its noise model
-        p = whiteness(w)["whiteness_p_value"]
+        score, p = criteria(raw, w, t, model, len(j.names))
         se = model_se = float(j.standard_errors["R"])
         if math.isfinite(p) and p < ADEQUATE_P:
             # the whitened residuals are not white: the model's standard error may be too small, and the
@@ -371,7 +373,7 @@ class _Fitter:
         # under a two-component noise model, whose slow part already describes a slowly moving zero (there a
         # settling transient on coloured noise reads as a drift, and R as the transient's starting level), and
         # the curving zero, whose cubic follows a settling transient's decay from its first level (_moves)
-        score = bic(raw, t, model, len(j.names)) + _margin(key, model.kind)
+        score = score + _margin(key, model.kind)
         return Candidate(key=key, fit=j, model=model, bic=score, p=p, R=float(j.R), se=se, hac=se > model_se)
 
 
