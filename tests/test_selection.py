@@ -172,3 +172,27 @@ def test_a_drift_under_ar1_noise_within_its_tie_widens_the_error_bar():
     assert selection._model_uncertainty([_candidate((False, False), "white", 0.0, -2.2, 0.36), white])[1] == 0.36
     transient = _candidate((True, False), "ar1", 0.0, -2.2, 0.36)
     assert selection._model_uncertainty([transient, drift])[1] == 0.36
+
+
+def test_a_curvature_the_record_cannot_rule_out_widens_a_drift_s_error_bar():
+    """_curvature: a chosen linear drift, and the curving zero within CURVING_EVIDENCE of it once its margin is set
+    aside and more than CURVING_SHIFT SEs away: the SE covers the cubic's interval. Not beyond the window, not
+    when the cubic agrees, not when the best is no drift; and on chapter 7b's slow wander record 91 (the drift
+    5.4 SE off, unwarned) the route now covers."""
+    margin = selection.CURVING_EVIDENCE
+    best = _candidate((False, True), "white", 0.0, 0.0, 0.1)
+    cubic = _candidate((False, selection.CURVING), "white", margin + 9.0, 0.5, 0.25)      # raw +9, 5 SE away
+    R, se, notes, warnings = selection._model_uncertainty([best, cubic])
+    assert R == 0.0 and se == pytest.approx(0.75) and not warnings
+    assert any("curving zero" in n and "cannot rule out a curvature" in n for n in notes)
+    beyond = _candidate((False, selection.CURVING), "white", 2 * margin + 0.1, 0.5, 0.25)
+    assert selection._model_uncertainty([best, beyond])[1] == 0.1
+    agrees = _candidate((False, selection.CURVING), "white", margin + 9.0, 0.25, 0.25)   # 2.5 SE: under the shift
+    assert selection._model_uncertainty([best, agrees])[1] == 0.1
+    stationary = _candidate((False, False), "white", 0.0, 0.0, 0.1)
+    assert selection._model_uncertainty([stationary, cubic])[1] == 0.1
+    t, psi, period, truth, start = _wander(91)
+    f = fit_recording(psi, t, period=period, start=start)
+    assert "r" in f.parameters and "r2" not in f.parameters          # the linear drift was chosen
+    assert abs(f.R - truth) <= 2 * f.standard_error
+    assert any("cannot rule out a curvature" in n for n in f.notes)

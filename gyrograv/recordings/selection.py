@@ -24,7 +24,8 @@ The rules, each where it is applied below:
   a BIC margin of :data:`gyrograv.noise.WALK_EVIDENCE`, the curving zero one of :data:`CURVING_EVIDENCE`,
   and the curving zero is fitted under the one-component noise models only; where such a zero ties with
   a stationary best without its margin (:data:`MOVING_ZERO_TIE`), or the linear drift under AR(1) noise
-  with the best without a drift (:data:`DRIFT_TIE`), the SE covers both models' intervals;
+  with the best without a drift (:data:`DRIFT_TIE`), or the curving zero within its margin of a chosen
+  linear drift and :data:`CURVING_SHIFT` SEs from its R, the SE covers both models' intervals;
 - where the whitened residuals fail the whiteness test, the SE is the larger of the model's and the
   HAC sandwich's (:func:`gyrograv.noise.hac_standard_error`);
 - a rival of BIC weight >= :data:`MODEL_WEIGHT` that disagrees on R by more than the two SEs makes R
@@ -48,6 +49,7 @@ from .noise import (KINDS, WALK_EVIDENCE, WHITE, NoiseModel, _fit_rw_white, crit
 from ..units import ARCSEC
 
 __all__ = ["Selection", "Candidate", "select", "model_average", "warm_starts", "LONGEST_TAU", "MODEL_WEIGHT", "CURVING",
+           "CURVING_EVIDENCE", "CURVING_SHIFT", "DRIFT_TIE", "MOVING_ZERO_TIE",
            "ADEQUATE_P", "MIN_PERIODS_DISTURBANCE", "SOLVER_TOLERANCE", "LINEAR_SWING_FRACTION"]
 
 CURVING = 3
@@ -75,6 +77,10 @@ tie, the SE covers both models' intervals (:func:`_moving_zero`). Chapter 7b's d
 model beat the drift by 2-8 on most of the records it missed, R there half the drift off. The price is paid
 on stationary AR(1) records, where the tie widens the SE several times on about one in ten; a tie of 6 would
 widen it on more than a quarter."""
+
+CURVING_SHIFT = 3.0
+"""How far, in the reported standard errors of R, a curving zero the record cannot rule out must put R from a
+chosen linear drift's for the SE to be widened to cover it (:func:`_curvature`)."""
 
 MIN_PERIODS_DISTURBANCE = 2.0
 """Shortest record, in periods, on which the settling transient D e^{-t/tau} is fitted: over one
@@ -477,7 +483,8 @@ def _model_uncertainty(options):
               if w >= MODEL_WEIGHT and abs(o.R - best.R) > o.se + best.se]
     if not rivals:
         se, notes, warnings = _moving_zero(options, best.R, best.se)
-        return best.R, se, notes, warnings
+        se, more_notes = _curvature(options, best.R, se)
+        return best.R, se, notes + more_notes, warnings
     R, standard_error, _ = model_average(bics, values, ses)
     o, w = max(rivals, key=lambda x: x[1])
     warnings = []
@@ -493,7 +500,8 @@ def _model_uncertainty(options):
              f"{o.model.kind} noise) disagrees on R by more than their standard errors; the spread between "
              "them is added to the variance"]
     standard_error, more_notes, more_warnings = _moving_zero(options, R, standard_error)
-    return R, standard_error, notes + more_notes, warnings + more_warnings
+    standard_error, curving_notes = _curvature(options, R, standard_error)
+    return R, standard_error, notes + more_notes + curving_notes, warnings + more_warnings
 
 
 def _moving_zero(options, R: float, se: float):
@@ -540,6 +548,35 @@ def _moving_zero(options, R: float, se: float):
                         f"({best.name}, {best.model.kind} noise) fit about equally well but put R at "
                         f"{o.R / ARCSEC:.4g}'' and {best.R / ARCSEC:.4g}''; the standard error covers both")
     return wide, notes, warnings
+
+
+def _curvature(options, R: float, se: float):
+    """R's SE, widened where the linear drift was chosen and a curvature of the zero that the record cannot rule
+    out moves R: (SE, notes).
+
+    The curving zero needs a margin of CURVING_EVIDENCE; where, that margin set aside, it scores within
+    CURVING_EVIDENCE of a chosen drift R + r t (no transient) and puts R, the zero at the first sample, more than
+    CURVING_SHIFT of the reported standard errors away, the record cannot rule out a curvature too small for the
+    criterion to pay for yet large enough to move the line's end, and the interval about R is widened to cover
+    the curving zero's +/-1 SE interval (as :func:`_moving_zero` does for a tied moving zero). Chapter 7b's slow
+    wander: the drift won 59 of 200 records and missed 25 of them, most by 3-5 of its SE; the curving zero covered
+    nearly all of those. On its linear drift, where the drift is right, the rule widens about one record in 20.
+    """
+    best = options[0]
+    if best.key != (False, True) or not math.isfinite(se):
+        return se, []
+    raw = best.bic - _margin(best.key, best.model.kind)
+    tied = [o for o in options[1:] if o.key[1] == CURVING and math.isfinite(o.se)
+            and o.bic - _margin(o.key, o.model.kind) - raw < CURVING_EVIDENCE and abs(o.R - R) > CURVING_SHIFT * se]
+    if not tied:
+        return se, []
+    o = min(tied, key=lambda o: o.bic)
+    wide = max(se, R - (o.R - o.se), o.R + o.se - R)
+    return wide, [f"a curving zero ({o.model.kind} noise: R {o.R / ARCSEC:.4g}'' +/- {o.se / ARCSEC:.2g}'') scores within "
+                  f"{CURVING_EVIDENCE:g} of the drift once its margin is set aside (BIC "
+                  f"{o.bic - _margin(o.key, o.model.kind) - raw:+.2g}) and puts R, the zero at the first sample, "
+                  f"{abs(o.R - R) / se:.2g} standard errors away: the standard error is widened to cover both models' "
+                  "intervals, as the record cannot rule out a curvature that moves its first sample"]
 
 
 def _coloured_drift(o) -> bool:
