@@ -883,10 +883,10 @@ def _period_for(record, args, disturbance):
     for the linear methods, which take it as exact)."""
     if args.period is not None or args.method in ("turning-points", "transit"):
         return args.period, []
-    from ..recordings.diagnostics import _crossing_period
+    from ..recordings.diagnostics import crossing_period
     from ..recordings.recording import fit_recording
 
-    measured = _crossing_period(record.psi, record.t - record.t[0])
+    measured = crossing_period(record.psi, record.t - record.t[0])
     if measured is None:
         raise ValueError("no --period was given, and the record does not show one (it crosses its mid-level fewer "
                          "than three times): give the period with --period SECONDS")

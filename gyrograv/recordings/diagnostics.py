@@ -59,7 +59,7 @@ from .selection import LINEAR_SWING_FRACTION, MIN_PERIODS_DISTURBANCE
 
 __all__ = ["Diagnostics", "residual_diagnostics", "MIN_SAMPLES_PER_PERIOD", "MAX_PERIODS", "PERIOD_MISMATCH",
            "LINE_TOLERANCE", "MAX_ANGLE", "MIN_ANGLE", "MAX_SWING", "WHITENESS_ALPHA", "LOW_FREQUENCY_ALPHA",
-           "RMS_OVER_NOISE", "MIN_SWING_SE"]
+           "RMS_OVER_NOISE", "MIN_SWING_SE", "crossing_period"]
 
 MIN_SAMPLES_PER_PERIOD = 4.0
 """Fewest samples per period accepted (module docstring, step 1)."""
@@ -168,13 +168,36 @@ def _check_oscillates(psi, t):
                          "read as the angle?)")
 
 
-def _crossing_period(psi, t):
+def crossing_period(psi, t):
     """The period from the record's crossings of its mid-level, with hysteresis (None with fewer than three).
 
     A crossing counts only once the signal has gone from below the mid-level less a tenth of the
     half range to above it plus a tenth, or back: noise and a spike near a crossing cannot add
     crossings. The mid-level and the range come from the 1st and 99th percentiles, which a few
-    spikes do not move.
+    spikes do not move. The told period is checked against it (:data:`PERIOD_MISMATCH`), and the
+    CLI and the classical methods start from it where no period is told.
+
+    Parameters
+    ----------
+    psi : numpy.ndarray, (n,)
+        A checked record, radians.
+    t : numpy.ndarray, (n,)
+        Its times, s, increasing.
+
+    Returns
+    -------
+    float or None
+        Twice the median interval between crossings, s; None where the record crosses fewer than three times.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.recordings.diagnostics import crossing_period
+    >>> t = np.arange(0.0, 1000.0)
+    >>> round(crossing_period(np.sin(2 * np.pi * t / 200.0), t))
+    200
+    >>> crossing_period(t * 1e-6, t) is None
+    True
     """
     low, high = np.percentile(psi, [1.0, 99.0])
     mid, band = 0.5 * (low + high), 0.1 * 0.5 * (high - low)
@@ -199,7 +222,7 @@ def _crossing_period(psi, t):
 
 def _check_period(psi, t, period):
     """Refuse a told period that the record's own crossings contradict (after spikes are removed)."""
-    measured = None if period is None else _crossing_period(psi, t)
+    measured = None if period is None else crossing_period(psi, t)
     if measured is not None and abs(period / measured - 1.0) > PERIOD_MISMATCH:
         raise ValueError(
             f"the told period {period:g} s disagrees with the record: its zero crossings give about "

@@ -58,7 +58,7 @@ from ..record import Record
 from ..result import Result
 from ..units import ARCSEC
 from .diagnostics import (MAX_PERIODS, MIN_SAMPLES_PER_PERIOD, PERIOD_MISMATCH, WHITENESS_ALPHA, _check_angles,
-                          _check_period, _check_record, _crossing_period, _joint_diagnostics, _residual_diagnostics,
+                          _check_period, _check_record, crossing_period, _joint_diagnostics, _residual_diagnostics,
                           _residual_spikes)
 from .noise import KINDS, NoiseModel, estimate_noise
 from .selection import MIN_PERIODS_DISTURBANCE, select
@@ -513,7 +513,7 @@ def _classical_bias_warning(psi, t, epoch, period, method, R, se):
     curve of this record (:func:`gyrograv.classical.model_bias`), when above DAMPING_BIAS_LEVEL standard errors."""
     from ..estimators.classical import DAMPING_BIAS_LEVEL, model_bias
 
-    guess = period or _crossing_period(psi, t)
+    guess = period or crossing_period(psi, t)
     if guess is None or not math.isfinite(se):
         return []
     try:
