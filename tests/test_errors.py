@@ -292,3 +292,25 @@ def test_disturbance_error_states_validates():
     bound = (2 * 300 * np.finfo(float).eps / (1 - 300 * np.finfo(float).eps)) * np.abs(W).sum(axis=1) * 1e-5
     got = errors.disturbance_error_states([300], 1.0, 0.05, D=1e-5, taus=[np.inf])[0, 0]
     assert np.all(np.abs(got - one["disturbance"]) <= bound) and abs(got[0] - 1e-5) < 1e-12 * 1e-5
+
+
+def test_projected_error_states_by_length_is_projected_error_states_per_length():
+    """One sampling on the longest record, each length fitted on its first samples: equal to the last bit to
+    projected_error_states at every length, for an array of phases and one source or all; bad lengths refused."""
+    from gyrograv.estimators.errors import projected_error_states, projected_error_states_by_length
+
+    w, betas = 2 * np.pi / 100, np.linspace(0.0, np.pi, 5)
+    lengths = [130, 301, 251]
+    by_n = projected_error_states_by_length(lengths, 1.0, w, A=0.02, beta=betas, xi=1e-4, d_omega=2e-5)
+    for k, n in enumerate(lengths):
+        one = projected_error_states(n, 1.0, w, A=0.02, beta=betas, xi=1e-4, d_omega=2e-5)
+        assert set(one) == set(by_n)
+        for name in one:
+            assert np.array_equal(by_n[name][k], one[name]), (name, n)
+    only = projected_error_states_by_length(lengths, 1.0, w, sources="damping", A=0.02, beta=0.6, xi=1e-4)
+    assert list(only) == ["damping"] and only["damping"].shape == (3, 3)
+    for bad in ([], "301", [[301]], [301, 2.5], [True]):
+        with pytest.raises(ValueError):
+            projected_error_states_by_length(bad, 1.0, w, A=0.02, beta=0.6)
+    with pytest.raises(ValueError, match="sources must be"):
+        projected_error_states_by_length([301], 1.0, w, sources="gravity", A=0.02, beta=0.6)

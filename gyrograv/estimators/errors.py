@@ -52,6 +52,7 @@ __all__ = [
     "error_terms",
     "error_states",
     "perturbations",
+    "projected_error_states_by_length",
     "projected_error_states",
     "disturbance_error_states",
     "ErrorStateMap",
@@ -265,6 +266,17 @@ def perturbations(n: int, dt: float, omega: float, *, A: float, beta: float, xi:
     return out
 
 
+def _wanted_sources(sources) -> tuple:
+    """The sources a ``sources=`` argument names (None: all of :data:`SOURCES`), checked."""
+    if sources is None:
+        return tuple(SOURCES)
+    wanted = (sources,) if isinstance(sources, str) else tuple(sources)
+    unknown = [name for name in wanted if name not in SOURCES]
+    if unknown or not wanted:
+        raise ValueError(f"sources must be names of {tuple(SOURCES)}, got {sources!r}")
+    return wanted
+
+
 def projected_error_states(n: int, dt: float, omega: float, *, sources=None, **parameters) -> dict:
     """The same errors by direct numerical projection: (H^T H)^-1 H^T applied to each perturbation.
 
@@ -300,18 +312,57 @@ def projected_error_states(n: int, dt: float, omega: float, *, sources=None, **p
     >>> bool(np.allclose(closed["damping"], projected["damping"], rtol=1e-8))
     True
     """
-    if sources is None:
-        wanted = tuple(SOURCES)
-    else:
-        wanted = (sources,) if isinstance(sources, str) else tuple(sources)
-        unknown = [name for name in wanted if name not in SOURCES]
-        if unknown or not wanted:
-            raise ValueError(f"sources must be names of {tuple(SOURCES)}, got {sources!r}")
+    wanted = _wanted_sources(sources)
     out = {}
     for name, e in perturbations(n, dt, omega, **parameters).items():
         if name in wanted:
             out[name] = fit_lsq(e, dt, omega).state
     return out
+
+
+def projected_error_states_by_length(n_values, dt: float, omega: float, *, sources=None, **parameters) -> dict:
+    """:func:`projected_error_states` for many record lengths at once: each source's state error for each n.
+
+    The perturbations e_j(t_i) do not depend on the record's length, so they are sampled once on the
+    longest record and each length is fitted on its first n samples (:func:`gyrograv.fit_lsq`), which is
+    what :func:`projected_error_states` computes per length (tested equal to the last bit). Chapter 3's
+    phase map is one call.
+
+    Parameters
+    ----------
+    n_values : sequence of int
+        The record lengths, samples.
+    dt, omega, sources, **parameters
+        As :func:`projected_error_states` (``beta`` may be an array).
+
+    Returns
+    -------
+    dict
+        Source -> numpy.ndarray, (len(n_values), 3) or (len(n_values), m, 3), radians.
+
+    Raises
+    ------
+    ValueError
+        No lengths, a length that is no sample count, or as :func:`projected_error_states`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gyrograv.estimators.errors import projected_error_states, projected_error_states_by_length
+    >>> w = 2 * np.pi / 100
+    >>> by_n = projected_error_states_by_length([151, 301], 1.0, w, A=0.02, beta=0.6, xi=1e-4)
+    >>> by_n["damping"].shape
+    (2, 3)
+    >>> bool(np.array_equal(by_n["damping"][1], projected_error_states(301, 1.0, w, A=0.02, beta=0.6, xi=1e-4)["damping"]))
+    True
+    """
+    if isinstance(n_values, (str, bytes)) or np.ndim(n_values) != 1 or len(n_values) == 0:
+        raise ValueError(f"n_values must be a non-empty sequence of sample counts, got {n_values!r:.80}")
+    lengths = [v.sample_count(n, "n") for n in n_values]
+    wanted = _wanted_sources(sources)
+    longest = perturbations(max(lengths), dt, omega, **parameters)
+    return {name: np.array([fit_lsq(e[..., :n], dt, omega).state for n in lengths])
+            for name, e in longest.items() if name in wanted}
 
 
 def disturbance_error_states(n_values, dt: float, omega: float, *, D: float, taus) -> np.ndarray:
