@@ -528,9 +528,7 @@ def _moving_zero(options, R: float, se: float):
         # confusion the margin is for (a transient on AR(1) noise read as the first steps of a walk), and
         # covering the walk's R there would widen the SE by the transient's D, 20-40'' in chapter 7
         return se, [], []
-    lo = min([R - se, best.R - best.se] + [o.R - o.se for o in tied])
-    hi = max([R + se, best.R + best.se] + [o.R + o.se for o in tied])
-    wide = max(se, R - lo, hi - R)
+    wide = _covering(R, se, [best] + tied)
     if wide <= se:
         return se, [], []
     o = min(tied, key=lambda o: o.bic)
@@ -571,12 +569,19 @@ def _curvature(options, R: float, se: float):
     if not tied:
         return se, []
     o = min(tied, key=lambda o: o.bic)
-    wide = max(se, R - (o.R - o.se), o.R + o.se - R)
+    wide = _covering(R, se, [o])
     return wide, [f"a curving zero ({o.model.kind} noise: R {o.R / ARCSEC:.4g}'' +/- {o.se / ARCSEC:.2g}'') scores within "
                   f"{CURVING_EVIDENCE:g} of the drift once its margin is set aside (BIC "
                   f"{o.bic - _margin(o.key, o.model.kind) - raw:+.2g}) and puts R, the zero at the first sample, "
                   f"{abs(o.R - R) / se:.2g} standard errors away: the standard error is widened to cover both models' "
                   "intervals, as the record cannot rule out a curvature that moves its first sample"]
+
+
+def _covering(R: float, se: float, candidates) -> float:
+    """The half-width about R of the interval that covers R +/- se and each candidate's R +/- its SE."""
+    lo = min([R - se] + [o.R - o.se for o in candidates])
+    hi = max([R + se] + [o.R + o.se for o in candidates])
+    return max(se, R - lo, hi - R)
 
 
 def _coloured_drift(o) -> bool:
