@@ -139,21 +139,27 @@ def test_the_curving_zero_carries_its_margin_and_only_one_component_noise():
     assert all(c.model.kind in ("white", "ar1") for c in s.candidates if c.key[1] == selection.CURVING)
 
 
-def test_a_transient_that_the_curving_zero_puts_elsewhere_is_warned():
+def test_a_transient_that_the_curving_zero_puts_elsewhere_is_warned_and_covered():
     """Record 9 of chapter 7b's slow wander: the settling transient wins on white noise, and its asymptote is
-    2.4'' (24 SE) from the zero at the first sample; the curving zero, better by its BIC once its margin is set
-    aside, puts R within its SE of the truth. The warning names both; it stays silent where they agree."""
+    2.4'' (24 of its own SE) from the zero at the first sample; the curving zero, better by its BIC once its
+    margin is set aside, puts R within its SE of the truth. The warning names both, and the SE covers both
+    models' intervals, so the truth is inside +/-2 SE; it stays silent, and the SE as it was, where they agree."""
     t, psi, period, R, start = _wander(9)
     f = fit_recording(psi, t, period=period, start=start)
-    assert abs(f.R - R) > 5 * f.standard_error
-    assert any("slowly curving zero" in w and "cannot tell which R" in w for w in f.warnings)
+    assert any("slowly curving zero" in w and "cannot tell which R" in w and "covers both" in w for w in f.warnings)
+    s = select(psi, t, 2 * math.pi / period, start=start)
+    best = s.candidates[0]
+    assert best.key[0] and abs(best.R - R) > 5 * best.se                          # the transient, far off alone
+    assert abs(f.R - R) <= 2 * f.standard_error and f.standard_error > 10 * best.se
     best = _candidate((True, False), "white", 0.0, 1.0, 0.1)
     near = _candidate((False, selection.CURVING), "white", selection.CURVING_EVIDENCE, 1.2, 0.2)
-    assert selection._transient_or_curving([best, near]) == []                     # within 2 (0.1 + 0.2)
+    assert selection._transient_or_curving([best, near]) == ([], [])               # within 2 (0.1 + 0.2)
     apart = _candidate((False, selection.CURVING), "white", selection.CURVING_EVIDENCE, 2.0, 0.2)
-    assert selection._transient_or_curving([best, apart])
+    intervals, warnings = selection._transient_or_curving([best, apart])
+    assert intervals == [(2.0, 0.2)] and len(warnings) == 1
+    assert math.isclose(selection._covering_values(1.0, 0.1, intervals), 1.2)     # 0.9 .. 2.2 about 1.0
     beyond = _candidate((False, selection.CURVING), "white", 1.5 * selection.CURVING_EVIDENCE + 0.1, 2.0, 0.2)
-    assert selection._transient_or_curving([best, beyond]) == []                   # kept out by more than its tie
+    assert selection._transient_or_curving([best, beyond]) == ([], [])             # kept out by more than its tie
 
 
 def test_a_drift_under_ar1_noise_within_its_tie_widens_the_error_bar():

@@ -30,8 +30,10 @@ The rules, each where it is applied below:
   HAC sandwich's (:func:`gyrograv.noise.hac_standard_error`);
 - a rival of BIC weight >= :data:`MODEL_WEIGHT` that disagrees on R by more than the two SEs makes R
   the models' average; by more than twice that, a warning names both; a drift chosen under
-  coloured noise where a settling transient puts R more than twice the two SEs away is warned of, and
-  so is a settling transient where the curving zero, within half its margin, does.
+  coloured noise where a settling transient puts R more than twice the two SEs away is warned of; a
+  settling transient where the curving zero, within half its margin, does so is warned of, and the SE
+  covers both models' intervals (a warning that the record cannot tell which R is meant, beside an
+  error bar that covers one of them, would leave the number's interval wrong).
 """
 from __future__ import annotations
 
@@ -579,8 +581,13 @@ def _curvature(options, R: float, se: float):
 
 def _covering(R: float, se: float, candidates) -> float:
     """The half-width about R of the interval that covers R +/- se and each candidate's R +/- its SE."""
-    lo = min([R - se] + [o.R - o.se for o in candidates])
-    hi = max([R + se] + [o.R + o.se for o in candidates])
+    return _covering_values(R, se, [(o.R, o.se) for o in candidates])
+
+
+def _covering_values(R: float, se: float, intervals) -> float:
+    """The half-width about R of the interval that covers R +/- se and each (value, SE) pair's +/- SE interval."""
+    lo = min([R - se] + [x - e for x, e in intervals])
+    hi = max([R + se] + [x + e for x, e in intervals])
     return max(se, R - lo, hi - R)
 
 
@@ -636,32 +643,36 @@ def _drift_or_transient(options, white_fits) -> list:
             "known settling, can)"]
 
 
-def _transient_or_curving(options) -> list:
-    """The warning where a settling transient was chosen and the curving zero, kept out by less than one and a
-    half times its margin, puts R elsewhere.
+def _transient_or_curving(options):
+    """The warning, and the interval to cover, where a settling transient was chosen and the curving zero, kept
+    out by less than one and a half times its margin, puts R elsewhere: (intervals, warnings), the first a list
+    of the curving zero's (R, SE), empty with the second where nothing is warned of.
 
     A segment of a slow wander of the zero reads as a settling transient on white noise (chapter 7's slow
     wander: the transient won 7 of 200 records, R its asymptote 2.4-5.6'' from the zero at the first sample,
     up to 25 SE). The curving zero describes the same records about as well: its BIC less its margin of
     CURVING_EVIDENCE is within half that margin of the transient's (on 5 of those 7 it is lower). Where its
     R then differs from the transient's by more than twice their standard errors together, a warning names
-    both, as the record cannot tell which R is meant (on 1 % of chapter 7's transient records, where the
-    transient is right; a whole margin of 10 would warn on 4.5 %).
+    both, as the record cannot tell which R is meant, and :func:`select` widens the SE to cover both
+    models' +/-1 SE intervals. The price is paid where the transient is right: on 1 % of chapter 7's
+    transient records (2 of 200) the SE then grows from 0.08'' to 9'', most of the transient's size D = 10''
+    (a whole margin of 10 would warn on 4.5 %).
     """
     best = options[0]
     if not best.key[0]:
-        return []
+        return [], []
     far = [o for o in options if o.key[1] == CURVING and o.bic - CURVING_EVIDENCE - best.bic < CURVING_EVIDENCE / 2
            and abs(o.R - best.R) > 2.0 * (o.se + best.se)]
     if not far:
-        return []
+        return [], []
     o = min(far, key=lambda o: o.bic)
-    return [f"a settling transient and a slowly curving zero describe this record's slow part about equally well but "
+    return [(o.R, o.se)], [
+            f"a settling transient and a slowly curving zero describe this record's slow part about equally well but "
             f"put R apart: the transient D exp(-t/tau) ({best.model.kind} noise) its asymptote at {best.R / ARCSEC:.4g}'' "
             f"+/- {best.se / ARCSEC:.2g}'', the curving zero (R the zero at the first sample, {o.model.kind} noise) "
             f"{o.R / ARCSEC:.4g}'' +/- {o.se / ARCSEC:.2g}'' (BIC {o.bic - CURVING_EVIDENCE - best.bic:+.2g} without its "
-            f"margin of {CURVING_EVIDENCE:g}); the record cannot tell which R is meant (a longer record, or the "
-            "instrument's known settling, can)"]
+            f"margin of {CURVING_EVIDENCE:g}); the record cannot tell which R is meant, and the standard error covers "
+            "both (a longer record, or the instrument's known settling, can tell)"]
 
 
 def select(psi, t, omega: float, *, disturbance="auto", noise: str = "auto", start=None, drift="auto") -> Selection:
@@ -712,7 +723,10 @@ def select(psi, t, omega: float, *, disturbance="auto", noise: str = "auto", sta
     notes += _choice_notes(options, keys, disturbance)
     R, standard_error, more_notes, warnings = _model_uncertainty(options)
     notes += more_notes
-    warnings += _drift_or_transient(options, white_fits) + _transient_or_curving(options)
+    rivals, warned = _transient_or_curving(options)
+    if rivals and math.isfinite(standard_error):
+        standard_error = _covering_values(R, standard_error, rivals)
+    warnings += _drift_or_transient(options, white_fits) + warned
     if best.hac:
         notes.append("the whitened residuals fail the whiteness test (Ljung-Box p < "
                      f"{ADEQUATE_P:g}): the standard error is the larger of the noise model's and the HAC sandwich's")
