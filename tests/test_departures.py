@@ -182,13 +182,39 @@ def test_each_outside_case_is_the_departure_it_names():
     assert 0 < dp.true_bound("slow wander", t) and 0 < dp.true_bound("linear drift", t)
 
 
+@pytest.mark.parametrize("case", ["white", "coloured", "random walk", "spikes", "drift on AR(1)",
+                                  "transient on AR(1)+white", "1/f noise", "slow wander"])
+def test_the_noise_parts_add_up_to_the_records_noise(case):
+    """noise_parts makes the same draws as recordings: its parts sum to psi less the clean signal."""
+    from gyrograv.model.motion import simulate
+
+    t, psi, _, _ = dp.recordings(case, 4, seed=8, periods=3.25)
+    t2, parts = dp.noise_parts(case, 4, seed=8, periods=3.25)
+    d = dp._ALL[case]
+    sc = NOMINAL
+    clean = simulate(t, R=sc.R, A=sc.amplitude, beta=sc.phase, omega0=sc.omega0, xi=sc.damping,
+                     disturbance=dp._transient(d))
+    assert np.array_equal(t, t2)
+    assert np.allclose(sum(parts.values()), psi - clean, rtol=0, atol=1e-12 * ARCSEC)
+    if case == "1/f noise":
+        assert list(parts) == [f"1/f {tau:.0f} s" for tau in dp.FLICKER_TIMES]
+
+
+def test_noise_parts_refuse_bad_arguments():
+    with pytest.raises(ValueError, match="case must be one of"):
+        dp.noise_parts("hail", 2, seed=1)
+    with pytest.raises(ValueError, match="records must be an integer"):
+        dp.noise_parts("white", 0, seed=1)
+
+
 # Coverage per case outside the family: 20 seeded records of 3.25 periods each, the period told 1 % off.
 # Binomial tolerance: at least 16 of 20 inside +/-2 SE; a route whose true coverage is 95 % fails that
 # with probability 1.6 %, one at 90 % (the goal) with 4.3 %. The cases the route is still short on
 # (chapter 7b's verdict names them) are strict xfails where they fail here: the test fails as soon as
 # they start to pass. At 20 records a floor of 16 cannot tell 80 % from 90 % (it passes 80 % with
 # probability 0.63): the test is a guard against regressions, and the chapter gives the verdict.
-SHORT = {"1/f noise": "the record holds no measure of the 1/f noise's slowest parts: its SE is too small",
+SHORT = {"1/f noise": "the record holds no measure of the 1/f noise's slowest parts, and the noise models have one "
+                      "correlation time where it has many: its SE is too small",
          "slow wander": "a wander that the criterion takes for a transient or a white-noise drift"}
 SHORT_COVERAGE = ("1/f noise",)   # the slow wander, at 76 % over chapter 7b's 200 records, passes the floor here
 

@@ -62,6 +62,8 @@ STUDIES = {
                            "records": 200, "seed": 2011, "periods": 3.25, "frequency_error": 0.01},
     "outside-the-family-seed-99": {"cases": "OUTSIDE_CASES", "estimators": ("joint",),
                                    "records": 200, "seed": 99, "periods": 3.25, "frequency_error": 0.01},
+    "outside-the-family-1f-parts": {"cases": "FLICKER_PART_CASES", "estimators": ("joint",),
+                                    "records": 200, "seed": 2011, "periods": 3.25, "frequency_error": 0.01},
     "unit-joint-coverage": {"cases": ("white", "coloured", "all at once"), "estimators": ("joint",),
                             "records": 100, "seed": 7, "periods": 3.5, "frequency_error": 0.01},
     "unit-outside-coverage": {"cases": "OUTSIDE_CASES", "estimators": ("joint",),
@@ -80,7 +82,8 @@ STUDIES = {
 """The stored studies by name. Without a ``maker``: the arguments of
 :func:`gyrograv.studies.departures.answers` (``cases`` names a tuple of that module, or is a tuple of
 cases). Chapter 7 reads ``departures``, chapter 7b ``outside-the-family`` and, as a check on records the
-route's rules were not tuned on, ``outside-the-family-seed-99``; the unit tests' coverage of
+route's rules were not tuned on, ``outside-the-family-seed-99``, and, to ask what the error bar misses on the
+1/f noise, ``outside-the-family-1f-parts`` (that noise without its parts slower than 1000 s, or 100 s); the unit tests' coverage of
 the joint route reads ``unit-joint-coverage`` (tests/test_recording.py) and ``unit-outside-coverage``
 (tests/test_departures.py), 420 fits of fit_recording (some 45 CPU-seconds) that every test run would
 otherwise repeat.

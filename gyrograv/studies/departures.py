@@ -39,6 +39,11 @@ the zero moves (the drift, the wander):
                              drawn per record, on 2'' white noise
 ===========================  ==========================================================================
 
+**The 1/f noise's parts** (:data:`FLICKER_PARTS`): the same 1/f-like noise without its parts slower
+than 1000 s (all faster than the 1365 s record: six of the nine, 1.6'' in all) or than 100 s (four,
+1.3''), each part of the variance it has in the full noise. Chapter 7b fits them to ask whether the
+route's error bar misses only what the record cannot show.
+
 Every record of a case shares one time grid (drawn once from the case's seed), so the linear
 estimators run as one matrix product per case; the noise is drawn per record. The estimators
 are told the period 1 % off (``frequency_error``), as an engineer who knows it roughly would.
@@ -60,7 +65,7 @@ from .. import _validation as v
 from ..model.scenario import NOMINAL
 from ..units import ARCSEC
 
-__all__ = ["Departure", "CASES", "DEPARTURES", "OUTSIDE", "OUTSIDE_CASES", "recordings", "true_bound", "study", "answers", "rows", "table",
+__all__ = ["Departure", "CASES", "DEPARTURES", "OUTSIDE", "OUTSIDE_CASES", "FLICKER_PARTS", "FLICKER_PART_CASES", "recordings", "noise_parts", "true_bound", "study", "answers", "rows", "table",
            "ESTIMATORS", "verdict_rows"]
 
 
@@ -74,7 +79,11 @@ class Departure:
         Half-width of the stamps' uniform jitter (s), share of samples dropped, one outage's length (s).
     white_sd, ar1_sd, ar1_time, walk, flicker_sd : float
         The noise: white and AR(1) standard deviations (rad), the AR(1) time (s), a random walk's
-        density (rad/sqrt(s)), 1/f-like noise (rad).
+        density (rad/sqrt(s)), 1/f-like noise (rad: the sd of all nine of its parts, each of
+        variance flicker_sd^2 / 9).
+    flicker_longest : float
+        The 1/f-like noise's parts whose correlation time exceeds this (s) are left out (the others
+        keep their variance).
     spikes : int
     spike_range : tuple of float
         How many spikes, and the range of their sizes (rad).
@@ -115,6 +124,7 @@ class Departure:
     wander: float = 0.0            # amplitude of a sinusoidal wander of the zero
     wander_periods: tuple = (6.0, 10.0)  # its period's range, in precession periods T0
     flicker_sd: float = 0.0        # sd of the 1/f-like noise (nine AR(1) of equal variance)
+    flicker_longest: float = math.inf  # the 1/f-like noise's parts slower than this (s) left out
     amplitude: float | None = None  # the swing, if not the nominal one
 
 
@@ -143,7 +153,15 @@ OUTSIDE = {
 }
 """The departures outside the fit's model family (module docstring), for chapter 7's second part."""
 OUTSIDE_CASES = tuple(OUTSIDE)
-_ALL = {**DEPARTURES, **OUTSIDE}
+
+FLICKER_PARTS = {
+    "1/f noise, parts to 1000 s": Departure(white_sd=0.0, flicker_sd=2 * ARCSEC, flicker_longest=1000.0),
+    "1/f noise, parts to 100 s": Departure(white_sd=0.0, flicker_sd=2 * ARCSEC, flicker_longest=100.0),
+}
+"""The 1/f noise of :data:`OUTSIDE` without its slower parts (module docstring): chapter 7b asks with them whether
+the route's error bar misses only the parts slower than the record."""
+FLICKER_PART_CASES = tuple(FLICKER_PARTS)
+_ALL = {**DEPARTURES, **OUTSIDE, **FLICKER_PARTS}
 
 FLICKER_TIMES = tuple(10.0 ** (0.5 + 0.5 * k) for k in range(9))
 """The correlation times of the nine AR(1) processes whose sum is the 1/f-like noise, s (3 s to 30,000 s)."""
@@ -165,30 +183,44 @@ def _grid(d: Departure, periods: float, rng) -> np.ndarray:
     return t
 
 
-def _noise(d: Departure, t, records, rng) -> np.ndarray:
+def _noise(d: Departure, t, records, rng, parts: dict | None = None) -> np.ndarray:
+    """The records' noise and moving zero (records, n); each additive part also into ``parts`` by name, if given
+    (the draws are the same either way)."""
     n = t.size
     e = np.zeros((records, n))
+    keep = (lambda name, x: parts.__setitem__(name, x)) if parts is not None else (lambda name, x: None)
+
+    def add(name, x):
+        nonlocal e
+        e = e + x
+        keep(name, x)
+
     if d.white_sd:
-        e += rng.normal(0.0, d.white_sd, (records, n))
+        add("white", rng.normal(0.0, d.white_sd, (records, n)))
     if d.ar1_sd:
-        e += _ar1(t, d.ar1_sd, d.ar1_time, records, rng)
+        add("AR(1)", _ar1(t, d.ar1_sd, d.ar1_time, records, rng))
     if d.flicker_sd:
-        for tau in FLICKER_TIMES:
-            e += _ar1(t, d.flicker_sd / 3.0, tau, records, rng)  # nine of variance sd^2 / 9
+        for tau in (tau for tau in FLICKER_TIMES if tau <= d.flicker_longest):
+            add(f"1/f {tau:.0f} s", _ar1(t, d.flicker_sd / 3.0, tau, records, rng))  # nine of variance sd^2 / 9
     if d.drift[1]:
         size = rng.uniform(*d.drift, records) * rng.choice([-1.0, 1.0], records)
-        e += size[:, None] * (t - t[0]) / (t[-1] - t[0])
+        add("drift", size[:, None] * (t - t[0]) / (t[-1] - t[0]))
     if d.wander:
         period = rng.uniform(*d.wander_periods, records) * NOMINAL.precession_period
         phase = rng.uniform(0.0, 2 * math.pi, records)
         arg = 2 * math.pi * (t - t[0]) / period[:, None] + phase[:, None]
-        e += d.wander * (np.sin(arg) - np.sin(phase)[:, None])  # the zero at the first sample is R
+        add("wander", d.wander * (np.sin(arg) - np.sin(phase)[:, None]))  # the zero at the first sample is R
     if d.walk:
         steps = np.diff(t)
-        e[:, 1:] += np.cumsum(rng.normal(size=(records, n - 1)) * d.walk * np.sqrt(steps), axis=1)
-    for i in range(records if d.spikes else 0):
-        where = rng.choice(n, d.spikes, replace=False)
-        e[i, where] += rng.choice([-1.0, 1.0], d.spikes) * rng.uniform(*d.spike_range, d.spikes)
+        walk = np.zeros((records, n))
+        walk[:, 1:] = np.cumsum(rng.normal(size=(records, n - 1)) * d.walk * np.sqrt(steps), axis=1)
+        add("walk", walk)
+    if d.spikes:
+        spikes = np.zeros((records, n))
+        for i in range(records):
+            where = rng.choice(n, d.spikes, replace=False)
+            spikes[i, where] += rng.choice([-1.0, 1.0], d.spikes) * rng.uniform(*d.spike_range, d.spikes)
+        add("spikes", spikes)
     return e
 
 
@@ -253,7 +285,7 @@ def recordings(case: str, records: int, *, seed: int, periods: float = 3.5, freq
     from ..model.motion import simulate
 
     if case not in _ALL:
-        raise ValueError(f"case must be one of {CASES + OUTSIDE_CASES}, got {case!r}")
+        raise ValueError(f"case must be one of {tuple(_ALL)}, got {case!r}")
     d = _ALL[case]
     rng = np.random.default_rng([seed, tuple(_ALL).index(case)])
     t = _grid(d, periods, rng)
@@ -266,6 +298,53 @@ def recordings(case: str, records: int, *, seed: int, periods: float = 3.5, freq
     return t, psi, sc.precession_period * (1 + frequency_error), sc.R
 
 
+def noise_parts(case: str, records: int, *, seed: int, periods: float = 3.5) -> tuple:
+    """The additive parts of the noise (and the moving zero) of :func:`recordings`' records, each by name.
+
+    The same draws as :func:`recordings` with the same arguments: the parts add up to the records' noise,
+    psi minus the clean signal (before any quantization, which rounds their sum). Chapter 7b uses them to
+    ask which part of the 1/f noise an error came from.
+
+    Parameters
+    ----------
+    case : str
+        A key of :data:`DEPARTURES` or :data:`OUTSIDE`.
+    records : int
+    seed : int
+    periods : float
+        The record's length in nominal periods.
+
+    Returns
+    -------
+    tuple
+        (t (n,) in s, a dict of (records, n) arrays in rad: ``"white"``, ``"AR(1)"``, ``"1/f <tau> s"`` for
+        each of :data:`FLICKER_TIMES` (tau rounded to the second), ``"drift"``, ``"wander"``, ``"walk"``, ``"spikes"``, those the case has).
+
+    Raises
+    ------
+    ValueError
+        An unknown case.
+
+    Examples
+    --------
+    >>> from gyrograv.studies.departures import noise_parts
+    >>> t, parts = noise_parts("drift on AR(1)", 2, seed=1, periods=1.5)
+    >>> sorted(parts), parts["drift"].shape == (2, t.size)
+    (['AR(1)', 'drift'], True)
+    >>> list(noise_parts("1/f noise", 1, seed=1, periods=1.5)[1])[::2]
+    ['1/f 3 s', '1/f 32 s', '1/f 316 s', '1/f 3162 s', '1/f 31623 s']
+    """
+    if case not in _ALL:
+        raise ValueError(f"case must be one of {tuple(_ALL)}, got {case!r}")
+    records = v.integer(records, "records", 1, 10**6)
+    d = _ALL[case]
+    rng = np.random.default_rng([seed, tuple(_ALL).index(case)])
+    t = _grid(d, periods, rng)
+    parts = {}
+    _noise(d, t, records, rng, parts)
+    return t, parts
+
+
 def _covariance(d: Departure, t) -> np.ndarray:
     n = t.size
     S = (d.white_sd**2 + d.quantum**2 / 12) * np.eye(n)
@@ -274,7 +353,7 @@ def _covariance(d: Departure, t) -> np.ndarray:
     if d.walk:
         rel = t - t[0]
         S += d.walk**2 * np.minimum(rel[:, None], rel[None, :])
-    for tau in FLICKER_TIMES if d.flicker_sd else ():
+    for tau in (tau for tau in FLICKER_TIMES if tau <= d.flicker_longest) if d.flicker_sd else ():
         S += d.flicker_sd**2 / 9.0 * np.exp(-np.abs(t[:, None] - t[None, :]) / tau)
     if d.wander:
         # a random-phase sinusoid less its value at the first sample, its period uniform over the range
@@ -580,7 +659,7 @@ def rows(found: dict, *, seed: int = 2011, periods: float = 3.5, frequency_error
 def _check_study(cases, estimators, records):
     for case in cases:
         if case not in _ALL:
-            raise ValueError(f"case must be one of {CASES + OUTSIDE_CASES}, got {case!r}")
+            raise ValueError(f"case must be one of {tuple(_ALL)}, got {case!r}")
     for name in estimators:
         if name not in ESTIMATORS:
             raise ValueError(f"estimator must be one of {tuple(ESTIMATORS)}, got {name!r}")
