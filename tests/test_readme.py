@@ -23,7 +23,7 @@ def section(title):
     ("joint-estimator", ["11.9''", "3.8''", "0.101''", "1.09 times"]),
     ("real-recordings", ["92%", "90%", "1.52 times", "2.24 times"]),
     ("twofold-gain", ["×1.77"]),
-    ("outside-the-family", ["94%", "96%", "92%", "83%", "57%"]),
+    ("outside-the-family", ["94%", "96%", "92%", "88%", "59%"]),
     ("real-gyro-run", ["within 0.5''"]),
 ])
 def test_findings_are_the_books_recorded_numbers(claim, quoted):
