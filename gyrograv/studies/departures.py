@@ -249,6 +249,16 @@ def _transient(d: Departure):
     return exponential_disturbance(sc.disturbance_D if d.D is None else d.D, sc.disturbance_tau if d.tau is None else d.tau)
 
 
+def _case_grid(case: str, seed: int, periods: float):
+    """(the case's Departure, its seeded generator after the grid's draws, the grid): where the records of
+    :func:`recordings` and :func:`noise_parts` start, the same draws for both."""
+    if case not in _ALL:
+        raise ValueError(f"case must be one of {tuple(_ALL)}, got {case!r}")
+    d = _ALL[case]
+    rng = np.random.default_rng([seed, tuple(_ALL).index(case)])
+    return d, rng, _grid(d, periods, rng)
+
+
 def recordings(case: str, records: int, *, seed: int, periods: float = 3.5, frequency_error: float = 0.01):
     """Seeded records of one case (of :data:`DEPARTURES` or :data:`OUTSIDE`): ``(t, psi (records, n),
     told_period, true_R)``; true_R is the zero at the first sample where the zero moves.
@@ -256,7 +266,7 @@ def recordings(case: str, records: int, *, seed: int, periods: float = 3.5, freq
     Parameters
     ----------
     case : str
-        A key of :data:`DEPARTURES` or :data:`OUTSIDE`.
+        A key of :data:`DEPARTURES`, :data:`OUTSIDE` or :data:`FLICKER_PARTS`.
     records : int
     seed : int
     periods : float
@@ -284,11 +294,7 @@ def recordings(case: str, records: int, *, seed: int, periods: float = 3.5, freq
     """
     from ..model.motion import simulate
 
-    if case not in _ALL:
-        raise ValueError(f"case must be one of {tuple(_ALL)}, got {case!r}")
-    d = _ALL[case]
-    rng = np.random.default_rng([seed, tuple(_ALL).index(case)])
-    t = _grid(d, periods, rng)
+    d, rng, t = _case_grid(case, seed, periods)
     sc = NOMINAL
     clean = simulate(t, R=sc.R, A=sc.amplitude if d.amplitude is None else d.amplitude, beta=sc.phase,
                      omega0=sc.omega0, xi=sc.damping, disturbance=_transient(d))
@@ -308,7 +314,7 @@ def noise_parts(case: str, records: int, *, seed: int, periods: float = 3.5) -> 
     Parameters
     ----------
     case : str
-        A key of :data:`DEPARTURES` or :data:`OUTSIDE`.
+        A key of :data:`DEPARTURES`, :data:`OUTSIDE` or :data:`FLICKER_PARTS`.
     records : int
     seed : int
     periods : float
@@ -334,12 +340,8 @@ def noise_parts(case: str, records: int, *, seed: int, periods: float = 3.5) -> 
     >>> list(noise_parts("1/f noise", 1, seed=1, periods=1.5)[1])[::2]
     ['1/f 3 s', '1/f 32 s', '1/f 316 s', '1/f 3162 s', '1/f 31623 s']
     """
-    if case not in _ALL:
-        raise ValueError(f"case must be one of {tuple(_ALL)}, got {case!r}")
     records = v.integer(records, "records", 1, 10**6)
-    d = _ALL[case]
-    rng = np.random.default_rng([seed, tuple(_ALL).index(case)])
-    t = _grid(d, periods, rng)
+    d, rng, t = _case_grid(case, seed, periods)
     parts = {}
     _noise(d, t, records, rng, parts)
     return t, parts
@@ -378,7 +380,7 @@ def true_bound(case: str, t) -> float:
     Parameters
     ----------
     case : str
-        A key of :data:`DEPARTURES` or :data:`OUTSIDE`.
+        A key of :data:`DEPARTURES`, :data:`OUTSIDE` or :data:`FLICKER_PARTS`.
     t : array_like, (n,)
         The records' times, s.
 
