@@ -312,6 +312,44 @@ def test_a_signal_while_staging_leaves_no_temporary_file(tmp_path, monkeypatch, 
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL or signame != "SIGTERM"  # the handler is restored
 
 
+@pytest.mark.parametrize("signame", ["SIGTERM", "SIGINT", "SIGHUP"])
+def test_a_signal_another_thread_takes_is_held_too(tmp_path, monkeypatch, signame, ctrl_c):
+    """The mask holds a signal for the thread that sets it; a signal sent to the process while another
+    thread is alive (and does not block it) is taken by that thread, and Python then runs its handler in
+    the main thread at once, in the middle of the batch. The batch must still finish staging, then be
+    undone: both staged files reach their fsync, and nothing is left behind."""
+    import signal
+    import time
+
+    from gyrograv.cli import outputs as _outputs
+
+    number = getattr(signal, signame)
+    real = os.fsync
+    synced = []
+
+    def fsync_and_signal(fd):
+        if not synced:
+            os.kill(os.getpid(), number)   # the other thread takes it: the main thread blocks it
+            time.sleep(0.05)               # time for its handler to run (in the main thread, if it is not held)
+        synced.append(fd)
+        return real(fd)
+    monkeypatch.setattr(_outputs.os, "fsync", fsync_and_signal)
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait, daemon=True)
+    other.start()
+    try:
+        a, b = tmp_path / "a.json", tmp_path / "b.csv"
+        a.write_text(PRE)
+        before = listing(tmp_path)
+        p = run(REC, *ARGS, "--json", a, "--table", b)
+    finally:
+        stop.set()
+        other.join(timeout=10)
+    assert p.returncode == 128 + number, (p.returncode, p.stderr)
+    assert len(synced) >= 2                # held: the second file was staged before the batch was undone
+    assert listing(tmp_path) == before
+
+
 # --- a full disk: a small tmpfs of our own -------------------------------------------------------
 
 @pytest.fixture

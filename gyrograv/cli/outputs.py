@@ -40,6 +40,7 @@ import signal
 import stat
 import sys
 import tempfile
+import threading
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -283,16 +284,37 @@ def _descriptor(name):
 
 @contextmanager
 def _held_signals():
-    """Hold SIGINT, SIGTERM and SIGHUP for the block (delivered when it ends)."""
+    """Hold SIGINT, SIGTERM and SIGHUP for the block (delivered when it ends).
+
+    The mask holds a signal sent to this thread. A signal sent to the process while another thread is
+    alive goes to a thread that does not block it, and Python runs its handler in the main thread at
+    once, in the middle of the block (it left a staged file behind). So in the main thread the block
+    also gives each held signal a handler that only records it; when the block ends the handlers are
+    restored, the mask lifted (a signal pending on it is delivered then), and each recorded signal is
+    raised again, in the order of its first arrival.
+    """
     try:
         old = signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
     except (AttributeError, OSError, ValueError):  # a platform without signal masks
         yield
         return
+    caught = []
+    handlers = {}
+    if threading.current_thread() is threading.main_thread():
+        for number in sorted(_HELD):
+            previous = signal.getsignal(number)
+            if previous is None:  # a handler set outside Python: it could not be put back
+                continue
+            signal.signal(number, lambda signum, frame: caught.append(signum))
+            handlers[number] = previous
     try:
         yield
     finally:
+        for number, previous in handlers.items():
+            signal.signal(number, previous)
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        for number in dict.fromkeys(caught):
+            signal.raise_signal(number)
 
 
 class _Batch:
