@@ -188,12 +188,12 @@ def _noise(d: Departure, t, records, rng, parts: dict | None = None) -> np.ndarr
     (the draws are the same either way)."""
     n = t.size
     e = np.zeros((records, n))
-    keep = (lambda name, x: parts.__setitem__(name, x)) if parts is not None else (lambda name, x: None)
 
     def add(name, x):
         nonlocal e
         e = e + x
-        keep(name, x)
+        if parts is not None:
+            parts[name] = x
 
     if d.white_sd:
         add("white", rng.normal(0.0, d.white_sd, (records, n)))
