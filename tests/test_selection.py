@@ -155,9 +155,9 @@ def test_a_transient_that_the_curving_zero_puts_elsewhere_is_warned_and_covered(
     near = _candidate((False, selection.CURVING), "white", selection.CURVING_EVIDENCE, 1.2, 0.2)
     assert selection._transient_or_curving([best, near]) == ([], [])               # within 2 (0.1 + 0.2)
     apart = _candidate((False, selection.CURVING), "white", selection.CURVING_EVIDENCE, 2.0, 0.2)
-    intervals, warnings = selection._transient_or_curving([best, apart])
-    assert intervals == [(2.0, 0.2)] and len(warnings) == 1
-    assert math.isclose(selection._covering_values(1.0, 0.1, intervals), 1.2)     # 0.9 .. 2.2 about 1.0
+    rivals, warnings = selection._transient_or_curving([best, apart])
+    assert rivals == [apart] and len(warnings) == 1
+    assert math.isclose(selection._covering(1.0, 0.1, rivals), 1.2)                # 0.9 .. 2.2 about 1.0
     beyond = _candidate((False, selection.CURVING), "white", 1.5 * selection.CURVING_EVIDENCE + 0.1, 2.0, 0.2)
     assert selection._transient_or_curving([best, beyond]) == ([], [])             # kept out by more than its tie
 

@@ -581,13 +581,8 @@ def _curvature(options, R: float, se: float):
 
 def _covering(R: float, se: float, candidates) -> float:
     """The half-width about R of the interval that covers R +/- se and each candidate's R +/- its SE."""
-    return _covering_values(R, se, [(o.R, o.se) for o in candidates])
-
-
-def _covering_values(R: float, se: float, intervals) -> float:
-    """The half-width about R of the interval that covers R +/- se and each (value, SE) pair's +/- SE interval."""
-    lo = min([R - se] + [x - e for x, e in intervals])
-    hi = max([R + se] + [x + e for x, e in intervals])
+    lo = min([R - se] + [o.R - o.se for o in candidates])
+    hi = max([R + se] + [o.R + o.se for o in candidates])
     return max(se, R - lo, hi - R)
 
 
@@ -645,8 +640,8 @@ def _drift_or_transient(options, white_fits) -> list:
 
 def _transient_or_curving(options):
     """The warning, and the interval to cover, where a settling transient was chosen and the curving zero, kept
-    out by less than one and a half times its margin, puts R elsewhere: (intervals, warnings), the first a list
-    of the curving zero's (R, SE), empty with the second where nothing is warned of.
+    out by less than one and a half times its margin, puts R elsewhere: (rivals, warnings), the first a list
+    holding that curving zero's candidate, empty with the second where nothing is warned of.
 
     A segment of a slow wander of the zero reads as a settling transient on white noise (chapter 7's slow
     wander: the transient won 7 of 200 records, R its asymptote 2.4-5.6'' from the zero at the first sample,
@@ -666,7 +661,7 @@ def _transient_or_curving(options):
     if not far:
         return [], []
     o = min(far, key=lambda o: o.bic)
-    return [(o.R, o.se)], [
+    return [o], [
             f"a settling transient and a slowly curving zero describe this record's slow part about equally well but "
             f"put R apart: the transient D exp(-t/tau) ({best.model.kind} noise) its asymptote at {best.R / ARCSEC:.4g}'' "
             f"+/- {best.se / ARCSEC:.2g}'', the curving zero (R the zero at the first sample, {o.model.kind} noise) "
@@ -725,7 +720,7 @@ def select(psi, t, omega: float, *, disturbance="auto", noise: str = "auto", sta
     notes += more_notes
     rivals, warned = _transient_or_curving(options)
     if rivals and math.isfinite(standard_error):
-        standard_error = _covering_values(R, standard_error, rivals)
+        standard_error = _covering(R, standard_error, rivals)
     warnings += _drift_or_transient(options, white_fits) + warned
     if best.hac:
         notes.append("the whitened residuals fail the whiteness test (Ljung-Box p < "
